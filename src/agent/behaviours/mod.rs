@@ -1,0 +1,1 @@
+//! The behaviour library: one file per behaviour.

@@ -1,0 +1,1 @@
+//! One robot's async UDP link to a simulator (owner: link work).

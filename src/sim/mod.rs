@@ -1,0 +1,1 @@
+//! The embedded simulator (owner: simulator work).

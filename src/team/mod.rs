@@ -1,0 +1,1 @@
+//! The team supervisor (owner: team work).

@@ -1,0 +1,1 @@
+//! Tools on top of the team and the simulator: stress, eval, SVG.
