@@ -4,13 +4,16 @@
 //! * [`types`]: the messages;
 //! * [`decode`]: bytes → messages, tolerant of what real peers send, typed errors otherwise;
 //! * [`encode`]: messages → bytes, in the exact layout the reference simulator produces;
-//! * [`files`]: Lab, Grid and Parameters XML (also the LabReq/GridReq answers).
+//! * [`files`]: Lab, Grid and Parameters XML (also the LabReq/GridReq answers);
+//! * [`number`]: C `%g`/`%f` and shortest round-trip number formatting.
 
 pub mod decode;
 pub mod encode;
 pub mod error;
 pub mod files;
+pub mod number;
 pub mod types;
+mod xml;
 
 pub use decode::{
     decode_actions, decode_client, decode_measures, decode_registration, decode_reply, decode_sim,

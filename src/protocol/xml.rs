@@ -1,0 +1,225 @@
+//! A small, bounded event walker over quick-xml shared by the datagram decoders and the file
+//! readers: it resolves entities, rejects malformed documents with a byte offset, caps nesting
+//! depth and element counts, and reports every element as an open/close pair.
+
+use std::borrow::Cow;
+
+use quick_xml::XmlVersion;
+use quick_xml::events::{BytesStart, Event};
+use quick_xml::reader::Reader;
+
+use super::error::DecodeError;
+
+/// What the walker reports to its visitor.
+pub(crate) enum Node<'e> {
+    /// An opening tag (also emitted for `<x/>`, immediately followed by `Close`).
+    Open(&'e BytesStart<'e>),
+    /// The end of the element opened last.
+    Close,
+    /// Character data, CDATA or a resolved entity inside the root element.
+    #[allow(dead_code)] // read by the datagram decoders (next step)
+    Text(&'e str),
+}
+
+/// Limits and policies of one walk.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Limits {
+    pub max_depth: usize,
+    pub max_elements: usize,
+    /// Datagrams: a second root element is an error. Files: it (and what follows) is ignored.
+    pub single_root: bool,
+}
+
+#[allow(dead_code)] // used by the datagram decoders (next step)
+pub(crate) const DATAGRAM_LIMITS: Limits = Limits {
+    max_depth: 8,
+    max_elements: 512,
+    single_root: true,
+};
+
+pub(crate) const FILE_LIMITS: Limits = Limits {
+    max_depth: 32,
+    max_elements: 1_000_000,
+    single_root: false,
+};
+
+fn xml_error(offset: u64, message: impl std::fmt::Display) -> DecodeError {
+    DecodeError::Xml {
+        offset: usize::try_from(offset).unwrap_or(usize::MAX),
+        message: message.to_string(),
+    }
+}
+
+/// Walk `text`, calling `visit(node, depth, byte_offset)` for each node. `depth` is 0 for the
+/// root element. Stops at the end of the root in files (when `single_root` is false).
+pub(crate) fn walk<F>(text: &str, limits: Limits, mut visit: F) -> Result<(), DecodeError>
+where
+    F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
+{
+    let mut reader = Reader::from_str(text);
+    let mut depth: usize = 0;
+    let mut elements: usize = 0;
+    let mut root_seen = false;
+    loop {
+        let start_offset = reader.buffer_position();
+        let offset = usize::try_from(start_offset).unwrap_or(usize::MAX);
+        let event = reader
+            .read_event()
+            .map_err(|e| xml_error(reader.error_position(), e))?;
+        match event {
+            Event::Start(ref start) | Event::Empty(ref start) => {
+                if depth == 0 {
+                    if root_seen {
+                        if limits.single_root {
+                            return Err(xml_error(start_offset, "second root element"));
+                        }
+                        return Ok(());
+                    }
+                    root_seen = true;
+                }
+                elements += 1;
+                if elements > limits.max_elements {
+                    return Err(xml_error(start_offset, "too many elements"));
+                }
+                if depth >= limits.max_depth {
+                    return Err(xml_error(start_offset, "elements nested too deeply"));
+                }
+                visit(Node::Open(start), depth, offset)?;
+                if matches!(event, Event::Empty(_)) {
+                    visit(Node::Close, depth, offset)?;
+                } else {
+                    depth += 1;
+                }
+            }
+            Event::End(_) => {
+                // quick-xml checks that the name matches the open element.
+                depth = depth.saturating_sub(1);
+                visit(Node::Close, depth, offset)?;
+            }
+            Event::Text(t) => {
+                if depth == 0 {
+                    if !t.trim_matches(is_xml_space).is_empty() {
+                        return Err(if root_seen {
+                            DecodeError::TrailingContent { offset }
+                        } else {
+                            xml_error(start_offset, "text before the root element")
+                        });
+                    }
+                } else {
+                    visit(Node::Text(&t.xml10_content()), depth, offset)?;
+                }
+            }
+            Event::CData(c) => {
+                if depth == 0 {
+                    return Err(xml_error(start_offset, "CDATA outside the root element"));
+                }
+                visit(Node::Text(&c.xml10_content()), depth, offset)?;
+            }
+            Event::GeneralRef(r) => {
+                if depth == 0 {
+                    return Err(xml_error(start_offset, "entity outside the root element"));
+                }
+                let resolved: Cow<'_, str> = match r.resolve_char_ref() {
+                    Ok(Some(c)) => Cow::Owned(c.to_string()),
+                    Ok(None) => match quick_xml::escape::resolve_predefined_entity(&r) {
+                        Some(s) => Cow::Borrowed(s),
+                        None => {
+                            return Err(xml_error(
+                                start_offset,
+                                format_args!("unknown entity &{};", &*r),
+                            ));
+                        }
+                    },
+                    Err(e) => return Err(xml_error(start_offset, e)),
+                };
+                visit(Node::Text(&resolved), depth, offset)?;
+            }
+            Event::Comment(_) | Event::Decl(_) | Event::PI(_) | Event::DocType(_) => {}
+            Event::Eof => {
+                if depth > 0 {
+                    return Err(xml_error(start_offset, "unexpected end of document"));
+                }
+                if !root_seen {
+                    return Err(xml_error(start_offset, "no root element"));
+                }
+                return Ok(());
+            }
+        }
+    }
+}
+
+pub(crate) fn is_xml_space(c: char) -> bool {
+    matches!(c, ' ' | '\t' | '\r' | '\n')
+}
+
+/// Call `f(name, value)` for every attribute of `start`, in document order, with entities
+/// resolved.
+pub(crate) fn for_each_attr<F>(
+    start: &BytesStart<'_>,
+    offset: usize,
+    mut f: F,
+) -> Result<(), DecodeError>
+where
+    F: FnMut(&str, &str) -> Result<(), DecodeError>,
+{
+    for attr in start.attributes() {
+        let attr = attr.map_err(|e| xml_error(offset as u64, e))?;
+        let value = attr
+            .normalized_value(XmlVersion::Implicit1_0)
+            .map_err(|e| xml_error(offset as u64, e))?;
+        f(attr.key.0, &value)?;
+    }
+    Ok(())
+}
+
+/// The element's name as written.
+pub(crate) fn name<'b>(start: &'b BytesStart<'_>) -> &'b str {
+    start.name().0
+}
+
+/// Strict number parsing of simulator output and files: white space trimmed, a decimal comma
+/// accepted; anything else that is not a finite number is `None`.
+pub(crate) fn parse_f64(value: &str) -> Option<f64> {
+    let trimmed = value.trim_matches(is_xml_space);
+    let parsed = if trimmed.contains(',') {
+        trimmed.replace(',', ".").parse::<f64>().ok()
+    } else {
+        trimmed.parse::<f64>().ok()
+    };
+    parsed.filter(|v| v.is_finite())
+}
+
+/// Strict integer parsing (white space trimmed, optional sign).
+pub(crate) fn parse_i64(value: &str) -> Option<i64> {
+    value.trim_matches(is_xml_space).parse::<i64>().ok()
+}
+
+/// Parsing as the reference's Qt reader does for client input: unparsable means 0.
+#[allow(dead_code)] // used by the datagram decoders (next step)
+pub(crate) fn lenient_f64(value: &str) -> f64 {
+    parse_f64(value).unwrap_or(0.0)
+}
+
+/// Qt `toInt` semantics for ids: unparsable, negative or out of range means 0.
+#[allow(dead_code)] // used by the datagram decoders (next step)
+pub(crate) fn lenient_u32(value: &str) -> u32 {
+    parse_i64(value)
+        .and_then(|v| u32::try_from(v).ok())
+        .unwrap_or(0)
+}
+
+/// Byte length of the text the reference reads: everything before the first NUL, then without
+/// trailing white space. Returns the UTF-8 text.
+#[allow(dead_code)] // used by the datagram decoders (next step)
+pub(crate) fn datagram_text(bytes: &[u8]) -> Result<&str, DecodeError> {
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    let cut = bytes.get(..end).unwrap_or(bytes);
+    let text = std::str::from_utf8(cut).map_err(|e| DecodeError::NotUtf8 {
+        offset: e.valid_up_to(),
+    })?;
+    let text = text.trim_end_matches(is_xml_space);
+    if text.trim_start_matches(is_xml_space).is_empty() {
+        return Err(DecodeError::Empty);
+    }
+    Ok(text)
+}
