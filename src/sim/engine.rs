@@ -1201,7 +1201,8 @@ fn ir_distance(
         let distance = q.dist(p);
         let delta = angle_diff_abs(p.bearing_to(*q), psi);
         let margin = (ROBOT_RADIUS / distance).asin();
-        if delta <= IR_HALF_CONE {
+        // A sensor inside the other disc reads 100 whatever its direction (03-robots-say).
+        if delta <= IR_HALF_CONE || distance < ROBOT_RADIUS {
             consider(distance - ROBOT_RADIUS);
         } else if delta <= IR_HALF_CONE + margin {
             let off = delta - IR_HALF_CONE;
