@@ -32,6 +32,8 @@ pub mod engine;
 pub mod geometry;
 pub mod path;
 pub mod rng;
+pub mod server;
+pub mod setup;
 pub mod trace;
 
 pub use engine::{
