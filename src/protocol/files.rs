@@ -437,7 +437,11 @@ pub fn decode_grid(text: &str) -> Result<Grid, DecodeError> {
 // ---------------------------------------------------------------------------------------------
 // Parameters
 
-fn apply_parameter(params: &mut Parameters, key: &str, value: &str) -> Result<(), DecodeError> {
+pub(crate) fn apply_parameter(
+    params: &mut Parameters,
+    key: &str,
+    value: &str,
+) -> Result<(), DecodeError> {
     const E: &str = "Parameters";
     let on = value == "On";
     match key {

@@ -19,6 +19,13 @@ pub use decode::{
     decode_actions, decode_client, decode_measures, decode_registration, decode_reply, decode_sim,
     decode_view_command, decode_view_robot,
 };
-pub use encode::{encode_client, encode_sim};
+pub use encode::{
+    encode_actions, encode_client, encode_measures, encode_registration, encode_reply, encode_sim,
+    encode_view_command, encode_view_robot,
+};
 pub use error::DecodeError;
+pub use files::{
+    FileError, apply_parameters, decode_grid, decode_lab, encode_grid, encode_lab,
+    encode_parameters, load_grid, load_lab, load_parameters,
+};
 pub use types::*;

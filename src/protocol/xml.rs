@@ -17,7 +17,6 @@ pub(crate) enum Node<'e> {
     /// The end of the element opened last.
     Close,
     /// Character data, CDATA or a resolved entity inside the root element.
-    #[allow(dead_code)] // read by the datagram decoders (next step)
     Text(&'e str),
 }
 
@@ -30,10 +29,9 @@ pub(crate) struct Limits {
     pub single_root: bool,
 }
 
-#[allow(dead_code)] // used by the datagram decoders (next step)
 pub(crate) const DATAGRAM_LIMITS: Limits = Limits {
     max_depth: 8,
-    max_elements: 512,
+    max_elements: 1024,
     single_root: true,
 };
 
@@ -195,13 +193,11 @@ pub(crate) fn parse_i64(value: &str) -> Option<i64> {
 }
 
 /// Parsing as the reference's Qt reader does for client input: unparsable means 0.
-#[allow(dead_code)] // used by the datagram decoders (next step)
 pub(crate) fn lenient_f64(value: &str) -> f64 {
     parse_f64(value).unwrap_or(0.0)
 }
 
 /// Qt `toInt` semantics for ids: unparsable, negative or out of range means 0.
-#[allow(dead_code)] // used by the datagram decoders (next step)
 pub(crate) fn lenient_u32(value: &str) -> u32 {
     parse_i64(value)
         .and_then(|v| u32::try_from(v).ok())
@@ -210,7 +206,6 @@ pub(crate) fn lenient_u32(value: &str) -> u32 {
 
 /// Byte length of the text the reference reads: everything before the first NUL, then without
 /// trailing white space. Returns the UTF-8 text.
-#[allow(dead_code)] // used by the datagram decoders (next step)
 pub(crate) fn datagram_text(bytes: &[u8]) -> Result<&str, DecodeError> {
     let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
     let cut = bytes.get(..end).unwrap_or(bytes);
