@@ -239,14 +239,17 @@ fn beacon_aperture_limits_visibility() {
         height: 2.0,
     });
     let params = Parameters {
-        beacon_aperture: 1.5708,
+        beacon_aperture: std::f64::consts::FRAC_PI_2,
         ..quiet()
     };
     let mut s = sim(l, grid(&[(5.0, 5.0, 180.0), (5.0, 3.0, 45.0)]), params);
     s.queue_registration(1, robot("a", 1));
     s.queue_registration(2, robot("b", 2));
     let out = s.step();
-    assert_eq!(out.measures[0].1.beacons[0].reading, BeaconReading::NotVisible);
+    assert_eq!(
+        out.measures[0].1.beacons[0].reading,
+        BeaconReading::NotVisible
+    );
     assert_eq!(
         out.measures[1].1.beacons[0].reading,
         BeaconReading::Visible(-34.0)
@@ -291,7 +294,10 @@ fn score_after_visit_return_and_end_at_home() {
     started(&mut s, &[("a", 1)]);
     let score = |m: &Measures| m.score.as_ref().unwrap().clone();
     let m = measures_of(&mut s, 1);
-    assert_eq!((m.time, score(&m).score, score(&m).arrival_time), (1, 200, 1));
+    assert_eq!(
+        (m.time, score(&m).score, score(&m).arrival_time),
+        (1, 200, 1)
+    );
     s.queue_actions(
         1,
         Actions {
@@ -405,18 +411,21 @@ fn registration_rules() {
         outcomes[1],
         (2, RegistrationOutcome::Accepted { robot_id: 1, .. })
     ));
-    for k in 2..5 {
-        assert!(matches!(outcomes[k].1, RegistrationOutcome::Refused { .. }));
+    for (_, outcome) in &outcomes[2..5] {
+        assert!(matches!(outcome, RegistrationOutcome::Refused { .. }));
     }
     assert_eq!(out.measures.len(), 2);
-    assert_eq!(out.measures[0].1.buttons.unwrap().stop, true);
+    assert!(out.measures[0].1.buttons.unwrap().stop);
     assert_eq!(s.state(), SimState::Stopped);
     s.start();
     s.step();
     assert_eq!(s.state(), SimState::Running);
     s.queue_registration(6, robot("late", 3));
     let out = s.step();
-    assert!(matches!(out.replies[0].1, RegistrationOutcome::Refused { .. }));
+    assert!(matches!(
+        out.replies[0].1,
+        RegistrationOutcome::Refused { .. }
+    ));
 }
 
 #[test]
@@ -481,7 +490,11 @@ fn requests_are_granted_in_order_up_to_the_limit() {
     );
     let m = measures_of(&mut s, 1);
     assert_eq!(m.compass, None);
-    assert_eq!(m.ground, Some(-1), "ground is not requestable: always present");
+    assert_eq!(
+        m.ground,
+        Some(-1),
+        "ground is not requestable: always present"
+    );
 }
 
 #[test]
@@ -588,7 +601,10 @@ fn say_is_heard_strictly_within_eight_units_including_the_speaker() {
     assert_eq!(out.measures[0].1.messages[0].from, 1);
     assert_eq!(out.measures[0].1.messages[0].text, "hello");
     let out = s.step();
-    assert!(out.measures.iter().all(|(_, m)| m.messages.is_empty()), "cleared each step");
+    assert!(
+        out.measures.iter().all(|(_, m)| m.messages.is_empty()),
+        "cleared each step"
+    );
     s.queue_actions(
         1,
         Actions {
@@ -597,7 +613,10 @@ fn say_is_heard_strictly_within_eight_units_including_the_speaker() {
         },
     );
     let out = s.step();
-    assert!(out.measures.iter().all(|(_, m)| m.messages.is_empty()), "101 chars ignored");
+    assert!(
+        out.measures.iter().all(|(_, m)| m.messages.is_empty()),
+        "101 chars ignored"
+    );
 }
 
 #[test]
@@ -613,7 +632,10 @@ fn bad_actions_stop_the_queue_for_this_step() {
     assert!((pose(&s, 1).0 - 4.05).abs() < 1e-12);
     s.step();
     assert!(!s.pending_actions(1));
-    assert!((pose(&s, 1).0 - 4.075).abs() < 1e-12, "zero input halves: 0.025");
+    assert!(
+        (pose(&s, 1).0 - 4.075).abs() < 1e-12,
+        "zero input halves: 0.025"
+    );
 }
 
 #[test]
@@ -634,7 +656,10 @@ fn removal_and_reset() {
     assert_eq!(out.view_robots[0].state, RobotState::Removed);
     s.queue_registration(5, robot("again", 1));
     let out = s.step();
-    assert!(matches!(out.replies[0].1, RegistrationOutcome::Refused { .. }));
+    assert!(matches!(
+        out.replies[0].1,
+        RegistrationOutcome::Refused { .. }
+    ));
     s.queue_view_command(99, ViewCommand::LabReq);
     s.queue_view_command(99, ViewCommand::Reset);
     let out = s.step();

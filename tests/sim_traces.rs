@@ -11,8 +11,7 @@ fn check(name: &str) {
     let traces = shared_dir().join("traces");
     let trace_text = std::fs::read_to_string(traces.join(format!("{name}.jsonl"))).unwrap();
     let trace = Trace::from_jsonl(&trace_text).unwrap();
-    let script_text =
-        std::fs::read_to_string(traces.join(format!("scripts/{name}.json"))).unwrap();
+    let script_text = std::fs::read_to_string(traces.join(format!("scripts/{name}.json"))).unwrap();
     let script = Script::from_json(&script_text).unwrap();
     let header = &trace.header;
     let lab_path = traces.join(header["lab"].as_str().unwrap());

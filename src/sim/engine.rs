@@ -6,8 +6,8 @@ use super::geometry::{Point, WorldGeometry, angle_diff_abs, normalize, wrap_once
 use super::path::{PathField, PathGraph};
 use super::rng::SimRng;
 use crate::protocol::{
-    Actions, BeaconMeasure, BeaconReading, Buttons, Gps, Grid, HeardMessage, IR_SENSOR_COUNT,
-    Lab, Leds, MAX_SAY_LEN, Measures, Parameters, Registration, Reply, RobotState, ScoreReport,
+    Actions, BeaconMeasure, BeaconReading, Buttons, Gps, Grid, HeardMessage, IR_SENSOR_COUNT, Lab,
+    Leds, MAX_SAY_LEN, Measures, Parameters, Registration, Reply, RobotState, ScoreReport,
     SensorId, SimMessage, ViewCommand, ViewRobot,
 };
 use std::collections::VecDeque;
@@ -47,10 +47,17 @@ pub enum SimState {
 /// The answer to one registration.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RegistrationOutcome {
-    Accepted { robot_id: u32, reply: Reply },
-    AcceptedView { reply: Reply },
+    Accepted {
+        robot_id: u32,
+        reply: Reply,
+    },
+    AcceptedView {
+        reply: Reply,
+    },
     /// The server sends the refusal text; `name` is the refused robot's name.
-    Refused { name: String },
+    Refused {
+        name: String,
+    },
 }
 
 /// What one step produced. The Vecs are reused from step to step.
@@ -115,7 +122,10 @@ impl<T: Clone> Fifo<T> {
     }
     fn read(&self) -> T {
         if self.slots.len() == self.capacity {
-            self.slots.front().cloned().unwrap_or_else(|| self.default.clone())
+            self.slots
+                .front()
+                .cloned()
+                .unwrap_or_else(|| self.default.clone())
         } else {
             self.default.clone()
         }
@@ -219,7 +229,7 @@ impl Robot {
         let alpha = (self.pos.bearing_to(p) - self.dir).abs();
         let v = (self.out_left + self.out_right) / 2.0;
         if v > 0.0 {
-            alpha < FRAC_PI_2 || alpha > 3.0 * FRAC_PI_2
+            !(FRAC_PI_2..=3.0 * FRAC_PI_2).contains(&alpha)
         } else if v < 0.0 {
             alpha > FRAC_PI_2 && alpha < 3.0 * FRAC_PI_2
         } else {
@@ -490,10 +500,18 @@ impl Simulator {
                     continue;
                 }
                 if let Some(l) = actions.left_motor {
-                    robot.in_left = if l.is_nan() { 0.0 } else { l.clamp(-MAX_POWER, MAX_POWER) };
+                    robot.in_left = if l.is_nan() {
+                        0.0
+                    } else {
+                        l.clamp(-MAX_POWER, MAX_POWER)
+                    };
                 }
                 if let Some(r) = actions.right_motor {
-                    robot.in_right = if r.is_nan() { 0.0 } else { r.clamp(-MAX_POWER, MAX_POWER) };
+                    robot.in_right = if r.is_nan() {
+                        0.0
+                    } else {
+                        r.clamp(-MAX_POWER, MAX_POWER)
+                    };
                 }
                 if let Some(on) = actions.end_led {
                     robot.leds.end = on;
@@ -518,7 +536,8 @@ impl Simulator {
                         SensorId::Gps | SensorId::LineSensor => None,
                         SensorId::Unknown(_) => continue,
                     };
-                    let known = slot.is_some() || matches!(request, SensorId::Gps | SensorId::LineSensor);
+                    let known =
+                        slot.is_some() || matches!(request, SensorId::Gps | SensorId::LineSensor);
                     if !known {
                         continue;
                     }
@@ -797,7 +816,7 @@ impl Simulator {
             let theta = robot.dir;
             for k in 0..IR_SENSOR_COUNT {
                 let psi = theta + robot.ir_angles[k];
-                let p = c.add(Point::polar(psi).scale(ROBOT_RADIUS));
+                let p = c.plus(Point::polar(psi).scale(ROBOT_RADIUS));
                 let d = ir_distance(world, others, index, p, psi);
                 let ideal = match d {
                     Some(d) if d > 0.01 => 1.0 / d,
@@ -842,7 +861,7 @@ impl Simulator {
                 robot.gps = Gps { x, y, dir: None };
             }
             for (bit, lateral) in robot.line.iter_mut().zip(LINE_SENSOR_OFFSETS) {
-                let point = c.add(Point::new(LINE_SENSOR_AHEAD, lateral).rotate(theta));
+                let point = c.plus(Point::new(LINE_SENSOR_AHEAD, lateral).rotate(theta));
                 let truth = world.geometry.inside_any_wall(point);
                 *bit = if rng.keep(params.line_sensor_true_prob) {
                     truth
@@ -951,7 +970,9 @@ impl Simulator {
             let pos = robot.pos;
             let d = self.path_distance(slot, pos);
             let f = {
-                let Some(robot) = self.slots[slot].as_mut() else { return };
+                let Some(robot) = self.slots[slot].as_mut() else {
+                    return;
+                };
                 robot.d_arrival = d;
                 robot.arrival_time = t;
                 robot.returning_time = 0;
@@ -1043,11 +1064,10 @@ impl Simulator {
                 .then(|| robot.collision_fifo.read());
             m.compass = (params.compass_sensor && (!params.compass_requestable || req.compass))
                 .then(|| robot.compass_fifo.read());
-            m.ground =
-                (!params.ground_requestable || req.ground).then(|| robot.ground_fifo.read());
+            m.ground = (!params.ground_requestable || req.ground).then(|| robot.ground_fifo.read());
             for k in 0..IR_SENSOR_COUNT {
-                m.ir[k] = (!params.obstacle_requestable || req.ir[k])
-                    .then(|| robot.ir_fifo[k].read());
+                m.ir[k] =
+                    (!params.obstacle_requestable || req.ir[k]).then(|| robot.ir_fifo[k].read());
             }
             m.beacons.clear();
             if params.beacon_sensor {
@@ -1141,9 +1161,7 @@ impl Simulator {
                 continue;
             }
             let new_state = match robot.state {
-                RobotState::Running | RobotState::Returning
-                    if sim_state == SimState::Stopped =>
-                {
+                RobotState::Running | RobotState::Returning if sim_state == SimState::Stopped => {
                     Some(RobotState::Stopped)
                 }
                 RobotState::Running if robot.leds.end => Some(RobotState::Finished),

@@ -15,10 +15,10 @@ impl Point {
     pub const fn new(x: f64, y: f64) -> Point {
         Point { x, y }
     }
-    pub fn sub(self, o: Point) -> Point {
+    pub fn minus(self, o: Point) -> Point {
         Point::new(self.x - o.x, self.y - o.y)
     }
-    pub fn add(self, o: Point) -> Point {
+    pub fn plus(self, o: Point) -> Point {
         Point::new(self.x + o.x, self.y + o.y)
     }
     pub fn scale(self, k: f64) -> Point {
@@ -34,7 +34,7 @@ impl Point {
         self.x.hypot(self.y)
     }
     pub fn dist(self, o: Point) -> f64 {
-        self.sub(o).norm()
+        self.minus(o).norm()
     }
     /// Bearing of `o` seen from `self`.
     pub fn bearing_to(self, o: Point) -> f64 {
@@ -79,13 +79,13 @@ pub fn angle_diff_abs(a: f64, b: f64) -> f64 {
 
 /// Distance from `p` to the segment `a`–`b`.
 pub fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
-    let ab = b.sub(a);
+    let ab = b.minus(a);
     let len2 = ab.dot(ab);
     if len2 <= 0.0 {
         return p.dist(a);
     }
-    let t = (p.sub(a).dot(ab) / len2).clamp(0.0, 1.0);
-    p.dist(a.add(ab.scale(t)))
+    let t = (p.minus(a).dot(ab) / len2).clamp(0.0, 1.0);
+    p.dist(a.plus(ab.scale(t)))
 }
 
 /// Distance along the ray from `p` in direction `angle` to the segment `a`–`b` (inclusive at the
@@ -93,15 +93,15 @@ pub fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
 /// endpoint in front of `p` is used.
 pub fn ray_segment_distance(p: Point, angle: f64, a: Point, b: Point) -> Option<f64> {
     let d = Point::polar(angle);
-    let e = b.sub(a);
+    let e = b.minus(a);
     let denom = d.cross(e);
-    let ap = a.sub(p);
+    let ap = a.minus(p);
     if denom.abs() < 1e-12 {
         if ap.cross(d).abs() > 1e-9 {
             return None;
         }
         let ta = ap.dot(d);
-        let tb = b.sub(p).dot(d);
+        let tb = b.minus(p).dot(d);
         return match (ta >= 0.0, tb >= 0.0) {
             (true, true) => Some(ta.min(tb)),
             (true, false) | (false, true) => Some(0.0),
@@ -120,10 +120,10 @@ pub fn ray_segment_distance(p: Point, angle: f64, a: Point, b: Point) -> Option<
 
 /// Whether the closed segments `a`–`b` and `c`–`d` intersect.
 pub fn segments_intersect(a: Point, b: Point, c: Point, d: Point) -> bool {
-    let r = b.sub(a);
-    let s = d.sub(c);
+    let r = b.minus(a);
+    let s = d.minus(c);
     let denom = r.cross(s);
-    let ca = c.sub(a);
+    let ca = c.minus(a);
     if denom.abs() < 1e-12 {
         if ca.cross(r).abs() > 1e-9 {
             return false;
@@ -133,7 +133,7 @@ pub fn segments_intersect(a: Point, b: Point, c: Point, d: Point) -> bool {
             return point_segment_distance(a, c, d) < 1e-9;
         }
         let t0 = ca.dot(r) / rr;
-        let t1 = d.sub(a).dot(r) / rr;
+        let t1 = d.minus(a).dot(r) / rr;
         let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
         return hi >= 0.0 && lo <= 1.0;
     }

@@ -58,11 +58,11 @@ fn tangent_points(from: Point, corner: Point) -> Option<[Point; 2]> {
     if d <= RADIUS {
         return None;
     }
-    let u = from.sub(corner).scale(1.0 / d);
+    let u = from.minus(corner).scale(1.0 / d);
     let a = (RADIUS / d).acos();
     Some([
-        corner.add(u.rotate(a).scale(RADIUS)),
-        corner.add(u.rotate(-a).scale(RADIUS)),
+        corner.plus(u.rotate(a).scale(RADIUS)),
+        corner.plus(u.rotate(-a).scale(RADIUS)),
     ])
 }
 
@@ -89,17 +89,17 @@ impl PathGraph {
                 if len <= 0.0 {
                     continue;
                 }
-                let u = cf.sub(ci).scale(1.0 / len);
+                let u = cf.minus(ci).scale(1.0 / len);
                 let mut candidates: Vec<(Point, Point)> = Vec::with_capacity(4);
                 for sign in [1.0, -1.0] {
                     let off = u.rotate(sign * std::f64::consts::FRAC_PI_2).scale(RADIUS);
-                    candidates.push((ci.add(off), cf.add(off)));
+                    candidates.push((ci.plus(off), cf.plus(off)));
                 }
                 if RADIUS < len / 2.0 {
                     let a = (2.0 * RADIUS / len).acos();
                     for sign in [1.0, -1.0] {
-                        let from = ci.add(u.rotate(sign * a).scale(RADIUS));
-                        let to = cf.sub(u.rotate(sign * a).scale(RADIUS));
+                        let from = ci.plus(u.rotate(sign * a).scale(RADIUS));
+                        let to = cf.minus(u.rotate(sign * a).scale(RADIUS));
                         candidates.push((from, to));
                     }
                 }
@@ -149,10 +149,13 @@ impl PathGraph {
         if len <= 0.0 {
             return true;
         }
-        let side = b.sub(a).scale(1.0 / len).rotate(std::f64::consts::FRAC_PI_2);
+        let side = b
+            .minus(a)
+            .scale(1.0 / len)
+            .rotate(std::f64::consts::FRAC_PI_2);
         for k in [0.0, CLEARANCE, -CLEARANCE] {
             let off = side.scale(k);
-            let (p, q) = (a.add(off), b.add(off));
+            let (p, q) = (a.plus(off), b.plus(off));
             if g.solid_walls().any(|w| w.crosses_segment(p, q)) {
                 return false;
             }
@@ -174,8 +177,7 @@ impl PathGraph {
                 }
                 let angle = corner.bearing_to(t);
                 for &k in &self.nodes_of_corner[c] {
-                    let d = start.dist(t)
-                        + RADIUS * normalize(self.nodes[k].angle - angle).abs();
+                    let d = start.dist(t) + RADIUS * normalize(self.nodes[k].angle - angle).abs();
                     if d < dist[k] {
                         dist[k] = d;
                         heap.push(Entry(d, k));

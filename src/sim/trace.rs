@@ -276,6 +276,9 @@ pub fn view_to_json(v: &ViewRobot) -> Value {
         "X": v.x, "Y": v.y, "Dir": v.dir_deg})
 }
 
+/// First GPS readings of one robot: (expected, actual).
+pub type GpsPair = ((f64, f64), (f64, f64));
+
 /// Tolerances of the traces README.
 pub const POSITION_TOLERANCE: f64 = 0.002;
 pub const HEADING_TOLERANCE_DEG: f64 = 0.2;
@@ -295,7 +298,7 @@ fn deg_diff(a: f64, b: f64) -> f64 {
 pub fn compare_records(
     expected: &Value,
     actual: &Value,
-    first_gps: Option<((f64, f64), (f64, f64))>,
+    first_gps: Option<GpsPair>,
 ) -> Vec<String> {
     let mut diffs = Vec::new();
     let (Some(em), Some(am)) = (expected.get("Measures"), actual.get("Measures")) else {
@@ -316,8 +319,16 @@ pub fn compare_records(
     let ev = expected.get("View");
     let av = actual.get("View");
     let true_heading = ev.and_then(|v| num(v.get("Dir")));
-    for key in ["Time", "Collision", "Ground", "LineSensor", "Score", "Messages", "Leds", "Buttons"]
-    {
+    for key in [
+        "Time",
+        "Collision",
+        "Ground",
+        "LineSensor",
+        "Score",
+        "Messages",
+        "Leds",
+        "Buttons",
+    ] {
         let (e, a) = (eo.get(key), ao.get(key));
         let equal = match (e, a) {
             (Some(e), Some(a)) => match (e.as_f64(), a.as_f64()) {
@@ -349,12 +360,14 @@ pub fn compare_records(
         let (ea, aa) = (e.as_array(), a.as_array());
         let same_len = ea.map(Vec::len) == aa.map(Vec::len);
         let ok = same_len
-            && ea.into_iter().flatten().zip(aa.into_iter().flatten()).all(|(x, y)| {
-                match (x.as_f64(), y.as_f64()) {
+            && ea
+                .into_iter()
+                .flatten()
+                .zip(aa.into_iter().flatten())
+                .all(|(x, y)| match (x.as_f64(), y.as_f64()) {
                     (Some(x), Some(y)) => (x - y).abs() <= IR_TOLERANCE + 1e-9,
                     _ => x == y,
-                }
-            });
+                });
         if !ok {
             diffs.push(format!("IR: expected {e}, got {a}"));
         }
@@ -363,12 +376,14 @@ pub fn compare_records(
         let (ea, aa) = (e.as_array(), a.as_array());
         let same_len = ea.map(Vec::len) == aa.map(Vec::len);
         let ok = same_len
-            && ea.into_iter().flatten().zip(aa.into_iter().flatten()).all(|(x, y)| {
-                match (x.as_f64(), y.as_f64()) {
+            && ea
+                .into_iter()
+                .flatten()
+                .zip(aa.into_iter().flatten())
+                .all(|(x, y)| match (x.as_f64(), y.as_f64()) {
                     (Some(x), Some(y)) => deg_diff(x, y) <= 1.0,
                     _ => x == y,
-                }
-            });
+                });
         if !ok {
             diffs.push(format!("Beacon: expected {e}, got {a}"));
         }
@@ -414,7 +429,8 @@ pub fn compare_records(
             let get = |v: &Value, k: &str| num(v.get(k)).unwrap_or(f64::NAN);
             let dx = get(e, "X") - get(a, "X");
             let dy = get(e, "Y") - get(a, "Y");
-            if !(dx.hypot(dy) <= POSITION_TOLERANCE) {
+            let position_ok = dx.hypot(dy) <= POSITION_TOLERANCE;
+            if !position_ok {
                 diffs.push(format!(
                     "View position: expected ({}, {}), got ({}, {})",
                     get(e, "X"),
@@ -423,7 +439,8 @@ pub fn compare_records(
                     get(a, "Y")
                 ));
             }
-            if !(deg_diff(get(e, "Dir"), get(a, "Dir")) <= HEADING_TOLERANCE_DEG) {
+            let heading_ok = deg_diff(get(e, "Dir"), get(a, "Dir")) <= HEADING_TOLERANCE_DEG;
+            if !heading_ok {
                 diffs.push(format!(
                     "View Dir: expected {}, got {}",
                     get(e, "Dir"),
@@ -446,7 +463,7 @@ pub fn first_mismatch(
         let g = v.get("Measures")?.get("GPS")?;
         Some((num(g.get("X"))?, num(g.get("Y"))?))
     };
-    let mut first_gps: BTreeMap<u32, ((f64, f64), (f64, f64))> = BTreeMap::new();
+    let mut first_gps: BTreeMap<u32, GpsPair> = BTreeMap::new();
     let keys: std::collections::BTreeSet<(u32, u32)> =
         expected.keys().chain(actual.keys()).copied().collect();
     for key in keys {

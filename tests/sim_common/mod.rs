@@ -21,12 +21,7 @@ pub fn shared_dir() -> PathBuf {
 fn attrs(e: &quick_xml::events::BytesStart) -> Vec<(String, String)> {
     e.attributes()
         .flatten()
-        .map(|a| {
-            (
-                a.key.as_ref().to_string(),
-                a.value.to_string(),
-            )
-        })
+        .map(|a| (a.key.as_ref().to_string(), a.value.to_string()))
         .collect()
 }
 
