@@ -1,3 +1,406 @@
 //! The reactive agent (owner: agent work): Measures (through the sensor cache) in, Actions out.
 //! It knows no socket, no tokio, no link and no simulator.
+//!
+//! Each new cycle [`Agent::decide`] dead-reckons the pose with the wheel inputs it sent last,
+//! corrects it with compass and GPS, updates the shared [`memory::Memory`], lets the subsumption
+//! [`arbiter::Arbiter`] pick a behaviour and turns its [`motion::Command`] into `Actions`.
+
+pub mod arbiter;
 pub mod behaviours;
+pub mod memory;
+pub mod motion;
+pub mod percept;
+pub mod pose;
+pub mod triangulation;
+pub mod tuning;
+
+use crate::protocol::{Actions, IR_SENSOR_COUNT, Leds, Parameters, SensorId};
+use crate::sensors::{Freshness, SensorCache};
+
+use arbiter::{Arbiter, Behaviour};
+use behaviours::finish::FINISHED_MESSAGE;
+use memory::Memory;
+use percept::{Percept, wrap_angle};
+use pose::PoseEstimator;
+use triangulation::BearingRay;
+pub use tuning::Tuning;
+
+/// Errors of agent configuration.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AgentError {
+    #[error("unknown behaviour `{name}`; valid behaviours: {valid}")]
+    UnknownBehaviour { name: String, valid: String },
+    #[error("the behaviour list is empty; valid behaviours: {valid}")]
+    EmptyBehaviourList { valid: String },
+}
+
+/// The behaviours of the library, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BehaviourKind {
+    Avoid,
+    Finish,
+    Beacon,
+    ApproxBeacon,
+    FollowWall,
+    Wander,
+    /// Bug2-style wall following between robot and beacon.
+    WallBug,
+    /// Breaks loops with the coarse visited-places memory.
+    EscapeLoop,
+    /// Goes round robots parked on the target.
+    GiveWay,
+}
+
+impl BehaviourKind {
+    pub const ALL: [BehaviourKind; 9] = [
+        BehaviourKind::Avoid,
+        BehaviourKind::Finish,
+        BehaviourKind::Beacon,
+        BehaviourKind::ApproxBeacon,
+        BehaviourKind::FollowWall,
+        BehaviourKind::Wander,
+        BehaviourKind::WallBug,
+        BehaviourKind::EscapeLoop,
+        BehaviourKind::GiveWay,
+    ];
+
+    /// The name used in lists (`parse_behaviours`) and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            BehaviourKind::Avoid => "avoid",
+            BehaviourKind::Finish => "finish",
+            BehaviourKind::Beacon => "beacon",
+            BehaviourKind::ApproxBeacon => "approx-beacon",
+            BehaviourKind::FollowWall => "follow-wall",
+            BehaviourKind::Wander => "wander",
+            BehaviourKind::WallBug => "wall-bug",
+            BehaviourKind::EscapeLoop => "escape-loop",
+            BehaviourKind::GiveWay => "give-way",
+        }
+    }
+
+    fn build(self, seed: u64) -> Box<dyn Behaviour> {
+        use behaviours::*;
+        match self {
+            BehaviourKind::Avoid => Box::new(avoid::Avoid::new()),
+            BehaviourKind::Finish => Box::new(finish::Finish::new()),
+            BehaviourKind::Beacon => Box::new(beacon::GoToBeacon::new()),
+            BehaviourKind::ApproxBeacon => Box::new(approx_beacon::GoToApproxBeacon::new()),
+            BehaviourKind::FollowWall => Box::new(follow_wall::FollowWall::new()),
+            BehaviourKind::Wander => Box::new(wander::Wander::new(seed)),
+            BehaviourKind::WallBug => Box::new(wall_bug::WallBug::new()),
+            BehaviourKind::EscapeLoop => Box::new(escape_loop::EscapeLoop::new()),
+            BehaviourKind::GiveWay => Box::new(give_way::GiveWay::new()),
+        }
+    }
+}
+
+fn valid_names() -> String {
+    BehaviourKind::ALL
+        .iter()
+        .map(|k| k.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Parse a comma-separated, priority-ordered list such as
+/// `"finish,avoid,beacon,approx-beacon,follow-wall,wander"`. Blanks around names are ignored.
+pub fn parse_behaviours(list: &str) -> Result<Vec<BehaviourKind>, AgentError> {
+    let mut kinds = Vec::new();
+    for name in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        let kind = BehaviourKind::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(name))
+            .ok_or_else(|| AgentError::UnknownBehaviour {
+                name: name.to_string(),
+                valid: valid_names(),
+            })?;
+        kinds.push(kind);
+    }
+    if kinds.is_empty() {
+        return Err(AgentError::EmptyBehaviourList {
+            valid: valid_names(),
+        });
+    }
+    Ok(kinds)
+}
+
+/// The default priority list, highest first.
+pub fn default_behaviours() -> Vec<BehaviourKind> {
+    vec![
+        BehaviourKind::Finish,
+        BehaviourKind::Avoid,
+        BehaviourKind::GiveWay,
+        BehaviourKind::EscapeLoop,
+        BehaviourKind::WallBug,
+        BehaviourKind::Beacon,
+        BehaviourKind::ApproxBeacon,
+        BehaviourKind::FollowWall,
+        BehaviourKind::Wander,
+    ]
+}
+
+/// How to build an agent.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentConfig {
+    /// Priority order, highest first.
+    pub behaviours: Vec<BehaviourKind>,
+    /// Seed of every random choice (Wander).
+    pub seed: u64,
+    pub tuning: Tuning,
+}
+
+impl Default for AgentConfig {
+    fn default() -> Self {
+        AgentConfig {
+            behaviours: default_behaviours(),
+            seed: 0,
+            tuning: Tuning::default(),
+        }
+    }
+}
+
+/// One robot's reactive controller.
+pub struct Agent {
+    params: Parameters,
+    ir_angles: [f64; IR_SENSOR_COUNT],
+    arbiter: Arbiter,
+    memory: Memory,
+    pose: PoseEstimator,
+    /// Sensor ids to request, by priority (empty when nothing is requestable).
+    request_priority: Vec<SensorId>,
+    last_actions: Option<Actions>,
+    last_inputs: (f64, f64),
+    leds: Leds,
+    run_started: bool,
+    active: Option<&'static str>,
+    reached_target: Option<u32>,
+    finished: bool,
+}
+
+impl Agent {
+    /// `params` are the Parameters of the simulator's Reply.
+    pub fn new(config: AgentConfig, params: &Parameters) -> Agent {
+        let behaviours = config
+            .behaviours
+            .iter()
+            .map(|k| k.build(config.seed))
+            .collect();
+        Agent {
+            params: params.clone(),
+            ir_angles: config.tuning.ir_angles_deg,
+            arbiter: Arbiter::new(behaviours),
+            request_priority: request_priority(params, config.tuning.target_beacon),
+            memory: Memory::new(config.tuning, params.clone()),
+            pose: PoseEstimator::new(),
+            last_actions: None,
+            last_inputs: (0.0, 0.0),
+            leds: Leds::default(),
+            run_started: false,
+            active: None,
+            reached_target: None,
+            finished: false,
+        }
+    }
+
+    /// The IR placement (degrees; front, left, right, back) to send at registration.
+    pub fn ir_angles_deg(&self) -> [f64; 4] {
+        self.ir_angles
+    }
+
+    /// One cycle: the cache was just updated with `freshness`; returns the Actions to send.
+    /// A repeated or older Time changes nothing and repeats the previous Actions.
+    pub fn decide(&mut self, cache: &SensorCache, freshness: Freshness) -> Actions {
+        if freshness != Freshness::NewCycle
+            && let Some(previous) = &self.last_actions
+        {
+            return previous.clone();
+        }
+        let percept = Percept::from_cache(cache, &self.params, &self.memory.tuning, self.ir_angles);
+        let cycle = percept.cycle;
+        self.update_pose(&percept);
+        self.update_memory(&percept);
+        if self.reached_target.is_none() && percept.on_target().is_some() {
+            self.reached_target = Some(cycle);
+        }
+
+        let timed_out = self.params.sim_time > 0 && cycle >= self.params.sim_time;
+        let command = if percept.started && !timed_out {
+            self.run_started = true;
+            let command = self.arbiter.step(&percept, &mut self.memory);
+            self.active = self.arbiter.active();
+            command
+        } else {
+            // Before Start, while stopped, and after the end (both buttons off): stand still.
+            self.active = None;
+            motion::Command::idle()
+        };
+
+        let (out_left, out_right) = self.pose.outputs();
+        let (left, right) = command.wheel_inputs(out_left, out_right);
+        self.last_inputs = (left, right);
+        if let Some(on) = command.visiting_led {
+            self.leds.visiting = on;
+        }
+        if let Some(on) = command.returning_led {
+            self.leds.returning = on;
+        }
+        if let Some(on) = command.end_led {
+            self.leds.end = on;
+        }
+        self.finished |= self.leds.end;
+        let actions = Actions {
+            left_motor: Some(left),
+            right_motor: Some(right),
+            end_led: Some(self.leds.end),
+            returning_led: Some(self.leds.returning),
+            visiting_led: Some(self.leds.visiting),
+            sensor_requests: self.sensor_requests(cycle),
+            say: command.say,
+        };
+        self.last_actions = Some(actions.clone());
+        actions
+    }
+
+    fn update_pose(&mut self, p: &Percept) {
+        let tuning = &self.memory.tuning;
+        self.pose
+            .advance(p.cycle, self.last_inputs.0, self.last_inputs.1);
+        if let Some(c) = p.collision
+            && c.fresh
+            && c.value
+        {
+            self.pose.refuse_translation(c.measured_at);
+        }
+        if let Some(c) = p.compass
+            && c.fresh
+            && (self.params.compass_latency == 0 || p.cycle > self.params.compass_latency)
+        {
+            self.pose
+                .correct_heading(c.value, c.measured_at, tuning.compass_gain);
+        }
+        if let Some(g) = p.gps
+            && g.fresh
+        {
+            let gain = if self.params.gps_lin_noise <= 0.0 {
+                1.0
+            } else {
+                tuning.gps_gain
+            };
+            self.pose.correct_gps(g.value, gain);
+        }
+    }
+
+    fn update_memory(&mut self, p: &Percept) {
+        let m = &mut self.memory;
+        m.cycle = p.cycle;
+        m.pose = self.pose.pose();
+        m.wheel_outputs = self.pose.outputs();
+        m.odometer = self.pose.odometer();
+        m.beacon_bearing = None;
+        if let Some(b) = p.beacon
+            && b.age <= m.tuning.beacon_max_age
+            && let Some(bearing) = b.value
+        {
+            let then = self.pose.pose_at(b.measured_at);
+            let direction = then.heading + bearing;
+            m.beacon_bearing = Some(wrap_angle(direction - m.pose.heading));
+            if b.fresh {
+                m.beacon.add(BearingRay {
+                    x: then.x,
+                    y: then.y,
+                    direction,
+                });
+            }
+        }
+        // An estimate reached without finding the target (or the beacon) was wrong.
+        if let Some((x, y)) = m.beacon_estimate()
+            && m.beacon_bearing.is_none()
+            && m.pose.distance_to(x, y) < m.tuning.approx_arrive_distance
+            && p.on_target().is_none()
+        {
+            m.beacon.clear();
+        }
+        if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
+            m.finished_heard_at = Some(p.cycle);
+        }
+        if self.run_started {
+            behaviours::escape_loop::note_visit(m);
+        }
+    }
+
+    fn sensor_requests(&self, cycle: u32) -> Vec<SensorId> {
+        let limit = self.params.n_requests_per_cycle as usize;
+        let all = &self.request_priority;
+        if limit == 0 || all.is_empty() {
+            return Vec::new();
+        }
+        if all.len() <= limit {
+            return all.clone();
+        }
+        // The first limit−1 every cycle; the last slot takes turns among the rest.
+        let fixed = limit - 1;
+        let rest = &all[fixed..];
+        let mut requests: Vec<SensorId> = all[..fixed].to_vec();
+        if let Some(rotating) = rest.get(cycle as usize % rest.len()) {
+            requests.push(rotating.clone());
+        }
+        requests
+    }
+
+    /// The behaviour that acted in the latest cycle (`None` before Start and after the end).
+    pub fn active_behaviour(&self) -> Option<&'static str> {
+        self.active
+    }
+
+    /// Cycles each behaviour acted, in priority order.
+    pub fn behaviour_cycles(&self) -> Vec<(&'static str, u64)> {
+        self.arbiter.counts()
+    }
+
+    /// The Time at which the ground sensor first showed a target.
+    pub fn reached_target(&self) -> Option<u32> {
+        self.reached_target
+    }
+
+    /// EndLed has been sent.
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+
+    /// The shared memory (pose estimate, beacon estimate, ...), for reports and tests.
+    pub fn memory(&self) -> &Memory {
+        &self.memory
+    }
+}
+
+/// Requestable sensors in the order the behaviours need them: the front IR and the ground first
+/// (avoiding and finishing), then the side IRs, the beacon, the compass, collision, the back IR.
+fn request_priority(params: &Parameters, beacon: usize) -> Vec<SensorId> {
+    let mut ids = Vec::new();
+    if params.obstacle_requestable {
+        ids.push(SensorId::Ir(0));
+    }
+    if params.ground_requestable {
+        ids.push(SensorId::Ground);
+    }
+    if params.obstacle_requestable {
+        ids.extend([SensorId::Ir(1), SensorId::Ir(2)]);
+    }
+    if params.beacon_requestable && params.beacon_sensor {
+        ids.push(SensorId::Beacon(u32::try_from(beacon).unwrap_or(0)));
+    }
+    if params.compass_requestable && params.compass_sensor {
+        ids.push(SensorId::Compass);
+    }
+    if params.collision_requestable {
+        ids.push(SensorId::Collision);
+    }
+    if params.obstacle_requestable {
+        ids.push(SensorId::Ir(3));
+    }
+    ids
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,87 @@
+//! AvoidCollision: an obstacle very close (or a collision) → stop and rotate towards the freer
+//! side, keeping the chosen side until the way ahead is clear.
+
+use crate::agent::arbiter::Behaviour;
+use crate::agent::memory::{Memory, Side};
+use crate::agent::motion::Command;
+use crate::agent::percept::Percept;
+
+#[derive(Debug, Default)]
+pub struct Avoid {
+    /// The side it is turning to, kept while it stays in control.
+    turning: Option<Side>,
+}
+
+impl Avoid {
+    pub fn new() -> Avoid {
+        Avoid::default()
+    }
+}
+
+impl Behaviour for Avoid {
+    fn name(&self) -> &'static str {
+        "avoid"
+    }
+
+    fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
+        let t = &m.tuning;
+        let close = p.front() < t.avoid_front_distance
+            || p.left() < t.avoid_side_distance
+            || p.right() < t.avoid_side_distance
+            || (p.colliding() && p.front() < t.clear_distance);
+        if !close {
+            self.turning = None;
+        }
+        close
+    }
+
+    fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
+        let side = *self.turning.get_or_insert_with(|| {
+            if p.left() >= p.right() {
+                Side::Left
+            } else {
+                Side::Right
+            }
+        });
+        m.wall_error = None;
+        Command::rotate(side.sign() * m.tuning.avoid_turn_rate)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::behaviours::testkit::{Scene, wheels};
+
+    #[test]
+    fn close_front_rotates_towards_the_freer_side_and_keeps_it() {
+        let scene = Scene::new(7).distances([0.2, 0.5, 1.5, 3.0]).build();
+        let mut avoid = Avoid::new();
+        let mut m = scene.memory();
+        let p = scene.percept();
+        assert!(avoid.wants_control(&p, &m));
+        assert_eq!(wheels(&avoid.command(&p, &mut m)), (0.125, -0.125));
+        // Left becomes freer while turning: it keeps turning right.
+        let scene = Scene::new(8).distances([0.22, 2.0, 1.0, 3.0]).build();
+        let p = scene.percept();
+        assert!(avoid.wants_control(&p, &m));
+        assert_eq!(wheels(&avoid.command(&p, &mut m)), (0.125, -0.125));
+    }
+
+    #[test]
+    fn clear_way_or_a_far_collision_is_not_its_business() {
+        let scene = Scene::new(7).distances([0.8, 0.5, 0.5, 0.1]).build();
+        assert!(!Avoid::new().wants_control(&scene.percept(), &scene.memory()));
+        let scene = Scene::new(7)
+            .distances([0.5, 2.0, 0.3, 2.0])
+            .collision()
+            .build();
+        let mut avoid = Avoid::new();
+        let mut m = scene.memory();
+        assert!(avoid.wants_control(&scene.percept(), &m));
+        assert_eq!(
+            wheels(&avoid.command(&scene.percept(), &mut m)),
+            (-0.125, 0.125)
+        );
+    }
+}

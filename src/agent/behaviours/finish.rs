@@ -1,0 +1,178 @@
+//! Finish: the ground sensor shows a target → stop, VisitingLed on for the visit, then EndLed in
+//! a later cycle, once the LED echo shows the visit was applied (spec §7.1: the visit must be
+//! scored first, and two intents must never land in the same step).
+//!
+//! Parking: a FINISHED robot never moves again and is an obstacle to the others, and a small
+//! target fits only one or two robots. After the visit it creeps on across the target until the
+//! ground sensor says it left, backs in again and parks there, at the far edge, leaving the side
+//! the team arrives from free. It then says `FINISHED_MESSAGE` every cycle.
+
+use crate::agent::arbiter::Behaviour;
+use crate::agent::memory::{FinishPhase, Memory};
+use crate::agent::motion::Command;
+use crate::agent::percept::Percept;
+
+/// What a finished robot says (heard within 8 units).
+pub const FINISHED_MESSAGE: &str = "ciberrato:finished";
+
+#[derive(Debug, Default)]
+pub struct Finish;
+
+impl Finish {
+    pub fn new() -> Finish {
+        Finish
+    }
+}
+
+fn creep(m: &Memory) -> Command {
+    let turn = m.beacon_bearing.map_or(0.0, |b| 0.3 * b);
+    Command::arc(m.tuning.park_speed, turn.clamp(-0.05, 0.05)).with_visiting(false)
+}
+
+fn done(m: &mut Memory) -> Command {
+    m.finish = FinishPhase::Done;
+    Command::brake().with_end(true).with_say(FINISHED_MESSAGE)
+}
+
+impl Behaviour for Finish {
+    fn name(&self) -> &'static str {
+        "finish"
+    }
+
+    fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
+        m.finish != FinishPhase::Idle || p.on_target().is_some()
+    }
+
+    fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
+        let t = m.tuning.clone();
+        let now = m.cycle;
+        let left_target = p.ground.is_some_and(|g| g.fresh && g.value < 0);
+        match m.finish {
+            FinishPhase::Idle => {
+                m.finish = FinishPhase::Visiting { since: now };
+                Command::brake().with_visiting(true)
+            }
+            FinishPhase::Visiting { since } => {
+                let echoed = p.leds.is_some_and(|l| l.visiting);
+                let waited = now.saturating_sub(since) >= t.visit_wait_cycles;
+                if !(echoed || waited) {
+                    return Command::brake().with_visiting(true);
+                }
+                if left_target {
+                    // Slid off before the visit registered: start over when back on it.
+                    m.finish = FinishPhase::Idle;
+                    return Command::brake().with_visiting(false);
+                }
+                if t.park_deep && m.params.ground_latency == 0 {
+                    m.finish = FinishPhase::Creeping { since: now };
+                    creep(m)
+                } else {
+                    done(m)
+                }
+            }
+            FinishPhase::Creeping { since } => {
+                if left_target {
+                    m.finish = FinishPhase::Backing { since: now };
+                    Command::forward(-t.park_speed)
+                } else if p.front() < t.follow_corner_distance
+                    || p.colliding()
+                    || now.saturating_sub(since) > t.park_max_cycles
+                {
+                    done(m)
+                } else {
+                    creep(m)
+                }
+            }
+            FinishPhase::Backing { since } => {
+                if p.on_target().is_some() {
+                    done(m)
+                } else if now.saturating_sub(since) > t.park_max_cycles {
+                    m.finish = FinishPhase::Idle;
+                    Command::brake()
+                } else {
+                    Command::forward(-t.park_speed)
+                }
+            }
+            FinishPhase::Done => Command::idle().with_end(true).with_say(FINISHED_MESSAGE),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::behaviours::testkit::{Scene, wheels};
+    use crate::agent::motion::Drive;
+    use crate::protocol::Leds;
+
+    #[test]
+    fn visit_first_then_creep_back_in_and_end() {
+        let mut finish = Finish::new();
+        let off = Scene::new(9).build();
+        let mut m = off.memory();
+        assert!(!finish.wants_control(&off.percept(), &m));
+
+        let on = Scene::new(10).ground(0).build();
+        m.cycle = 10;
+        assert!(finish.wants_control(&on.percept(), &m));
+        let c = finish.command(&on.percept(), &mut m);
+        assert_eq!(c.drive, Drive::Brake);
+        assert_eq!((c.visiting_led, c.end_led), (Some(true), None));
+
+        // The echo shows the visit: VisitingLed off, creep on.
+        let echoed = Scene::new(11)
+            .ground(0)
+            .leds(Leds {
+                visiting: true,
+                ..Leds::default()
+            })
+            .build();
+        m.cycle = 11;
+        assert!(finish.wants_control(&echoed.percept(), &m));
+        let c = finish.command(&echoed.percept(), &mut m);
+        assert_eq!(c.visiting_led, Some(false));
+        assert_eq!(c.end_led, None, "never EndLed together with the visit");
+        assert_eq!(wheels(&c), (0.03, 0.03));
+
+        // Off the far edge: back up; back on: EndLed.
+        m.cycle = 20;
+        let off = Scene::new(20).build();
+        assert_eq!(
+            wheels(&finish.command(&off.percept(), &mut m)),
+            (-0.03, -0.03)
+        );
+        m.cycle = 21;
+        let back = Scene::new(21).ground(0).build();
+        let c = finish.command(&back.percept(), &mut m);
+        assert_eq!((c.drive, c.end_led), (Drive::Brake, Some(true)));
+        assert_eq!(c.say.as_deref(), Some(FINISHED_MESSAGE));
+        assert_eq!(m.finish, FinishPhase::Done);
+    }
+
+    #[test]
+    fn without_parking_it_ends_after_the_echo() {
+        let mut finish = Finish::new();
+        let on = Scene::new(10).ground(1).build();
+        let mut m = on.memory();
+        m.tuning.park_deep = false;
+        finish.command(&on.percept(), &mut m);
+        // No echo yet at 11: keep visiting and braking.
+        m.cycle = 11;
+        let c = finish.command(&Scene::new(11).ground(1).build().percept(), &mut m);
+        assert_eq!((c.visiting_led, c.end_led), (Some(true), None));
+        // Three cycles without echo: end anyway.
+        m.cycle = 13;
+        let c = finish.command(&Scene::new(13).ground(1).build().percept(), &mut m);
+        assert_eq!(c.end_led, Some(true));
+    }
+
+    #[test]
+    fn stale_ground_does_not_trigger() {
+        let mut scene = Scene::new(10).ground(0).build();
+        scene.cache.update(&crate::protocol::Measures {
+            time: 11,
+            ..Default::default()
+        });
+        assert!(!Finish::new().wants_control(&scene.percept(), &scene.memory()));
+    }
+}

@@ -1,0 +1,198 @@
+//! WallBug (Bug2-style): once a wall blocks the way to the beacon (or its estimate), keep
+//! following it until the robot is closer to the beacon than where it met the wall and the way is
+//! clear. Without a distance estimate it leaves Pledge-style: after a minimum time along the wall,
+//! when its accumulated turning since the hit is small again and the way is clear. This stops
+//! GoToBeacon pulling the robot back against the wall each time wall following lets go.
+
+use crate::agent::arbiter::Behaviour;
+use crate::agent::behaviours::follow_wall::follow_step;
+use crate::agent::memory::{Goal, Memory, Side};
+use crate::agent::motion::Command;
+use crate::agent::percept::{Percept, wrap_angle};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Episode {
+    side: Side,
+    since: u32,
+    hit_distance: Option<f64>,
+    turned: f64,
+    last_heading: f64,
+}
+
+#[derive(Debug, Default)]
+pub struct WallBug {
+    episode: Option<Episode>,
+    /// Set when an episode timed out: the next one follows the other side.
+    flip_next: bool,
+}
+
+impl WallBug {
+    pub fn new() -> WallBug {
+        WallBug::default()
+    }
+
+    fn may_leave(p: &Percept, m: &Memory, e: &Episode, goal: &Goal) -> bool {
+        let t = &m.tuning;
+        let along = m.cycle.saturating_sub(e.since);
+        // The goal must be clear and not behind the wall side.
+        let clear =
+            p.clear_towards(goal.bearing, t.clear_distance) && e.side.sign() * goal.bearing < 0.5;
+        if !clear || along < 5 {
+            return false;
+        }
+        match (e.hit_distance, goal.distance) {
+            (Some(hit), Some(now)) => now < hit - t.bug_leave_margin,
+            _ => along >= t.bug_min_cycles && e.turned.abs() < t.bug_leave_turn,
+        }
+    }
+}
+
+impl Behaviour for WallBug {
+    fn name(&self) -> &'static str {
+        "wall-bug"
+    }
+
+    fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
+        let t = &m.tuning;
+        if m.exploring() {
+            self.episode = None;
+            return false;
+        }
+        let Some(goal) = m.goal() else {
+            self.episode = None;
+            return false;
+        };
+        if m.last_behaviour != Some(self.name())
+            && self
+                .episode
+                .is_some_and(|e| m.cycle.saturating_sub(e.since) > 2 * t.bug_max_cycles)
+        {
+            self.episode = None;
+        }
+        if let Some(e) = self.episode {
+            if m.cycle.saturating_sub(e.since) > t.bug_max_cycles {
+                self.episode = None;
+                self.flip_next = !self.flip_next;
+                return false;
+            }
+            if Self::may_leave(p, m, &e, &goal) {
+                self.episode = None;
+                return false;
+            }
+            return true;
+        }
+        let blocked =
+            goal.bearing.abs() < 1.6 && p.distance_towards(goal.bearing) < t.bug_blocked_distance;
+        if !blocked {
+            return false;
+        }
+        // Goal to the left of a wall ahead: turn right, wall on the left (and vice versa).
+        let mut side = if goal.bearing.abs() < 0.15 {
+            m.side_bias
+        } else {
+            Side::of_bearing(goal.bearing)
+        };
+        if self.flip_next {
+            side = side.flipped();
+        }
+        self.episode = Some(Episode {
+            side,
+            since: m.cycle,
+            hit_distance: goal.distance,
+            turned: 0.0,
+            last_heading: m.pose.heading,
+        });
+        true
+    }
+
+    fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
+        let Some(e) = self.episode.as_mut() else {
+            return Command::idle();
+        };
+        e.turned += wrap_angle(m.pose.heading - e.last_heading);
+        e.last_heading = m.pose.heading;
+        if e.hit_distance.is_none() {
+            e.hit_distance = m.goal().and_then(|g| g.distance);
+        }
+        let side = e.side;
+        follow_step(p, m, side)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::behaviours::testkit::{Scene, wheels};
+    use crate::agent::triangulation::BearingRay;
+
+    #[test]
+    fn a_wall_towards_the_beacon_starts_following_with_the_wall_on_the_beacon_side() {
+        let scene = Scene::new(10)
+            .beacon_deg(30.0)
+            .distances([0.45, 0.4, 3.0, 3.0])
+            .build();
+        let mut bug = WallBug::new();
+        let mut m = scene.memory();
+        assert!(bug.wants_control(&scene.percept(), &m));
+        assert_eq!(bug.episode.map(|e| e.side), Some(Side::Left));
+        // Front is a corner (0.5 ≤ corner distance): rotate right, away from the left wall.
+        assert_eq!(
+            wheels(&bug.command(&scene.percept(), &mut m)),
+            (0.125, -0.125)
+        );
+    }
+
+    #[test]
+    fn pledge_leave_needs_time_small_turning_and_a_clear_way() {
+        let hit = Scene::new(10)
+            .beacon_deg(0.0)
+            .distances([0.5, 3.0, 3.0, 3.0])
+            .build();
+        let mut bug = WallBug::new();
+        let mut m = hit.memory();
+        assert!(bug.wants_control(&hit.percept(), &m));
+        m.last_behaviour = Some("wall-bug");
+        // Beacon clear ahead but too early: keeps following.
+        let clear = Scene::new(20).beacon_deg(0.0).build();
+        m.cycle = 20;
+        assert!(bug.wants_control(&clear.percept(), &m));
+        // Turned far round since the hit: keeps following even when the way is clear.
+        m.pose.heading = 1.5;
+        bug.command(&clear.percept(), &mut m);
+        m.cycle = 45;
+        assert!(bug.wants_control(&clear.percept(), &m));
+        // Back near the hit heading: leaves.
+        m.pose.heading = 0.1;
+        bug.command(&clear.percept(), &mut m);
+        assert!(!bug.wants_control(&clear.percept(), &m));
+    }
+
+    #[test]
+    fn bug2_leaves_only_closer_than_the_hit_point() {
+        let hit = Scene::new(10).distances([0.5, 3.0, 3.0, 3.0]).build();
+        let mut m = hit.memory();
+        // Beacon estimate 5 ahead.
+        for (x, y) in [(0.0, -4.0), (0.0, 4.0)] {
+            m.beacon.add(BearingRay {
+                x,
+                y,
+                direction: (0.0 - y).atan2(5.0 - x),
+            });
+        }
+        let mut bug = WallBug::new();
+        assert!(bug.wants_control(&hit.percept(), &m));
+        let hit_distance = bug.episode.and_then(|e| e.hit_distance).expect("estimate");
+        assert!((hit_distance - 5.0).abs() < 1e-9);
+        m.last_behaviour = Some("wall-bug");
+        let clear = Scene::new(40).build();
+        m.cycle = 40;
+        m.pose.x = 1.0;
+        m.pose.y = 3.0; // 5.0 from the estimate: not closer.
+        m.pose.heading = m.pose.bearing_to(5.0, 0.0);
+        assert!(bug.wants_control(&clear.percept(), &m));
+        m.pose.x = 2.0;
+        m.pose.y = 1.0; // 3.16: closer by more than the margin.
+        m.pose.heading = (0.0f64 - 1.0).atan2(5.0 - 2.0);
+        assert!(!bug.wants_control(&clear.percept(), &m));
+    }
+}

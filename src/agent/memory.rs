@@ -1,0 +1,287 @@
+//! The small memory shared by all behaviours: pose estimate, beacon estimate, visited-cells grid,
+//! wall-following state and counters. The agent fills it each new cycle before arbitration.
+
+use crate::protocol::Parameters;
+
+use super::pose::Pose;
+use super::triangulation::Triangulator;
+use super::tuning::Tuning;
+
+/// A side of the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+impl Side {
+    /// +1 for left, −1 for right (left is the positive angle side).
+    pub fn sign(self) -> f64 {
+        match self {
+            Side::Left => 1.0,
+            Side::Right => -1.0,
+        }
+    }
+
+    pub fn flipped(self) -> Side {
+        match self {
+            Side::Left => Side::Right,
+            Side::Right => Side::Left,
+        }
+    }
+
+    /// The side a bearing lies on (ahead counts as left).
+    pub fn of_bearing(bearing: f64) -> Side {
+        if bearing >= 0.0 {
+            Side::Left
+        } else {
+            Side::Right
+        }
+    }
+}
+
+/// A coarse grid of visited places, counting entries into each cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisitedGrid {
+    cell: f64,
+    entries: Vec<u16>,
+    current: Option<(i32, i32)>,
+}
+
+/// Cells per side of the grid; the agent's origin sits in the middle.
+const GRID_SIDE: i32 = 64;
+
+impl VisitedGrid {
+    pub fn new(cell: f64) -> VisitedGrid {
+        VisitedGrid {
+            cell: if cell > 0.0 { cell } else { 2.0 },
+            entries: vec![0; (GRID_SIDE * GRID_SIDE) as usize],
+            current: None,
+        }
+    }
+
+    pub fn cell_of(&self, x: f64, y: f64) -> (i32, i32) {
+        let index = |v: f64| {
+            let c = (v / self.cell).floor();
+            if c.is_finite() {
+                c.clamp(-1e6, 1e6) as i32
+            } else {
+                0
+            }
+        };
+        (index(x), index(y))
+    }
+
+    fn slot(&self, (cx, cy): (i32, i32)) -> Option<usize> {
+        let half = GRID_SIDE / 2;
+        let (gx, gy) = (cx + half, cy + half);
+        ((0..GRID_SIDE).contains(&gx) && (0..GRID_SIDE).contains(&gy))
+            .then(|| (gy * GRID_SIDE + gx) as usize)
+    }
+
+    /// Entries recorded for a cell.
+    pub fn entries(&self, cell: (i32, i32)) -> u16 {
+        self.slot(cell)
+            .and_then(|i| self.entries.get(i).copied())
+            .unwrap_or(0)
+    }
+
+    /// The robot is at (x, y). Returns the new entry count when it entered a cell. A cell counts
+    /// as entered only once the robot is a quarter unit inside it, so jitter along a border does
+    /// not count.
+    pub fn visit(&mut self, x: f64, y: f64) -> Option<u16> {
+        let cell = self.cell_of(x, y);
+        if self.current == Some(cell) {
+            return None;
+        }
+        let margin = 0.25 / self.cell;
+        let inside = |v: f64| {
+            let f = v / self.cell - (v / self.cell).floor();
+            f >= margin && f <= 1.0 - margin
+        };
+        if !(inside(x) && inside(y)) {
+            return None;
+        }
+        self.current = Some(cell);
+        let slot = self.slot(cell)?;
+        let count = self.entries.get_mut(slot)?;
+        *count = count.saturating_add(1);
+        Some(*count)
+    }
+
+    /// Centre of the least-entered of the 8 neighbours of the robot's cell.
+    pub fn least_visited_neighbour(&self, x: f64, y: f64) -> (f64, f64) {
+        let (cx, cy) = self.cell_of(x, y);
+        let mut best = ((cx + 1, cy), u16::MAX);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                if dx == 0 && dy == 0 {
+                    continue;
+                }
+                let cell = (cx + dx, cy + dy);
+                let n = self.entries(cell);
+                if n < best.1 {
+                    best = (cell, n);
+                }
+            }
+        }
+        let centre = |c: i32| (f64::from(c) + 0.5) * self.cell;
+        (centre(best.0.0), centre(best.0.1))
+    }
+}
+
+/// Progress of the visit-and-finish sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FinishPhase {
+    Idle,
+    /// VisitingLed sent at `since`, waiting for its echo.
+    Visiting {
+        since: u32,
+    },
+    /// Creeping across the target to park at its far edge.
+    Creeping {
+        since: u32,
+    },
+    /// Backing into the target after leaving it.
+    Backing {
+        since: u32,
+    },
+    /// EndLed sent.
+    Done,
+}
+
+/// Where the goal (beacon) is, relative to the robot, this cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Goal {
+    /// Radians, positive left.
+    pub bearing: f64,
+    /// Known only from the estimate.
+    pub distance: Option<f64>,
+    /// Seen by the beacon sensor recently (otherwise from the estimate).
+    pub visible: bool,
+}
+
+/// The shared memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Memory {
+    pub tuning: Tuning,
+    pub params: Parameters,
+    /// Time of this cycle.
+    pub cycle: u32,
+    pub pose: Pose,
+    /// Estimated wheel outputs (for braking).
+    pub wheel_outputs: (f64, f64),
+    pub odometer: f64,
+    pub beacon: Triangulator,
+    /// Bearing of the beacon if seen recently, corrected for turning since it was measured.
+    pub beacon_bearing: Option<f64>,
+    pub visited: VisitedGrid,
+    /// The side wall followers use when nothing else decides; flipped on loops and give-ups.
+    pub side_bias: Side,
+    /// Incremented every time a loop is detected.
+    pub loops_detected: u32,
+    /// Beacon seekers stand down until this cycle (exploring away from a loop).
+    pub explore_until: u32,
+    /// Where EscapeLoop heads (agent frame).
+    pub explore_point: Option<(f64, f64)>,
+    /// The wall-following PD controller's previous error.
+    pub wall_error: Option<f64>,
+    pub finish: FinishPhase,
+    /// Last cycle a robot was heard saying it finished.
+    pub finished_heard_at: Option<u32>,
+    /// Name of the behaviour that acted last cycle.
+    pub last_behaviour: Option<&'static str>,
+}
+
+impl Memory {
+    pub fn new(tuning: Tuning, params: Parameters) -> Memory {
+        Memory {
+            beacon: Triangulator::new(
+                tuning.triangulation_window,
+                tuning.triangulation_baseline,
+                tuning.triangulation_min_angle,
+            ),
+            visited: VisitedGrid::new(tuning.visited_cell),
+            tuning,
+            params,
+            cycle: 0,
+            pose: Pose::default(),
+            wheel_outputs: (0.0, 0.0),
+            odometer: 0.0,
+            beacon_bearing: None,
+            side_bias: Side::Left,
+            loops_detected: 0,
+            explore_until: 0,
+            explore_point: None,
+            wall_error: None,
+            finish: FinishPhase::Idle,
+            finished_heard_at: None,
+            last_behaviour: None,
+        }
+    }
+
+    /// Exploring away from a loop: beacon seekers stand down.
+    pub fn exploring(&self) -> bool {
+        self.cycle < self.explore_until
+    }
+
+    /// The beacon's estimated position, if triangulated.
+    pub fn beacon_estimate(&self) -> Option<(f64, f64)> {
+        self.beacon.estimate()
+    }
+
+    /// Where to go: the visible beacon first, else the estimate.
+    pub fn goal(&self) -> Option<Goal> {
+        let distance = self
+            .beacon_estimate()
+            .map(|(x, y)| self.pose.distance_to(x, y));
+        if let Some(bearing) = self.beacon_bearing {
+            return Some(Goal {
+                bearing,
+                distance,
+                visible: true,
+            });
+        }
+        self.beacon_estimate().map(|(x, y)| Goal {
+            bearing: self.pose.bearing_to(x, y),
+            distance,
+            visible: false,
+        })
+    }
+
+    /// A robot said it finished within the GiveWay memory.
+    pub fn finished_robot_nearby(&self) -> bool {
+        self.finished_heard_at
+            .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.give_way_memory)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn visited_grid_counts_entries_not_dwell_or_border_jitter() {
+        let mut g = VisitedGrid::new(2.0);
+        assert_eq!(g.visit(0.5, 0.5), Some(1));
+        assert_eq!(g.visit(1.0, 0.5), None);
+        assert_eq!(g.visit(2.1, 0.5), None, "too near the border");
+        assert_eq!(g.visit(1.9, 0.5), None);
+        assert_eq!(g.visit(2.5, 0.5), Some(1));
+        assert_eq!(g.visit(4.5, 0.5), Some(1));
+        assert_eq!(g.visit(2.5, 0.5), Some(2));
+        assert_eq!(g.visit(0.5, 0.5), Some(2));
+        assert_eq!(g.entries((1, 0)), 2);
+        assert_eq!(g.visit(1e300, f64::NAN), None, "off the grid: not counted");
+    }
+
+    #[test]
+    fn least_visited_neighbour_prefers_new_ground() {
+        let mut g = VisitedGrid::new(2.0);
+        for x in [0.5, 2.5, 4.5, 2.5, 0.5, -1.5] {
+            g.visit(x, 0.5);
+        }
+        // From cell (0,0): neighbours (1,0) and (-1,0) were entered; (-1,-1) is first unvisited.
+        assert_eq!(g.least_visited_neighbour(0.5, 0.5), (-1.0, -1.0));
+    }
+}

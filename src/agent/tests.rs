@@ -1,0 +1,222 @@
+//! Tests of the whole agent on synthetic Measures.
+use super::*;
+use crate::protocol::{BeaconMeasure, BeaconReading, Buttons, Measures};
+
+fn running(time: u32) -> Measures {
+    Measures {
+        time,
+        collision: Some(false),
+        compass: Some(0.0),
+        ground: Some(-1),
+        ir: [Some(0.0); 4],
+        buttons: Some(Buttons {
+            start: true,
+            stop: false,
+        }),
+        leds: Some(Leds::default()),
+        ..Measures::default()
+    }
+}
+
+#[test]
+fn parse_behaviours_accepts_names_and_lists_valid_ones_on_error() {
+    assert_eq!(
+        parse_behaviours("avoid, finish,beacon,approx-beacon,follow-wall,wander"),
+        Ok(vec![
+            BehaviourKind::Avoid,
+            BehaviourKind::Finish,
+            BehaviourKind::Beacon,
+            BehaviourKind::ApproxBeacon,
+            BehaviourKind::FollowWall,
+            BehaviourKind::Wander,
+        ])
+    );
+    assert_eq!(
+        parse_behaviours("wall-bug,escape-loop,give-way"),
+        Ok(vec![
+            BehaviourKind::WallBug,
+            BehaviourKind::EscapeLoop,
+            BehaviourKind::GiveWay
+        ])
+    );
+    let err = parse_behaviours("avoid,fly").unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "unknown behaviour `fly`; valid behaviours: avoid, finish, beacon, approx-beacon, \
+         follow-wall, wander, wall-bug, escape-loop, give-way"
+    );
+    assert!(matches!(
+        parse_behaviours(" , "),
+        Err(AgentError::EmptyBehaviourList { .. })
+    ));
+    let names: Vec<_> = default_behaviours().iter().map(|k| k.name()).collect();
+    assert_eq!(names.first(), Some(&"finish"));
+    assert_eq!(names.last(), Some(&"wander"));
+}
+
+#[test]
+fn stands_still_before_start_then_drives_and_dead_reckons() {
+    let params = Parameters::default();
+    let mut agent = Agent::new(AgentConfig::default(), &params);
+    assert_eq!(agent.ir_angles_deg(), [0.0, 60.0, -60.0, 180.0]);
+    let mut cache = SensorCache::new();
+    let mut before = running(0);
+    before.buttons = Some(Buttons::default());
+    let a = agent.decide(cache_with(&mut cache, &before), Freshness::NewCycle);
+    assert_eq!((a.left_motor, a.right_motor), (Some(0.0), Some(0.0)));
+    assert_eq!(agent.active_behaviour(), None);
+    // Free space, nothing known: Wander drives.
+    let a = agent.decide(cache_with(&mut cache, &running(1)), Freshness::NewCycle);
+    assert_eq!(agent.active_behaviour(), Some("wander"));
+    let inputs = (a.left_motor.unwrap_or(0.0), a.right_motor.unwrap_or(0.0));
+    assert!(inputs.0 > 0.0 && inputs.1 > 0.0);
+    agent.decide(cache_with(&mut cache, &running(2)), Freshness::NewCycle);
+    let v = (inputs.0 + inputs.1) / 4.0;
+    assert!(
+        (agent.memory().pose.x - v * 1.0).abs() < 0.02,
+        "moved about v"
+    );
+    assert!(agent.memory().pose.x > 0.0);
+    let wander = agent
+        .behaviour_cycles()
+        .into_iter()
+        .find(|(n, _)| *n == "wander");
+    assert_eq!(wander, Some(("wander", 2)));
+}
+
+fn cache_with<'a>(cache: &'a mut SensorCache, m: &Measures) -> &'a SensorCache {
+    cache.update(m);
+    cache
+}
+
+#[test]
+fn same_cycle_and_stale_change_nothing_and_repeat_the_actions() {
+    let params = Parameters::default();
+    let mut agent = Agent::new(AgentConfig::default(), &params);
+    let mut cache = SensorCache::new();
+    for t in 1..=5 {
+        agent.decide(cache_with(&mut cache, &running(t)), Freshness::NewCycle);
+    }
+    let last = agent.decide(cache_with(&mut cache, &running(6)), Freshness::NewCycle);
+    let memory = agent.memory().clone();
+    let counts = agent.behaviour_cycles();
+    for _ in 0..3 {
+        let f = cache.update(&running(6));
+        assert_eq!(f, Freshness::SameCycle);
+        assert_eq!(agent.decide(&cache, f), last);
+        let f = cache.update(&running(4));
+        assert_eq!(f, Freshness::Stale);
+        assert_eq!(agent.decide(&cache, f), last);
+    }
+    assert_eq!(agent.memory(), &memory);
+    assert_eq!(agent.behaviour_cycles(), counts);
+    // The next real cycle carries on as if the duplicates never came.
+    let mut twin = Agent::new(AgentConfig::default(), &params);
+    let mut twin_cache = SensorCache::new();
+    for t in 1..=7 {
+        twin.decide(
+            cache_with(&mut twin_cache, &running(t)),
+            Freshness::NewCycle,
+        );
+    }
+    agent.decide(cache_with(&mut cache, &running(7)), Freshness::NewCycle);
+    assert_eq!(agent.memory(), twin.memory());
+}
+
+#[test]
+fn after_the_end_it_sends_motors_zero() {
+    let params = Parameters::default();
+    let mut agent = Agent::new(AgentConfig::default(), &params);
+    let mut cache = SensorCache::new();
+    agent.decide(cache_with(&mut cache, &running(1)), Freshness::NewCycle);
+    let mut end = running(1800);
+    end.buttons = Some(Buttons::default());
+    let a = agent.decide(cache_with(&mut cache, &end), Freshness::NewCycle);
+    assert_eq!((a.left_motor, a.right_motor), (Some(0.0), Some(0.0)));
+    assert_eq!(agent.active_behaviour(), None);
+}
+
+#[test]
+fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
+    let params = Parameters {
+        beacon_sensor: true,
+        ..Parameters::default()
+    };
+    let mut config = AgentConfig::default();
+    config.tuning.park_deep = false;
+    let mut agent = Agent::new(config, &params);
+    let mut cache = SensorCache::new();
+    let mut m = running(1);
+    m.beacons.push(BeaconMeasure {
+        id: 0,
+        reading: BeaconReading::Visible(10.0),
+    });
+    let a = agent.decide(cache_with(&mut cache, &m), Freshness::NewCycle);
+    assert_eq!(agent.active_behaviour(), Some("beacon"));
+    assert!(a.right_motor > a.left_motor, "turns left towards it");
+    let mut on = m.clone();
+    on.time = 2;
+    on.ground = Some(0);
+    let a = agent.decide(cache_with(&mut cache, &on), Freshness::NewCycle);
+    assert_eq!(agent.active_behaviour(), Some("finish"));
+    assert_eq!(agent.reached_target(), Some(2));
+    assert_eq!((a.visiting_led, a.end_led), (Some(true), Some(false)));
+    // Brake: inputs cancel the lagged outputs of the inputs sent at cycle 1.
+    let (out_l, out_r) = agent.memory().wheel_outputs;
+    assert_eq!((a.left_motor, a.right_motor), (Some(-out_l), Some(-out_r)));
+    assert!(out_l > 0.0);
+    let mut echo = on.clone();
+    echo.time = 3;
+    echo.leds = Some(Leds {
+        visiting: true,
+        ..Leds::default()
+    });
+    let a = agent.decide(cache_with(&mut cache, &echo), Freshness::NewCycle);
+    assert_eq!(a.end_led, Some(true));
+    assert!(agent.finished());
+}
+
+#[test]
+fn requests_stay_within_the_limit_and_rotate_the_rest() {
+    let params = Parameters {
+        obstacle_requestable: true,
+        ground_requestable: true,
+        compass_requestable: true,
+        n_requests_per_cycle: 4,
+        ..Parameters::default()
+    };
+    let mut agent = Agent::new(AgentConfig::default(), &params);
+    let mut cache = SensorCache::new();
+    let a = agent.decide(cache_with(&mut cache, &running(1)), Freshness::NewCycle);
+    assert_eq!(
+        a.sensor_requests,
+        vec![
+            SensorId::Ir(0),
+            SensorId::Ground,
+            SensorId::Ir(1),
+            SensorId::Compass
+        ]
+    );
+    let a = agent.decide(cache_with(&mut cache, &running(2)), Freshness::NewCycle);
+    assert_eq!(a.sensor_requests.last(), Some(&SensorId::Ir(3)));
+    assert_eq!(a.sensor_requests.len(), 4);
+    let plain = Agent::new(AgentConfig::default(), &Parameters::default()).sensor_requests(1);
+    assert!(plain.is_empty(), "nothing requestable: no requests");
+}
+
+#[test]
+fn deterministic_from_the_seed() {
+    let run = |seed| {
+        let config = AgentConfig {
+            seed,
+            ..AgentConfig::default()
+        };
+        let mut agent = Agent::new(config, &Parameters::default());
+        let mut cache = SensorCache::new();
+        (1..=50)
+            .map(|t| agent.decide(cache_with(&mut cache, &running(t)), Freshness::NewCycle))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(11), run(11));
+    assert_ne!(run(11), run(12));
+}

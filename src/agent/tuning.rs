@@ -1,0 +1,170 @@
+//! Every tunable number of the agent in one struct: speeds, distances, thresholds and gains.
+//!
+//! Units: lengths in robot diameters (the simulator's unit), speeds and wheel powers in units per
+//! cycle, turn rates in radians per cycle, angles in radians unless a field name says `_deg`,
+//! durations in cycles.
+
+/// All parameters of the agent and its behaviours. `Tuning::default()` is the hand-set baseline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tuning {
+    /// IR sensor placement sent at registration, degrees, in the order front, left, right, back.
+    pub ir_angles_deg: [f64; 4],
+    /// IR values at or below this (≈ 1/distance) are taken as "nothing seen": the distance is
+    /// reported as `ir_max_range`. Absorbs ObstacleNoise (0.1) around 0.
+    pub ir_far_value: f64,
+    /// Largest obstacle distance the percept reports (units from the sensor).
+    pub ir_max_range: f64,
+    /// Smallest obstacle distance the percept reports (units from the sensor).
+    pub ir_min_range: f64,
+
+    /// Weight of a compass reading against the dead-reckoned heading (0 = ignore, 1 = replace).
+    pub compass_gain: f64,
+    /// Weight of a GPS position against the dead-reckoned position when GPS is noisy.
+    pub gps_gain: f64,
+
+    /// Cruise speed (wheel power) on a free way.
+    pub cruise_speed: f64,
+    /// Speed near obstacles and when following walls.
+    pub careful_speed: f64,
+
+    /// Avoid: front obstacle closer than this (units from the sensor) takes control.
+    pub avoid_front_distance: f64,
+    /// Avoid: side obstacle closer than this takes control.
+    pub avoid_side_distance: f64,
+    /// Avoid: rotation rate in place (rad/cycle).
+    pub avoid_turn_rate: f64,
+
+    /// Beacon: the sensor looking towards the beacon must read farther than this for the way to
+    /// count as clear.
+    pub clear_distance: f64,
+    /// Beacon: steering gain, turn (rad/cycle) per radian of bearing.
+    pub beacon_turn_gain: f64,
+    /// Beacon: above this |bearing| the robot rotates in place instead of arcing.
+    pub beacon_rotate_bearing: f64,
+    /// Beacon: a bearing reading older than this many cycles is no longer used.
+    pub beacon_max_age: u32,
+    /// Index of the beacon to go to.
+    pub target_beacon: usize,
+
+    /// Triangulation: minimum distance between two poses whose bearings are combined.
+    pub triangulation_baseline: f64,
+    /// Triangulation: minimum angle between two rays for an estimate (radians).
+    pub triangulation_min_angle: f64,
+    /// Triangulation: number of most recent bearings kept.
+    pub triangulation_window: usize,
+    /// ApproxBeacon: within this distance of the estimate it stops trusting it.
+    pub approx_arrive_distance: f64,
+
+    /// FollowWall: a wall closer than this to a side or front sensor engages wall following.
+    pub follow_engage_distance: f64,
+    /// FollowWall: the distance (from the side sensor) to keep.
+    pub follow_set_distance: f64,
+    /// FollowWall: proportional gain (rad/cycle per unit of distance error).
+    pub follow_kp: f64,
+    /// FollowWall: derivative gain (rad/cycle per unit of error change per cycle).
+    pub follow_kd: f64,
+    /// FollowWall: largest steering turn (rad/cycle).
+    pub follow_max_turn: f64,
+    /// FollowWall: front obstacle closer than this is a corner: rotate away from the wall.
+    pub follow_corner_distance: f64,
+    /// FollowWall: turn rate towards the wall side after the wall was lost (an opening).
+    pub follow_opening_turn: f64,
+    /// FollowWall: cycles it keeps looking for a lost wall before letting go.
+    pub follow_lost_cycles: u32,
+
+    /// Wander: fraction of cycles driving straight.
+    pub wander_straight_fraction: f64,
+    /// Wander: probability per cycle that the turn side flips.
+    pub wander_flip_probability: f64,
+    /// Wander: turn rate while turning (rad/cycle).
+    pub wander_turn_rate: f64,
+
+    /// WallBug: a beacon-side obstacle closer than this means a wall blocks the way.
+    pub bug_blocked_distance: f64,
+    /// WallBug: it leaves the wall only this much closer to the beacon than where it met it.
+    pub bug_leave_margin: f64,
+    /// WallBug, no distance estimate: minimum cycles along the wall before it may leave.
+    pub bug_min_cycles: u32,
+    /// WallBug, no distance estimate: leave only when the accumulated turning since the hit is
+    /// below this (radians; Pledge-style).
+    pub bug_leave_turn: f64,
+    /// WallBug: gives up after this many cycles (and flips its side for the next wall).
+    pub bug_max_cycles: u32,
+
+    /// Visited grid: cell size (units).
+    pub visited_cell: f64,
+    /// EscapeLoop: a cell entered this many times (and every multiple) reveals a loop.
+    pub loop_entries: u16,
+    /// EscapeLoop: cycles the beacon seekers stand down after a loop was detected.
+    pub loop_explore_cycles: u32,
+
+    /// Finish: creep further into the target before parking, leaving its near side free.
+    pub park_deep: bool,
+    /// Finish: creep speed while looking for the far edge of the target.
+    pub park_speed: f64,
+    /// Finish: largest number of creeping cycles.
+    pub park_max_cycles: u32,
+    /// Finish: cycles to wait for the VisitingLed echo before sending EndLed anyway.
+    pub visit_wait_cycles: u32,
+
+    /// GiveWay: a "finished" message heard within this many cycles makes robots near the beacon
+    /// obstacles to go around.
+    pub give_way_memory: u32,
+    /// GiveWay: an obstacle towards the beacon closer than this is a parked robot to go around.
+    pub give_way_distance: f64,
+    /// GiveWay: after this many cycles of going round it waits in place.
+    pub give_way_max_cycles: u32,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Tuning {
+            ir_angles_deg: [0.0, 60.0, -60.0, 180.0],
+            ir_far_value: 0.25,
+            ir_max_range: 4.0,
+            ir_min_range: 0.01,
+            compass_gain: 0.3,
+            gps_gain: 0.05,
+            cruise_speed: 0.15,
+            careful_speed: 0.08,
+            avoid_front_distance: 0.25,
+            avoid_side_distance: 0.12,
+            avoid_turn_rate: 0.25,
+            clear_distance: 0.7,
+            beacon_turn_gain: 0.35,
+            beacon_rotate_bearing: 1.2,
+            beacon_max_age: 3,
+            target_beacon: 0,
+            triangulation_baseline: 0.5,
+            triangulation_min_angle: 0.05,
+            triangulation_window: 24,
+            approx_arrive_distance: 0.5,
+            follow_engage_distance: 0.8,
+            follow_set_distance: 0.45,
+            follow_kp: 0.25,
+            follow_kd: 0.6,
+            follow_max_turn: 0.2,
+            follow_corner_distance: 0.5,
+            follow_opening_turn: 0.12,
+            follow_lost_cycles: 25,
+            wander_straight_fraction: 0.25,
+            wander_flip_probability: 0.05,
+            wander_turn_rate: 0.1,
+            bug_blocked_distance: 0.6,
+            bug_leave_margin: 0.5,
+            bug_min_cycles: 30,
+            bug_leave_turn: 0.8,
+            bug_max_cycles: 600,
+            visited_cell: 2.0,
+            loop_entries: 4,
+            loop_explore_cycles: 150,
+            park_deep: true,
+            park_speed: 0.03,
+            park_max_cycles: 80,
+            visit_wait_cycles: 3,
+            give_way_memory: 40,
+            give_way_distance: 0.8,
+            give_way_max_cycles: 300,
+        }
+    }
+}
