@@ -136,7 +136,8 @@ impl Link {
             link.socket.send_to(&link.out, reception).await?;
             link.stats.sent += 1;
             let deadline = Instant::now() + config.reply_timeout;
-            while let Ok(received) = timeout_at(deadline, link.socket.recv_from(&mut link.buf)).await
+            while let Ok(received) =
+                timeout_at(deadline, link.socket.recv_from(&mut link.buf)).await
             {
                 let (len, from) = received?;
                 // The Reply comes from a fresh port of the simulator's host, not the reception port.

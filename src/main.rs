@@ -1,7 +1,21 @@
 //! The `ciberrato` command line: the binary's edge, where errors become messages and exit codes.
 
-use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
+use std::net::SocketAddr;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use tokio_util::sync::CancellationToken;
+
+use ciberrato::agent::parse_behaviours;
+use ciberrato::link::resolve;
+use ciberrato::sim::Simulator;
+use ciberrato::sim::server::{self, ServerConfig, StepMode};
+use ciberrato::sim::setup::WorldSpec;
+use ciberrato::team::{self, ScoreSource, TeamConfig};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -17,26 +31,341 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Field a team against the embedded simulator (default) or a real one (--host).
-    Run,
+    Run(RunArgs),
     /// Run the embedded simulator as a drop-in for the reference simulator.
-    Sim,
+    Sim(SimArgs),
     /// Stress-test a simulator's timing with a full team.
     Stress,
     /// Evaluate the agent over labs, start positions and seeds.
     Eval,
 }
 
-fn not_yet(name: &str) -> ExitCode {
-    eprintln!("ciberrato {name}: not yet implemented");
-    ExitCode::from(2)
+/// Lab, grid and parameter files, as the reference simulator takes them.
+#[derive(Args, Debug, Clone, Default)]
+struct WorldArgs {
+    /// Lab file (reference format).
+    #[arg(long)]
+    lab: Option<PathBuf>,
+    /// Start grid file.
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Parameter file.
+    #[arg(long)]
+    param: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// Field N robots at positions 1..N.
+    #[arg(long, default_value_t = 5, conflicts_with = "pos")]
+    robots: u32,
+    /// Run a single robot at grid position K.
+    #[arg(long)]
+    pos: Option<u32>,
+    /// Simulator host (`H` or `H:P`); without it the embedded simulator runs in-process.
+    #[arg(long)]
+    host: Option<String>,
+    /// Simulator reception port.
+    #[arg(long, default_value_t = 6000)]
+    port: u16,
+    /// Robot names are PREFIX<pos>.
+    #[arg(long = "name", default_value = "ciberrato")]
+    name_prefix: String,
+    #[command(flatten)]
+    world: WorldArgs,
+    /// Seed of the agents (and of the embedded simulator's noise).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Embedded simulator in real time (one step per CycleTime) instead of lockstep.
+    #[arg(long)]
+    realtime: bool,
+    /// Register as a View too and send Start (to drive a headless simulator).
+    #[arg(long)]
+    start: bool,
+    /// A robot silent this long (ms) is lost.
+    #[arg(long, default_value_t = 2000)]
+    timeout_ms: u64,
+    /// Behaviour priority list, highest first.
+    #[arg(long)]
+    behaviours: Option<String>,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// No live progress line and no table.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct SimArgs {
+    #[command(flatten)]
+    world: WorldArgs,
+    /// Reception port.
+    #[arg(long, default_value_t = 6000)]
+    port: u16,
+    /// Force the GPS on.
+    #[arg(long)]
+    gps: bool,
+    /// Force the beacon sensor on.
+    #[arg(long)]
+    beacon: bool,
+    /// Force the compass on.
+    #[arg(long)]
+    compass: bool,
+    /// Scoring mode (0 = competitive).
+    #[arg(long, default_value_t = 0)]
+    scoring: u32,
+    /// Log file.
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Accepted for compatibility with the reference (no GUI here).
+    #[arg(long)]
+    showactions: bool,
+    /// Accepted for compatibility with the reference (no GUI here).
+    #[arg(long)]
+    showgraph: Option<u32>,
+    /// Address to bind (default 127.0.0.1; 0.0.0.0 to serve other machines).
+    #[arg(long, default_value = "127.0.0.1")]
+    bind: std::net::IpAddr,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Step as soon as every robot has answered (or after CycleTime at the latest).
+    #[arg(long)]
+    lockstep: bool,
+    /// Start by itself when N robots are registered.
+    #[arg(long)]
+    autostart: Option<usize>,
+    /// Override SimTime (cycles).
+    #[arg(long)]
+    sim_time: Option<u32>,
+    /// Override CycleTime (ms).
+    #[arg(long)]
+    cycle_ms: Option<u32>,
+}
+
+/// The default map of the main job, relative to the crate (or the working directory).
+fn default_map() -> WorldArgs {
+    let root = [
+        PathBuf::from("maps/default"),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps/default"),
+    ]
+    .into_iter()
+    .find(|p| p.is_dir())
+    .unwrap_or_else(|| PathBuf::from("maps/default"));
+    WorldArgs {
+        lab: Some(root.join("lab.xml")),
+        grid: Some(root.join("grid.xml")),
+        param: Some(root.join("params.xml")),
+    }
+}
+
+fn world_spec(world: &WorldArgs, seed: u64) -> WorldSpec {
+    WorldSpec {
+        lab: world.lab.clone(),
+        grid: world.grid.clone(),
+        param: world.param.clone(),
+        seed,
+        ..WorldSpec::default()
+    }
+}
+
+fn ctrl_c_token() -> CancellationToken {
+    let token = CancellationToken::new();
+    let on_signal = token.clone();
+    tokio::spawn(async move {
+        if tokio::signal::ctrl_c().await.is_ok() {
+            on_signal.cancel();
+        }
+    });
+    token
+}
+
+async fn run(args: RunArgs) -> Result<ExitCode> {
+    let behaviours = match &args.behaviours {
+        Some(list) => parse_behaviours(list)?,
+        None => ciberrato::agent::default_behaviours(),
+    };
+    let positions: Vec<u32> = match args.pos {
+        Some(k) => vec![k],
+        None => (1..=args.robots).collect(),
+    };
+    let config = TeamConfig {
+        positions,
+        name_prefix: args.name_prefix.clone(),
+        seed: args.seed,
+        behaviours,
+        timeout: Duration::from_millis(args.timeout_ms),
+        send_start: args.start,
+        ..TeamConfig::default()
+    };
+    let shutdown = ctrl_c_token();
+    let (progress_tx, progress) = if !args.quiet && std::io::stdout().is_terminal() {
+        let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+        (Some(tx), Some(rx))
+    } else {
+        (None, None)
+    };
+    let display = progress.map(|rx| tokio::spawn(show_progress(rx)));
+
+    let report = match &args.host {
+        Some(host) => {
+            let addr = resolve(host, args.port).await?;
+            team::run_team(addr, config, ScoreSource::Robots, shutdown, progress_tx).await
+        }
+        None => {
+            let world = if args.world.lab.is_some() || args.world.param.is_some() {
+                args.world.clone()
+            } else {
+                default_map()
+            };
+            let sim_config = world_spec(&world, args.seed).load()?;
+            let cycle = Duration::from_millis(u64::from(sim_config.params.cycle_time.max(1)));
+            let sim = Simulator::new(sim_config)?;
+            let handle = server::spawn(
+                sim,
+                ServerConfig {
+                    bind: SocketAddr::from(([127, 0, 0, 1], 0)),
+                    mode: if args.realtime {
+                        StepMode::RealTime
+                    } else {
+                        StepMode::Lockstep
+                    },
+                    cycle,
+                    autostart: Some(config.positions.len()),
+                    ..ServerConfig::default()
+                },
+            )
+            .await?;
+            let scores = ScoreSource::Embedded(handle.watch());
+            let report = team::run_team(handle.addr(), config, scores, shutdown, progress_tx).await;
+            handle.shutdown().await?;
+            report
+        }
+    };
+    if let Some(display) = display {
+        let _ = display.await;
+    }
+    if let Some(path) = &args.json {
+        std::fs::write(path, report.to_json())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if !args.quiet {
+        print!("{}", report.table());
+    }
+    Ok(if report.completed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+async fn show_progress(mut rx: tokio::sync::mpsc::UnboundedReceiver<team::RobotProgress>) {
+    use std::collections::BTreeMap;
+    use std::io::Write;
+    let mut robots: BTreeMap<u32, team::RobotProgress> = BTreeMap::new();
+    let mut last = std::time::Instant::now();
+    while let Some(p) = rx.recv().await {
+        robots.insert(p.pos, p);
+        if last.elapsed() < Duration::from_millis(100) {
+            continue;
+        }
+        last = std::time::Instant::now();
+        let cycle = robots.values().map(|r| r.time).max().unwrap_or(0);
+        let line: Vec<String> = robots
+            .values()
+            .map(|r| {
+                format!(
+                    "{}:{}",
+                    r.pos,
+                    r.behaviour.unwrap_or_else(|| r.status.label())
+                )
+            })
+            .collect();
+        print!("\rcycle {cycle:>5}  {}\x1b[K", line.join("  "));
+        let _ = std::io::stdout().flush();
+    }
+    println!();
+}
+
+async fn sim(args: SimArgs) -> Result<ExitCode> {
+    let spec = WorldSpec {
+        lab: args.world.lab.clone(),
+        grid: args.world.grid.clone(),
+        param: args.world.param.clone(),
+        gps: args.gps,
+        beacon: args.beacon,
+        compass: args.compass,
+        sim_time: args.sim_time,
+        cycle_ms: args.cycle_ms,
+        seed: args.seed,
+        scoring: args.scoring,
+    };
+    if args.log.is_some() {
+        tracing::warn!("--log is accepted but not written yet");
+    }
+    let config = spec.load()?;
+    let cycle = Duration::from_millis(u64::from(config.params.cycle_time.max(1)));
+    let sim = Simulator::new(config)?;
+    println!(
+        " CiberRato embedded simulator (ciberrato {})",
+        env!("CARGO_PKG_VERSION")
+    );
+    let handle = server::spawn(
+        sim,
+        ServerConfig {
+            bind: SocketAddr::new(args.bind, args.port),
+            mode: if args.lockstep {
+                StepMode::Lockstep
+            } else {
+                StepMode::RealTime
+            },
+            cycle,
+            autostart: args.autostart,
+            announce: true,
+            ..ServerConfig::default()
+        },
+    )
+    .await?;
+    let stop = ctrl_c_token();
+    stop.cancelled().await;
+    handle.shutdown().await?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn not_yet(name: &str) -> Result<ExitCode> {
+    bail!("ciberrato {name}: not yet implemented")
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
-        Command::Run => not_yet("run"),
-        Command::Sim => not_yet("sim"),
-        Command::Stress => not_yet("stress"),
-        Command::Eval => not_yet("eval"),
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let runtime = match tokio::runtime::Runtime::new() {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("ciberrato: cannot start the runtime: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let result = runtime.block_on(async {
+        match cli.command {
+            Command::Run(args) => run(args).await,
+            Command::Sim(args) => sim(args).await,
+            Command::Stress => not_yet("stress"),
+            Command::Eval => not_yet("eval"),
+        }
+    });
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("ciberrato: {e:#}");
+            ExitCode::from(2)
+        }
     }
 }

@@ -54,13 +54,19 @@ async fn registers_then_talks_only_to_the_reply_port() {
             .unwrap();
         // The answer must come to the Reply's port, not to the reception port.
         let (actions, _) = recv(&robot_port).await;
-        (decode_actions(&actions).expect("actions decode"), robot_port)
+        (
+            decode_actions(&actions).expect("actions decode"),
+            robot_port,
+        )
     });
     let mut link = Link::register(reception_addr, &robot(1), &config(1))
         .await
         .expect("registered");
     assert_eq!(link.parameters().sim_time, 1800);
-    assert_eq!(link.parameters().lab.as_deref(), Some("inputs/wire-lab.xml"));
+    assert_eq!(
+        link.parameters().lab.as_deref(),
+        Some("inputs/wire-lab.xml")
+    );
     assert_ne!(link.peer(), reception_addr);
     let measures = link
         .recv_measures(Duration::from_secs(1))
@@ -173,7 +179,10 @@ async fn strangers_are_ignored_and_silence_differs_from_garbage() {
     assert_eq!(link.stats().strangers_ignored, 1);
 
     // Garbage from the simulator's own port is a bad datagram, not silence.
-    robot_port.send_to(b"<Measures Time=", client).await.unwrap();
+    robot_port
+        .send_to(b"<Measures Time=", client)
+        .await
+        .unwrap();
     let bad = link.recv(Duration::from_secs(1)).await;
     assert!(matches!(bad, Err(LinkError::BadDatagram(_))));
     assert_eq!(link.stats().bad_datagrams, 1);

@@ -447,6 +447,11 @@ impl Simulator {
     }
 
     /// Exactly one step of spec §4.1.
+    /// What the latest [`Simulator::step`] produced.
+    pub fn last_output(&self) -> &StepOutput {
+        &self.output
+    }
+
     pub fn step(&mut self) -> &StepOutput {
         let out = &mut self.output;
         out.replies.clear();

@@ -26,7 +26,8 @@ use tokio_util::sync::CancellationToken;
 use super::{ClientToken, RegistrationOutcome, RobotSnapshot, SimState, Simulator};
 use crate::protocol::{
     MAX_CLIENT_DATAGRAM, MAX_SIM_DATAGRAM, MAX_VIEW_COMMAND, Registration, Reply, SimMessage,
-    decode_actions, decode_registration, decode_view_command, encode_sim,
+    decode_actions, decode_registration, decode_view_command, encode_measures, encode_sim,
+    encode_view_robot,
 };
 
 /// How the server keeps time.
@@ -244,6 +245,13 @@ fn read_datagrams(
     })
 }
 
+async fn send_bytes(clients: &HashMap<ClientToken, Client>, token: ClientToken, bytes: &[u8]) {
+    if let Some(client) = clients.get(&token) {
+        // A vanished client is not an error of the server; the reference never drops clients.
+        let _ = client.socket.send_to(bytes, client.addr).await;
+    }
+}
+
 /// The reference reads at most `limit` bytes of a datagram; the rest is lost.
 fn truncated<'a>(bytes: &'a [u8], limit: usize, counters: &ServerCounters) -> &'a [u8] {
     if bytes.len() > limit {
@@ -266,6 +274,8 @@ struct Server {
     counters: Arc<ServerCounters>,
     out: Vec<u8>,
     pending_registrations: usize,
+    replies: Vec<(ClientToken, RegistrationOutcome)>,
+    viewers: Vec<ClientToken>,
 }
 
 /// Run the server on an already bound reception socket until `shutdown` is cancelled.
@@ -291,6 +301,8 @@ pub async fn run(
         counters,
         out: Vec::with_capacity(MAX_SIM_DATAGRAM),
         pending_registrations: 0,
+        replies: Vec::new(),
+        viewers: Vec::new(),
     };
     let mut ticker = tokio::time::interval(server.config.cycle);
     ticker.set_missed_tick_behavior(MissedTickBehavior::Skip);
@@ -338,7 +350,9 @@ impl Server {
         match inbound {
             Inbound::Registration { bytes, from } => {
                 if self.pending_registrations >= self.config.max_registrations_per_step {
-                    self.counters.overflow_dropped.fetch_add(1, Ordering::Relaxed);
+                    self.counters
+                        .overflow_dropped
+                        .fetch_add(1, Ordering::Relaxed);
                     return;
                 }
                 let bytes = truncated(&bytes, MAX_CLIENT_DATAGRAM, &self.counters);
@@ -419,27 +433,22 @@ impl Server {
     }
 
     async fn send_to(&mut self, token: ClientToken, message: &SimMessage) {
-        let Some(client) = self.clients.get(&token) else {
-            return;
-        };
         self.out.clear();
         encode_sim(message, &mut self.out);
-        // A vanished client is not an error of the server; the reference never drops clients.
-        let _ = client.socket.send_to(&self.out, client.addr).await;
+        send_bytes(&self.clients, token, &self.out).await;
     }
 
     async fn step(&mut self, snapshot: &watch::Sender<Snapshot>) {
         self.pending_registrations = 0;
-        let output = self.sim.step();
+        self.sim.step();
         self.counters.steps.fetch_add(1, Ordering::Relaxed);
-        // Copy what is needed out of the borrowed output before sending (sending needs &mut self).
-        let replies = output.replies.clone();
-        let measures = output.measures.clone();
-        let view_robots = output.view_robots.clone();
-        let view_answers = output.view_answers.clone();
-        let restarted = output.restarted_viewers.clone();
 
-        for (token, outcome) in replies {
+        // Registrations are rare: take them out of the output before borrowing the rest.
+        let replies = std::mem::take(&mut self.replies);
+        let mut replies = replies;
+        replies.clear();
+        replies.extend(self.sim.last_output().replies.iter().cloned());
+        for (token, outcome) in replies.drain(..) {
             match outcome {
                 RegistrationOutcome::Accepted { robot_id, reply } => {
                     self.enrol(token, Role::Robot(robot_id));
@@ -456,7 +465,10 @@ impl Server {
                     let panel = self.clients.get(&token).is_some_and(|c| c.name == "Panel");
                     self.enrol(token, if panel { Role::Panel } else { Role::View });
                     if self.config.announce {
-                        println!("{} has been registered", if panel { "Panel" } else { "Viewer" });
+                        println!(
+                            "{} has been registered",
+                            if panel { "Panel" } else { "Viewer" }
+                        );
                     }
                     self.send_to(token, &SimMessage::Reply(reply)).await;
                 }
@@ -470,62 +482,77 @@ impl Server {
                 }
             }
         }
+        self.replies = replies;
 
+        let output = self.sim.last_output();
         self.awaited.clear();
-        for (robot_id, m) in &measures {
+        for (robot_id, m) in &output.measures {
             let Some(&token) = self.robot_tokens.get(robot_id) else {
                 continue;
             };
             self.awaited.push(*robot_id);
-            self.send_to(token, &SimMessage::Measures(Box::new(m.clone())))
-                .await;
+            self.out.clear();
+            encode_measures(m, &mut self.out);
+            send_bytes(&self.clients, token, &self.out).await;
         }
-
-        let viewers: Vec<ClientToken> = self
-            .clients
-            .iter()
-            .filter(|(_, c)| c.role == Role::View)
-            .map(|(t, _)| *t)
-            .collect();
-        for robot in &view_robots {
-            let message = SimMessage::ViewRobot(Box::new(robot.clone()));
-            for &viewer in &viewers {
-                self.send_to(viewer, &message).await;
+        self.viewers.clear();
+        self.viewers.extend(
+            self.clients
+                .iter()
+                .filter(|(_, c)| c.role == Role::View)
+                .map(|(t, _)| *t),
+        );
+        if !self.viewers.is_empty() {
+            for robot in &output.view_robots {
+                self.out.clear();
+                encode_view_robot(robot, &mut self.out);
+                for viewer in &self.viewers {
+                    send_bytes(&self.clients, *viewer, &self.out).await;
+                }
             }
         }
-        for (token, answer) in view_answers {
-            self.send_to(token, &answer).await;
+        for (token, answer) in &output.view_answers {
+            self.out.clear();
+            encode_sim(answer, &mut self.out);
+            send_bytes(&self.clients, *token, &self.out).await;
         }
+        let restarted = output.restarted_viewers.clone();
         for token in restarted {
             self.send_to(token, &SimMessage::Restart).await;
             self.clients.remove(&token);
         }
 
         // Robots the simulator no longer has (after a Reset) lose their sockets.
-        let live: Vec<u32> = self.sim.robots().map(|r| r.id).collect();
-        let gone: Vec<u32> = self
-            .robot_tokens
-            .keys()
-            .copied()
-            .filter(|id| !live.contains(id))
-            .collect();
-        for id in gone {
-            if let Some(token) = self.robot_tokens.remove(&id) {
-                self.clients.remove(&token);
+        if self.robot_tokens.len() != self.sim.robots().count() {
+            let live: Vec<u32> = self.sim.robots().map(|r| r.id).collect();
+            let gone: Vec<u32> = self
+                .robot_tokens
+                .keys()
+                .copied()
+                .filter(|id| !live.contains(id))
+                .collect();
+            for id in gone {
+                if let Some(token) = self.robot_tokens.remove(&id) {
+                    self.clients.remove(&token);
+                }
             }
         }
 
         if let Some(n) = self.config.autostart
             && self.sim.state() == SimState::Stopped
-            && live.len() >= n
+            && self.robot_tokens.len() >= n
         {
             self.sim.start();
         }
 
-        snapshot.send_replace(Snapshot {
-            time: self.sim.time(),
-            state: Some(self.sim.state()),
-            robots: self.sim.robots().collect(),
+        let time = self.sim.time();
+        let state = self.sim.state();
+        let sim = &self.sim;
+        snapshot.send_modify(|s| {
+            s.time = time;
+            s.state = Some(state);
+            s.robots.clear();
+            s.robots.extend(sim.robots());
         });
     }
 

@@ -1,1 +1,338 @@
-//! The team supervisor (owner: team work).
+//! The team supervisor: one tokio task per robot position, each owning its link (UDP socket),
+//! sensor cache and agent; the supervisor registers them, watches timeouts and reports.
+//!
+//! The run ends when every robot has finished or is lost, when Time reaches SimTime (from the
+//! Reply), or when the shutdown token is cancelled (Ctrl-C): motors go to zero, then the report.
+
+pub mod report;
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use tokio::sync::{mpsc, watch};
+use tokio::task::JoinSet;
+use tokio_util::sync::CancellationToken;
+
+use crate::agent::{Agent, AgentConfig, BehaviourKind};
+use crate::link::{Link, LinkConfig, LinkError};
+use crate::protocol::{
+    Actions, IrPlacement, Registration, RobotRegistration, RobotState, SimMessage, ViewCommand,
+};
+use crate::sensors::{Freshness, SensorCache};
+use crate::sim::server::Snapshot;
+
+pub use report::{EndReason, RobotReport, RobotStatus, TeamReport};
+
+/// How to field a team.
+#[derive(Debug, Clone)]
+pub struct TeamConfig {
+    /// Grid positions to take, one robot each.
+    pub positions: Vec<u32>,
+    /// Robot names are `PREFIX<pos>`.
+    pub name_prefix: String,
+    /// Base seed; robot k's agent gets `seed + k`.
+    pub seed: u64,
+    pub behaviours: Vec<BehaviourKind>,
+    /// A robot silent this long is lost.
+    pub timeout: Duration,
+    /// Register a View too and send Start once every robot is registered.
+    pub send_start: bool,
+    pub link: LinkConfig,
+}
+
+impl Default for TeamConfig {
+    fn default() -> Self {
+        TeamConfig {
+            positions: (1..=5).collect(),
+            name_prefix: "ciberrato".into(),
+            seed: 0,
+            behaviours: crate::agent::default_behaviours(),
+            timeout: Duration::from_millis(2000),
+            send_start: false,
+            link: LinkConfig::default(),
+        }
+    }
+}
+
+/// What a robot task tells the supervisor as it goes.
+#[derive(Debug, Clone)]
+pub struct RobotProgress {
+    pub pos: u32,
+    pub time: u32,
+    pub behaviour: Option<&'static str>,
+    pub status: RobotStatus,
+}
+
+/// Where final scores come from when the robots' own Score sensor is off.
+#[derive(Debug, Clone, Default)]
+pub enum ScoreSource {
+    /// Only what the robots measure themselves.
+    #[default]
+    Robots,
+    /// The embedded simulator, directly.
+    Embedded(watch::Receiver<Snapshot>),
+}
+
+struct RobotOutcome {
+    report: RobotReport,
+}
+
+/// Field the team against the simulator whose reception socket is `simulator`.
+/// `progress` receives updates for a live display; the final report is returned.
+pub async fn run_team(
+    simulator: SocketAddr,
+    config: TeamConfig,
+    scores: ScoreSource,
+    shutdown: CancellationToken,
+    progress: Option<mpsc::UnboundedSender<RobotProgress>>,
+) -> TeamReport {
+    let stop_robots = shutdown.child_token();
+    let (events_tx, mut events) = mpsc::unbounded_channel::<(u32, RobotStatus)>();
+    let mut tasks = JoinSet::new();
+    for &pos in &config.positions {
+        let robot = RobotTask {
+            pos,
+            name: format!("{}{}", config.name_prefix, pos),
+            agent_config: AgentConfig {
+                behaviours: config.behaviours.clone(),
+                seed: config.seed.wrapping_add(u64::from(pos)),
+                tuning: Default::default(),
+            },
+            timeout: config.timeout,
+            link: config.link.clone(),
+            stop: stop_robots.clone(),
+            progress: progress.clone(),
+            events: events_tx.clone(),
+        };
+        tasks.spawn(robot.run(simulator));
+    }
+    drop(events_tx);
+
+    let mut statuses: std::collections::HashMap<u32, RobotStatus> = config
+        .positions
+        .iter()
+        .map(|&pos| (pos, RobotStatus::Registering))
+        .collect();
+    // A View, when asked to, sends Start once every robot has an answer to its registration,
+    // and then stays registered for the scores of the viewer stream.
+    let mut viewer: Option<Link> = None;
+    let mut view_error = None;
+    if config.send_start {
+        while statuses.values().any(|s| *s == RobotStatus::Registering) {
+            match events.recv().await {
+                Some((pos, status)) => {
+                    statuses.insert(pos, status);
+                }
+                None => break,
+            }
+        }
+        if statuses.values().any(|s| *s == RobotStatus::Running) {
+            match Link::register(simulator, &Registration::View, &config.link).await {
+                Ok(mut link) => match link.send_view_command(ViewCommand::Start).await {
+                    Ok(()) => viewer = Some(link),
+                    Err(e) => view_error = Some(e.to_string()),
+                },
+                Err(e) => view_error = Some(e.to_string()),
+            }
+        }
+    }
+    let mut view_scores: std::collections::HashMap<u32, crate::protocol::ViewRobot> =
+        Default::default();
+
+    let mut robots = Vec::new();
+    let mut interrupted = false;
+    loop {
+        tokio::select! {
+            joined = tasks.join_next() => {
+                match joined {
+                    Some(Ok(outcome)) => robots.push(outcome.report),
+                    Some(Err(e)) => tracing::error!(error = %e, "robot task failed"),
+                    None => break,
+                }
+            }
+            message = async {
+                match viewer.as_mut() {
+                    Some(link) => link.recv(config.timeout).await.ok(),
+                    None => std::future::pending().await,
+                }
+            } => {
+                if let Some(SimMessage::ViewRobot(robot)) = message {
+                    view_scores.insert(robot.id, *robot);
+                }
+            }
+            Some((pos, status)) = events.recv() => {
+                statuses.insert(pos, status);
+                if statuses.values().all(|s| s.is_final()) {
+                    stop_robots.cancel();
+                }
+            }
+            _ = shutdown.cancelled(), if !interrupted => {
+                interrupted = true;
+                stop_robots.cancel();
+            }
+        }
+    }
+
+    robots.sort_by_key(|r| r.pos);
+    let snapshot = match &scores {
+        ScoreSource::Embedded(watch) => Some(watch.borrow().clone()),
+        ScoreSource::Robots => None,
+    };
+    for robot in &mut robots {
+        if let Some(snapshot) = &snapshot
+            && let Some(sim_robot) = snapshot.robots.iter().find(|r| r.id == robot.pos)
+        {
+            robot.score = Some(sim_robot.score.score);
+            robot.collisions = sim_robot.score.collisions;
+            if robot.status == RobotStatus::Finished || sim_robot.state == RobotState::Finished {
+                robot.status = RobotStatus::Finished;
+            }
+        } else if let Some(view) = view_scores.get(&robot.pos) {
+            robot.score = Some(view.score.score);
+            robot.collisions = view.score.collisions;
+        }
+    }
+    report::assemble(robots, interrupted, view_error)
+}
+
+struct RobotTask {
+    pos: u32,
+    name: String,
+    agent_config: AgentConfig,
+    timeout: Duration,
+    link: LinkConfig,
+    stop: CancellationToken,
+    progress: Option<mpsc::UnboundedSender<RobotProgress>>,
+    events: mpsc::UnboundedSender<(u32, RobotStatus)>,
+}
+
+impl RobotTask {
+    fn tell(&self, time: u32, behaviour: Option<&'static str>, status: RobotStatus) {
+        if let Some(progress) = &self.progress {
+            let _ = progress.send(RobotProgress {
+                pos: self.pos,
+                time,
+                behaviour,
+                status,
+            });
+        }
+    }
+
+    async fn run(self, simulator: SocketAddr) -> RobotOutcome {
+        let mut report = RobotReport::new(self.pos, &self.name);
+        // The IR placement is the agent's; it only needs the Reply's Parameters to run.
+        let placement = Agent::new(self.agent_config.clone(), &Default::default()).ir_angles_deg();
+        let registration = Registration::Robot(RobotRegistration {
+            name: self.name.clone(),
+            id: self.pos,
+            ir_sensors: placement
+                .iter()
+                .enumerate()
+                .map(|(id, &angle_deg)| IrPlacement {
+                    id: id as u8,
+                    angle_deg,
+                })
+                .collect(),
+        });
+        let registering = tokio::select! {
+            r = Link::register(simulator, &registration, &self.link) => r,
+            _ = self.stop.cancelled() => {
+                report.status = RobotStatus::Lost;
+                report.error = Some("cancelled before registration".into());
+                let _ = self.events.send((self.pos, report.status));
+                return RobotOutcome { report };
+            }
+        };
+        let mut link = match registering {
+            Ok(link) => link,
+            Err(e) => {
+                report.status = match e {
+                    LinkError::RobotRefused { .. } => RobotStatus::Refused,
+                    _ => RobotStatus::Lost,
+                };
+                report.error = Some(e.to_string());
+                let _ = self.events.send((self.pos, report.status));
+                self.tell(0, None, report.status);
+                return RobotOutcome { report };
+            }
+        };
+        let _ = self.events.send((self.pos, RobotStatus::Running));
+        let params = link.parameters().clone();
+        report.sim_time = params.sim_time;
+        let mut agent = Agent::new(self.agent_config.clone(), &params);
+        let mut cache = SensorCache::new();
+        let mut started = false;
+        let mut last_collision = false;
+        report.status = RobotStatus::Running;
+        loop {
+            let received = tokio::select! {
+                r = link.recv(self.timeout) => r,
+                _ = self.stop.cancelled() => {
+                    // Interrupted: motors to zero, then report what we have.
+                    let _ = link.send_actions(&Actions { left_motor: Some(0.0), right_motor: Some(0.0), ..Actions::default() }).await;
+                    break;
+                }
+            };
+            let measures = match received {
+                Ok(SimMessage::Measures(m)) => m,
+                Ok(_) => continue,
+                Err(LinkError::BadDatagram(e)) => {
+                    tracing::warn!(pos = self.pos, error = %e, "bad datagram dropped");
+                    continue;
+                }
+                Err(e) => {
+                    report.status = RobotStatus::Lost;
+                    report.error = Some(e.to_string());
+                    let _ = self.events.send((self.pos, report.status));
+                    break;
+                }
+            };
+            let freshness = cache.update(&measures);
+            if freshness == Freshness::Stale {
+                continue;
+            }
+            started |= cache.started();
+            let actions = agent.decide(&cache, freshness);
+            if let Err(e) = link.send_actions(&actions).await {
+                report.status = RobotStatus::Lost;
+                report.error = Some(e.to_string());
+                break;
+            }
+            report.cycles = measures.time;
+            if freshness == Freshness::NewCycle {
+                let collision = measures.collision.unwrap_or(false);
+                if collision && !last_collision {
+                    report.collisions_seen += 1;
+                }
+                last_collision = collision;
+            }
+            if let Some(score) = &measures.score {
+                report.score = Some(score.score);
+                report.collisions = score.collisions;
+            }
+            if report.arrival_cycle.is_none() {
+                report.arrival_cycle = agent.reached_target();
+            }
+            if agent.finished() && report.status == RobotStatus::Running {
+                report.status = RobotStatus::Finished;
+                let _ = self.events.send((self.pos, report.status));
+            }
+            self.tell(measures.time, agent.active_behaviour(), report.status);
+            // The run is over at SimTime (Time then freezes and both buttons go Off).
+            let both_off = measures.buttons.is_some_and(|b| !b.start && !b.stop);
+            if params.sim_time > 0 && measures.time >= params.sim_time && (both_off || started) {
+                if report.status == RobotStatus::Running {
+                    report.status = RobotStatus::TimedOut;
+                }
+                let _ = self.events.send((self.pos, report.status));
+                break;
+            }
+        }
+        report.behaviours = agent.behaviour_cycles();
+        report.link = link.stats();
+        if report.collisions == 0 {
+            report.collisions = report.collisions_seen;
+        }
+        RobotOutcome { report }
+    }
+}

@@ -1,1 +1,3 @@
 //! Tools on top of the team and the simulator: stress, eval, SVG.
+
+pub mod episode;

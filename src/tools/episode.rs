@@ -1,0 +1,203 @@
+//! One run of agents on the step engine, in-process and without UDP: the seam batch evaluation
+//! uses. The agents see exactly what they would over the wire (typed Measures through a sensor
+//! cache) and answer every step, so the answer to Measures t is applied in step t+1, as with a
+//! prompt client of the reference.
+
+use crate::agent::{Agent, AgentConfig};
+use crate::protocol::{IrPlacement, Registration, RobotRegistration, RobotState};
+use crate::sensors::SensorCache;
+use crate::sim::{RegistrationOutcome, SimConfig, SimError, SimState, Simulator};
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    pub sim: SimConfig,
+    /// Grid positions, one robot each.
+    pub positions: Vec<u32>,
+    /// Behaviours and tuning; the seed of robot k is `agent.seed + k`.
+    pub agent: AgentConfig,
+    /// Keep every robot's true pose of every running step.
+    pub record_trajectories: bool,
+    /// End as soon as every robot reached its target (instead of running to SimTime).
+    pub stop_when_all_reached: bool,
+}
+
+/// One true pose of a trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajectoryPoint {
+    pub time: u32,
+    pub x: f64,
+    pub y: f64,
+    pub collision: bool,
+}
+
+/// How one robot did.
+#[derive(Debug, Clone)]
+pub struct EpisodeRobot {
+    pub pos: u32,
+    /// First cycle at which its disc was fully inside a target.
+    pub reached_cycle: Option<u32>,
+    pub finished: bool,
+    pub collisions: u32,
+    pub score: i64,
+    pub behaviours: Vec<(&'static str, u64)>,
+    pub trajectory: Vec<TrajectoryPoint>,
+    pub refused: bool,
+}
+
+/// How the whole run went.
+#[derive(Debug, Clone)]
+pub struct EpisodeResult {
+    pub robots: Vec<EpisodeRobot>,
+    /// The last Time stepped.
+    pub cycles: u32,
+    pub sim_time: u32,
+}
+
+/// Why an episode could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EpisodeError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error("the simulator did not start")]
+    NotStarted,
+}
+
+struct Player {
+    pos: u32,
+    agent: Agent,
+    cache: SensorCache,
+    result: EpisodeRobot,
+}
+
+fn inside_a_target(sim: &Simulator, x: f64, y: f64) -> bool {
+    sim.lab().targets.iter().any(|t| {
+        let d = ((x - t.x).powi(2) + (y - t.y).powi(2)).sqrt();
+        d <= t.radius - 0.5
+    })
+}
+
+/// Run one episode to SimTime (or until every robot reached its target, if asked).
+pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
+    let mut sim = Simulator::new(episode.sim.clone())?;
+    let sim_time = sim.params().sim_time;
+    let mut players: Vec<Player> = Vec::with_capacity(episode.positions.len());
+    for &pos in &episode.positions {
+        let config = AgentConfig {
+            seed: episode.agent.seed.wrapping_add(u64::from(pos)),
+            ..episode.agent.clone()
+        };
+        let angles = Agent::new(config.clone(), sim.params()).ir_angles_deg();
+        sim.queue_registration(
+            u64::from(pos),
+            Registration::Robot(RobotRegistration {
+                name: format!("eval{pos}"),
+                id: pos,
+                ir_sensors: angles
+                    .iter()
+                    .enumerate()
+                    .map(|(id, &angle_deg)| IrPlacement {
+                        id: id as u8,
+                        angle_deg,
+                    })
+                    .collect(),
+            }),
+        );
+        players.push(Player {
+            pos,
+            agent: Agent::new(config, sim.params()),
+            cache: SensorCache::new(),
+            result: EpisodeRobot {
+                pos,
+                reached_cycle: None,
+                finished: false,
+                collisions: 0,
+                score: 0,
+                behaviours: Vec::new(),
+                trajectory: Vec::new(),
+                refused: true,
+            },
+        });
+    }
+    let replies = sim.step().replies.clone();
+    for (token, outcome) in replies {
+        if let RegistrationOutcome::Accepted { robot_id, .. } = outcome
+            && let Some(player) = players.iter_mut().find(|p| u64::from(p.pos) == token)
+        {
+            player.result.refused = false;
+            player.pos = robot_id;
+        }
+    }
+    sim.start();
+    let mut started = false;
+    let mut steps_before_start = 0u32;
+    let mut answers = Vec::with_capacity(players.len());
+    loop {
+        let output = sim.step();
+        for (robot_id, measures) in &output.measures {
+            if let Some(player) = players.iter_mut().find(|p| p.pos == *robot_id) {
+                let freshness = player.cache.update(measures);
+                answers.push((*robot_id, player.agent.decide(&player.cache, freshness)));
+            }
+        }
+        for (robot_id, actions) in answers.drain(..) {
+            sim.queue_actions(robot_id, actions);
+        }
+        let time = sim.time();
+        if sim.state() == SimState::Running {
+            started = true;
+        }
+        for robot in sim.robots() {
+            let Some(player) = players.iter_mut().find(|p| p.pos == robot.id) else {
+                continue;
+            };
+            let r = &mut player.result;
+            r.collisions = robot.score.collisions;
+            r.score = robot.score.score;
+            r.finished = robot.state == RobotState::Finished;
+            if r.reached_cycle.is_none() && time > 0 && inside_a_target(&sim, robot.x, robot.y) {
+                r.reached_cycle = Some(time);
+            }
+            if episode.record_trajectories
+                && time > 0
+                && r.trajectory.last().is_none_or(|p| p.time != time)
+            {
+                r.trajectory.push(TrajectoryPoint {
+                    time,
+                    x: robot.x,
+                    y: robot.y,
+                    collision: robot.collision_wall || robot.collision_robot,
+                });
+            }
+        }
+        let all_reached = players
+            .iter()
+            .all(|p| p.result.refused || p.result.reached_cycle.is_some());
+        if sim.state() == SimState::Finished
+            || (sim_time > 0 && time >= sim_time)
+            || (episode.stop_when_all_reached && all_reached)
+        {
+            break;
+        }
+        steps_before_start += u32::from(!started);
+        if steps_before_start > 10 {
+            return Err(EpisodeError::NotStarted);
+        }
+        // An untimed run (SimTime 0) still needs an end.
+        if sim_time == 0 && time >= 100_000 {
+            break;
+        }
+    }
+    let cycles = sim.time();
+    Ok(EpisodeResult {
+        robots: players
+            .into_iter()
+            .map(|mut p| {
+                p.result.behaviours = p.agent.behaviour_cycles();
+                p.result
+            })
+            .collect(),
+        cycles,
+        sim_time,
+    })
+}
