@@ -301,9 +301,6 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
         seed: args.seed,
         scoring: args.scoring,
     };
-    if args.log.is_some() {
-        tracing::warn!("--log is accepted but not written yet");
-    }
     let config = spec.load()?;
     let cycle = Duration::from_millis(u64::from(config.params.cycle_time.max(1)));
     let sim = Simulator::new(config)?;
@@ -323,6 +320,7 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
             cycle,
             autostart: args.autostart,
             announce: true,
+            log: args.log.clone(),
             ..ServerConfig::default()
         },
     )

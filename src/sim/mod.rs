@@ -30,6 +30,7 @@
 
 pub mod engine;
 pub mod geometry;
+pub mod log;
 pub mod path;
 pub mod rng;
 pub mod server;

@@ -10,19 +10,30 @@
 //!   not made up (like the reference's timer);
 //! * [`StepMode::Lockstep`]: the next step runs as soon as every robot that was sent Measures has
 //!   answered (or after CycleTime at the latest), so a run costs CPU time, not wall time.
+//!
+//! The hot path has no task hops: the server task polls the reception socket and every client
+//! socket itself (readiness-based, one `recvfrom` per datagram) and sends with a plain
+//! non-blocking `sendto` on a duplicate of the client's socket, reusing one output buffer.
+//! A send that would block is dropped and counted (UDP, like the reference, never retries).
+//!
+//! With [`ServerConfig::log`] set, the `--log` file of spec §8.7 is written (see [`super::log`]).
 
 use std::collections::HashMap;
 use std::net::SocketAddr;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::task::{Context, Poll};
 use std::time::Duration;
 
+use tokio::io::ReadBuf;
 use tokio::net::UdpSocket;
-use tokio::sync::{mpsc, watch};
+use tokio::sync::watch;
 use tokio::task::JoinHandle;
 use tokio::time::{Instant, MissedTickBehavior};
 use tokio_util::sync::CancellationToken;
 
+use super::log::{LogError, SimLog};
 use super::{ClientToken, RegistrationOutcome, RobotSnapshot, SimState, Simulator};
 use crate::protocol::{
     MAX_CLIENT_DATAGRAM, MAX_SIM_DATAGRAM, MAX_VIEW_COMMAND, Registration, Reply, SimMessage,
@@ -51,6 +62,8 @@ pub struct ServerConfig {
     pub announce: bool,
     /// Registrations handled per step at most; the rest wait (bounds sockets under a flood).
     pub max_registrations_per_step: usize,
+    /// Write the reference's log file (spec §8.7) here; it is created when the server spawns.
+    pub log: Option<PathBuf>,
 }
 
 impl Default for ServerConfig {
@@ -62,6 +75,7 @@ impl Default for ServerConfig {
             autostart: None,
             announce: false,
             max_registrations_per_step: 64,
+            log: None,
         }
     }
 }
@@ -76,6 +90,8 @@ pub enum ServerError {
     },
     #[error("network error: {0}")]
     Io(#[from] std::io::Error),
+    #[error(transparent)]
+    Log(#[from] LogError),
 }
 
 /// Counters of a server run.
@@ -89,8 +105,10 @@ pub struct ServerCounters {
     pub strangers_dropped: AtomicU64,
     /// Datagrams longer than the reference reads (1023 bytes, 63 for viewers).
     pub oversized: AtomicU64,
-    /// Datagrams dropped because the server's inbound queue was full.
+    /// Registrations dropped because this step already had `max_registrations_per_step`.
     pub overflow_dropped: AtomicU64,
+    /// Datagrams the server could not send (socket buffer full or a network error).
+    pub send_errors: AtomicU64,
     /// Lockstep steps that ran on the CycleTime deadline because an answer was missing.
     pub lockstep_timeouts: AtomicU64,
 }
@@ -149,6 +167,15 @@ impl SimHandle {
 
 /// Bind the reception socket and run the server in a task of its own.
 pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, ServerError> {
+    let log = match &config.log {
+        Some(path) => Some(SimLog::create_now(
+            path,
+            sim.params(),
+            sim.lab(),
+            sim.grid(),
+        )?),
+        None => None,
+    };
     let reception = UdpSocket::bind(config.bind)
         .await
         .map_err(|source| ServerError::Bind {
@@ -159,10 +186,11 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
     let shutdown = CancellationToken::new();
     let (snapshot_tx, snapshot) = watch::channel(Snapshot::default());
     let counters = Arc::new(ServerCounters::default());
-    let task = tokio::spawn(run(
+    let task = tokio::spawn(run_with_log(
         sim,
         reception,
         config,
+        log,
         shutdown.clone(),
         snapshot_tx,
         counters.clone(),
@@ -176,11 +204,6 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
     })
 }
 
-enum Inbound {
-    Registration { bytes: Vec<u8>, from: SocketAddr },
-    Client { token: ClientToken, bytes: Vec<u8> },
-}
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Role {
     Pending,
@@ -190,92 +213,50 @@ enum Role {
 }
 
 struct Client {
-    socket: Arc<UdpSocket>,
+    /// Registered with the runtime, for readiness and receiving.
+    socket: UdpSocket,
+    /// The same socket (a duplicate descriptor), for immediate non-blocking sends.
+    sender: std::net::UdpSocket,
     addr: SocketAddr,
     name: String,
     role: Role,
-    reader: Option<JoinHandle<()>>,
 }
 
-impl Drop for Client {
-    fn drop(&mut self) {
-        if let Some(reader) = self.reader.take() {
-            reader.abort();
-        }
-    }
-}
-
-const INBOUND_QUEUE: usize = 4096;
-
-fn read_datagrams(
-    socket: Arc<UdpSocket>,
-    expected: Option<SocketAddr>,
-    token: ClientToken,
-    tx: mpsc::Sender<Inbound>,
-    counters: Arc<ServerCounters>,
-) -> JoinHandle<()> {
-    tokio::spawn(async move {
-        // One byte more than the largest datagram anyone sends, so oversize is detectable.
-        let mut buf = vec![0u8; MAX_SIM_DATAGRAM + 1];
-        loop {
-            let Ok((len, from)) = socket.recv_from(&mut buf).await else {
-                // ICMP "port unreachable" from a vanished client surfaces as an error; keep going.
-                tokio::task::yield_now().await;
-                continue;
-            };
-            counters.datagrams_in.fetch_add(1, Ordering::Relaxed);
-            let message = match expected {
-                Some(addr) if from != addr => {
-                    counters.strangers_dropped.fetch_add(1, Ordering::Relaxed);
-                    continue;
-                }
-                Some(_) => Inbound::Client {
-                    token,
-                    bytes: buf[..len].to_vec(),
-                },
-                None => Inbound::Registration {
-                    bytes: buf[..len].to_vec(),
-                    from,
-                },
-            };
-            if tx.try_send(message).is_err() {
-                counters.overflow_dropped.fetch_add(1, Ordering::Relaxed);
-            }
-        }
-    })
-}
-
-async fn send_bytes(clients: &HashMap<ClientToken, Client>, token: ClientToken, bytes: &[u8]) {
-    if let Some(client) = clients.get(&token) {
-        // A vanished client is not an error of the server; the reference never drops clients.
-        let _ = client.socket.send_to(bytes, client.addr).await;
-    }
-}
+/// Datagrams taken from one socket in one poll at most, so a flood cannot starve the others.
+const PER_SOCKET_BUDGET: usize = 64;
 
 /// The reference reads at most `limit` bytes of a datagram; the rest is lost.
 fn truncated<'a>(bytes: &'a [u8], limit: usize, counters: &ServerCounters) -> &'a [u8] {
     if bytes.len() > limit {
         counters.oversized.fetch_add(1, Ordering::Relaxed);
-        &bytes[..limit]
+        bytes.get(..limit).unwrap_or(bytes)
     } else {
         bytes
     }
 }
 
+fn bump(counter: &AtomicU64) {
+    counter.fetch_add(1, Ordering::Relaxed);
+}
+
 struct Server {
     sim: Simulator,
     config: ServerConfig,
+    reception: UdpSocket,
     clients: HashMap<ClientToken, Client>,
     next_token: ClientToken,
-    /// Robots that were sent Measures in the latest step, by id → token.
+    /// Robots that were sent Measures in the latest step.
     awaited: Vec<u32>,
     robot_tokens: HashMap<u32, ClientToken>,
-    tx: mpsc::Sender<Inbound>,
     counters: Arc<ServerCounters>,
+    /// Receive buffer: one byte more than anyone may send, so oversize is detectable.
+    inbuf: Vec<u8>,
     out: Vec<u8>,
     pending_registrations: usize,
     replies: Vec<(ClientToken, RegistrationOutcome)>,
     viewers: Vec<ClientToken>,
+    poll_order: Vec<ClientToken>,
+    log: Option<SimLog>,
 }
 
 /// Run the server on an already bound reception socket until `shutdown` is cancelled.
@@ -287,55 +268,87 @@ pub async fn run(
     snapshot: watch::Sender<Snapshot>,
     counters: Arc<ServerCounters>,
 ) -> Result<(), ServerError> {
-    let (tx, mut rx) = mpsc::channel(INBOUND_QUEUE);
-    let reception = Arc::new(reception);
-    let reception_reader = read_datagrams(reception, None, 0, tx.clone(), counters.clone());
+    let log = match &config.log {
+        Some(path) => Some(SimLog::create_now(
+            path,
+            sim.params(),
+            sim.lab(),
+            sim.grid(),
+        )?),
+        None => None,
+    };
+    run_with_log(sim, reception, config, log, shutdown, snapshot, counters).await
+}
+
+enum Event {
+    Shutdown,
+    Inbound,
+    Tick,
+}
+
+async fn run_with_log(
+    sim: Simulator,
+    reception: UdpSocket,
+    config: ServerConfig,
+    log: Option<SimLog>,
+    shutdown: CancellationToken,
+    snapshot: watch::Sender<Snapshot>,
+    counters: Arc<ServerCounters>,
+) -> Result<(), ServerError> {
+    let lockstep = config.mode == StepMode::Lockstep;
+    let cycle = config.cycle;
     let mut server = Server {
         sim,
         config,
+        reception,
         clients: HashMap::new(),
         next_token: 1,
         awaited: Vec::new(),
         robot_tokens: HashMap::new(),
-        tx,
         counters,
+        inbuf: vec![0u8; MAX_SIM_DATAGRAM + 1],
         out: Vec::with_capacity(MAX_SIM_DATAGRAM),
         pending_registrations: 0,
         replies: Vec::new(),
         viewers: Vec::new(),
+        poll_order: Vec::new(),
+        log,
     };
-    let mut ticker = tokio::time::interval(server.config.cycle);
+    let mut ticker = tokio::time::interval(cycle);
     ticker.set_missed_tick_behavior(MissedTickBehavior::Skip);
-    let mut deadline = Instant::now() + server.config.cycle;
-    let result = loop {
-        let lockstep = server.config.mode == StepMode::Lockstep;
-        tokio::select! {
+    let deadline = tokio::time::sleep(cycle);
+    tokio::pin!(deadline);
+    let cancelled = shutdown.cancelled();
+    tokio::pin!(cancelled);
+    loop {
+        let event = tokio::select! {
             biased;
-            _ = shutdown.cancelled() => break Ok(()),
-            inbound = rx.recv() => {
-                let Some(inbound) = inbound else { break Ok(()) };
-                server.accept(inbound).await;
-                // Take everything already queued before deciding to step.
-                while let Ok(more) = rx.try_recv() {
-                    server.accept(more).await;
-                }
+            _ = &mut cancelled => Event::Shutdown,
+            _ = std::future::poll_fn(|cx| server.poll_inbound(cx)) => Event::Inbound,
+            _ = ticker.tick(), if !lockstep => Event::Tick,
+            _ = &mut deadline, if lockstep => Event::Tick,
+        };
+        match event {
+            Event::Shutdown => break,
+            Event::Inbound => {
                 if lockstep && server.lockstep_ready() {
-                    server.step(&snapshot).await;
-                    deadline = Instant::now() + server.config.cycle;
+                    server.step(&snapshot);
+                    deadline.as_mut().reset(Instant::now() + cycle);
                 }
             }
-            _ = ticker.tick(), if !lockstep => server.step(&snapshot).await,
-            _ = tokio::time::sleep_until(deadline), if lockstep => {
-                if !server.awaited.is_empty() {
-                    server.counters.lockstep_timeouts.fetch_add(1, Ordering::Relaxed);
+            Event::Tick => {
+                if lockstep {
+                    if !server.awaited.is_empty() {
+                        bump(&server.counters.lockstep_timeouts);
+                    }
+                    deadline.as_mut().reset(Instant::now() + cycle);
                 }
-                server.step(&snapshot).await;
-                deadline = Instant::now() + server.config.cycle;
+                server.step(&snapshot);
             }
         }
-    };
-    reception_reader.abort();
-    result
+    }
+    server.close_log();
+    Ok(())
 }
 
 impl Server {
@@ -346,141 +359,170 @@ impl Server {
         !self.awaited.is_empty() && self.awaited.iter().all(|id| self.sim.pending_actions(*id))
     }
 
-    async fn accept(&mut self, inbound: Inbound) {
-        match inbound {
-            Inbound::Registration { bytes, from } => {
-                if self.pending_registrations >= self.config.max_registrations_per_step {
-                    self.counters
-                        .overflow_dropped
-                        .fetch_add(1, Ordering::Relaxed);
-                    return;
+    /// Take every datagram waiting on any socket; ready when at least one was taken.
+    fn poll_inbound(&mut self, cx: &mut Context<'_>) -> Poll<()> {
+        let mut buf = std::mem::take(&mut self.inbuf);
+        let mut got = false;
+        for _ in 0..PER_SOCKET_BUDGET {
+            let mut read = ReadBuf::new(&mut buf);
+            match self.reception.poll_recv_from(cx, &mut read) {
+                Poll::Ready(Ok(from)) => {
+                    got = true;
+                    bump(&self.counters.datagrams_in);
+                    let len = read.filled().len();
+                    self.on_registration(buf.get(..len).unwrap_or(&[]), from);
                 }
-                let bytes = truncated(&bytes, MAX_CLIENT_DATAGRAM, &self.counters);
-                let registration = match decode_registration(bytes) {
-                    Ok(r) => r,
-                    Err(e) => {
-                        self.counters.bad_datagrams.fetch_add(1, Ordering::Relaxed);
-                        tracing::warn!(%from, error = %e, "registration dropped");
-                        return;
-                    }
-                };
-                let bind = SocketAddr::new(self.config.bind.ip(), 0);
-                let socket = match UdpSocket::bind(bind).await {
-                    Ok(s) => Arc::new(s),
-                    Err(e) => {
-                        tracing::error!(error = %e, "cannot open a client socket");
-                        return;
-                    }
-                };
-                let token = self.next_token;
-                self.next_token += 1;
-                let name = match &registration {
-                    Registration::Robot(r) => r.name.clone(),
-                    Registration::RobotBeacon { name, .. } => name.clone(),
-                    Registration::View => "Viewer".into(),
-                    Registration::Panel => "Panel".into(),
-                };
-                self.clients.insert(
-                    token,
-                    Client {
-                        socket,
-                        addr: from,
-                        name,
-                        role: Role::Pending,
-                        reader: None,
-                    },
-                );
-                if self.config.announce {
-                    match &registration {
-                        Registration::View => println!("Viewer is requesting registration"),
-                        Registration::Panel => println!("Panel is requesting registration"),
-                        _ => println!("Robot is requesting registration"),
-                    }
-                }
-                self.pending_registrations += 1;
-                self.sim.queue_registration(token, registration);
+                // An ICMP error surfacing on the socket; keep reading.
+                Poll::Ready(Err(_)) => got = true,
+                Poll::Pending => break,
             }
-            Inbound::Client { token, bytes } => {
+        }
+        self.poll_order.clear();
+        self.poll_order.extend(self.clients.keys().copied());
+        for index in 0..self.poll_order.len() {
+            let Some(&token) = self.poll_order.get(index) else {
+                break;
+            };
+            for _ in 0..PER_SOCKET_BUDGET {
                 let Some(client) = self.clients.get(&token) else {
-                    return;
+                    break;
                 };
-                match client.role {
-                    Role::Robot(id) => {
-                        let bytes = truncated(&bytes, MAX_CLIENT_DATAGRAM, &self.counters);
-                        match decode_actions(bytes) {
-                            Ok(actions) => self.sim.queue_actions(id, actions),
-                            Err(e) => {
-                                self.counters.bad_datagrams.fetch_add(1, Ordering::Relaxed);
-                                tracing::warn!(robot = id, error = %e, "actions dropped");
-                                self.sim.queue_bad_actions(id);
-                            }
+                let mut read = ReadBuf::new(&mut buf);
+                match client.socket.poll_recv_from(cx, &mut read) {
+                    Poll::Ready(Ok(from)) => {
+                        got = true;
+                        bump(&self.counters.datagrams_in);
+                        if from != client.addr {
+                            bump(&self.counters.strangers_dropped);
+                            continue;
                         }
+                        let role = client.role;
+                        let len = read.filled().len();
+                        self.on_client(role, token, buf.get(..len).unwrap_or(&[]));
                     }
-                    Role::View => {
-                        let bytes = truncated(&bytes, MAX_VIEW_COMMAND, &self.counters);
-                        match decode_view_command(bytes) {
-                            Ok(command) => self.sim.queue_view_command(token, command),
-                            Err(e) => {
-                                self.counters.bad_datagrams.fetch_add(1, Ordering::Relaxed);
-                                tracing::warn!(viewer = token, error = %e, "view command dropped");
-                            }
-                        }
-                    }
-                    Role::Panel | Role::Pending => {}
+                    Poll::Ready(Err(_)) => got = true,
+                    Poll::Pending => break,
                 }
             }
         }
+        self.inbuf = buf;
+        if got { Poll::Ready(()) } else { Poll::Pending }
     }
 
-    async fn send_to(&mut self, token: ClientToken, message: &SimMessage) {
+    fn on_registration(&mut self, bytes: &[u8], from: SocketAddr) {
+        if self.pending_registrations >= self.config.max_registrations_per_step {
+            bump(&self.counters.overflow_dropped);
+            return;
+        }
+        let bytes = truncated(bytes, MAX_CLIENT_DATAGRAM, &self.counters);
+        let registration = match decode_registration(bytes) {
+            Ok(r) => r,
+            Err(e) => {
+                bump(&self.counters.bad_datagrams);
+                tracing::warn!(%from, error = %e, "registration dropped");
+                return;
+            }
+        };
+        let (socket, sender) = match self.client_socket() {
+            Ok(pair) => pair,
+            Err(e) => {
+                tracing::error!(error = %e, "cannot open a client socket");
+                return;
+            }
+        };
+        let token = self.next_token;
+        self.next_token += 1;
+        let name = match &registration {
+            Registration::Robot(r) => r.name.clone(),
+            Registration::RobotBeacon { name, .. } => name.clone(),
+            Registration::View => "Viewer".into(),
+            Registration::Panel => "Panel".into(),
+        };
+        self.clients.insert(
+            token,
+            Client {
+                socket,
+                sender,
+                addr: from,
+                name,
+                role: Role::Pending,
+            },
+        );
+        if self.config.announce {
+            match &registration {
+                Registration::View => println!("Viewer is requesting registration"),
+                Registration::Panel => println!("Panel is requesting registration"),
+                _ => println!("Robot is requesting registration"),
+            }
+        }
+        self.pending_registrations += 1;
+        self.sim.queue_registration(token, registration);
+    }
+
+    fn client_socket(&self) -> std::io::Result<(UdpSocket, std::net::UdpSocket)> {
+        let socket = std::net::UdpSocket::bind(SocketAddr::new(self.config.bind.ip(), 0))?;
+        socket.set_nonblocking(true)?;
+        let sender = socket.try_clone()?;
+        Ok((UdpSocket::from_std(socket)?, sender))
+    }
+
+    fn on_client(&mut self, role: Role, token: ClientToken, bytes: &[u8]) {
+        match role {
+            Role::Robot(id) => {
+                let bytes = truncated(bytes, MAX_CLIENT_DATAGRAM, &self.counters);
+                match decode_actions(bytes) {
+                    Ok(actions) => self.sim.queue_actions(id, actions),
+                    Err(e) => {
+                        bump(&self.counters.bad_datagrams);
+                        tracing::warn!(robot = id, error = %e, "actions dropped");
+                        self.sim.queue_bad_actions(id);
+                    }
+                }
+            }
+            Role::View => {
+                let bytes = truncated(bytes, MAX_VIEW_COMMAND, &self.counters);
+                match decode_view_command(bytes) {
+                    Ok(command) => self.sim.queue_view_command(token, command),
+                    Err(e) => {
+                        bump(&self.counters.bad_datagrams);
+                        tracing::warn!(viewer = token, error = %e, "view command dropped");
+                    }
+                }
+            }
+            Role::Panel | Role::Pending => {}
+        }
+    }
+
+    fn send_out(&self, token: ClientToken) {
+        send_bytes(&self.clients, &self.counters, token, &self.out);
+    }
+
+    fn send_message(&mut self, token: ClientToken, message: &SimMessage) {
         self.out.clear();
         encode_sim(message, &mut self.out);
-        send_bytes(&self.clients, token, &self.out).await;
+        self.send_out(token);
     }
 
-    async fn step(&mut self, snapshot: &watch::Sender<Snapshot>) {
+    fn step(&mut self, snapshot: &watch::Sender<Snapshot>) {
         self.pending_registrations = 0;
+        if self.sim.state() == SimState::Running
+            && let Some(log) = &mut self.log
+        {
+            let output = self.sim.last_output();
+            if let Err(e) = log.write_step(self.sim.time(), self.sim.robots(), &output.measures) {
+                tracing::error!(error = %e, "log abandoned");
+                self.log = None;
+            }
+        }
         self.sim.step();
-        self.counters.steps.fetch_add(1, Ordering::Relaxed);
+        bump(&self.counters.steps);
 
         // Registrations are rare: take them out of the output before borrowing the rest.
-        let replies = std::mem::take(&mut self.replies);
-        let mut replies = replies;
+        let mut replies = std::mem::take(&mut self.replies);
         replies.clear();
         replies.extend(self.sim.last_output().replies.iter().cloned());
         for (token, outcome) in replies.drain(..) {
-            match outcome {
-                RegistrationOutcome::Accepted { robot_id, reply } => {
-                    self.enrol(token, Role::Robot(robot_id));
-                    self.robot_tokens.insert(robot_id, token);
-                    if self.config.announce
-                        && let Some(client) = self.clients.get(&token)
-                    {
-                        println!("{} has been registered", client.name);
-                    }
-                    self.send_to(token, &SimMessage::Reply(reply)).await;
-                }
-                RegistrationOutcome::AcceptedView { reply } => {
-                    // Panels get the Reply and nothing else (spec §1.3).
-                    let panel = self.clients.get(&token).is_some_and(|c| c.name == "Panel");
-                    self.enrol(token, if panel { Role::Panel } else { Role::View });
-                    if self.config.announce {
-                        println!(
-                            "{} has been registered",
-                            if panel { "Panel" } else { "Viewer" }
-                        );
-                    }
-                    self.send_to(token, &SimMessage::Reply(reply)).await;
-                }
-                RegistrationOutcome::Refused { name } => {
-                    if self.config.announce {
-                        println!("{name} has been refused");
-                    }
-                    self.send_to(token, &SimMessage::Reply(Reply::Refused))
-                        .await;
-                    self.clients.remove(&token);
-                }
-            }
+            self.answer_registration(token, outcome);
         }
         self.replies = replies;
 
@@ -493,7 +535,7 @@ impl Server {
             self.awaited.push(*robot_id);
             self.out.clear();
             encode_measures(m, &mut self.out);
-            send_bytes(&self.clients, token, &self.out).await;
+            send_bytes(&self.clients, &self.counters, token, &self.out);
         }
         self.viewers.clear();
         self.viewers.extend(
@@ -507,19 +549,21 @@ impl Server {
                 self.out.clear();
                 encode_view_robot(robot, &mut self.out);
                 for viewer in &self.viewers {
-                    send_bytes(&self.clients, *viewer, &self.out).await;
+                    send_bytes(&self.clients, &self.counters, *viewer, &self.out);
                 }
             }
         }
         for (token, answer) in &output.view_answers {
             self.out.clear();
             encode_sim(answer, &mut self.out);
-            send_bytes(&self.clients, *token, &self.out).await;
+            send_bytes(&self.clients, &self.counters, *token, &self.out);
         }
-        let restarted = output.restarted_viewers.clone();
-        for token in restarted {
-            self.send_to(token, &SimMessage::Restart).await;
-            self.clients.remove(&token);
+        if !output.restarted_viewers.is_empty() {
+            let restarted = output.restarted_viewers.clone();
+            for token in restarted {
+                self.send_message(token, &SimMessage::Restart);
+                self.clients.remove(&token);
+            }
         }
 
         // Robots the simulator no longer has (after a Reset) lose their sockets.
@@ -544,6 +588,10 @@ impl Server {
         {
             self.sim.start();
         }
+        if self.sim.state() == SimState::Finished {
+            // The reference closes its log when the run finishes.
+            self.close_log();
+        }
 
         let time = self.sim.time();
         let state = self.sim.state();
@@ -556,18 +604,66 @@ impl Server {
         });
     }
 
+    fn answer_registration(&mut self, token: ClientToken, outcome: RegistrationOutcome) {
+        match outcome {
+            RegistrationOutcome::Accepted { robot_id, reply } => {
+                self.enrol(token, Role::Robot(robot_id));
+                self.robot_tokens.insert(robot_id, token);
+                if self.config.announce
+                    && let Some(client) = self.clients.get(&token)
+                {
+                    println!("{} has been registered", client.name);
+                }
+                self.send_message(token, &SimMessage::Reply(reply));
+            }
+            RegistrationOutcome::AcceptedView { reply } => {
+                // Panels get the Reply and nothing else (spec §1.3).
+                let panel = self.clients.get(&token).is_some_and(|c| c.name == "Panel");
+                self.enrol(token, if panel { Role::Panel } else { Role::View });
+                if self.config.announce {
+                    println!(
+                        "{} has been registered",
+                        if panel { "Panel" } else { "Viewer" }
+                    );
+                }
+                self.send_message(token, &SimMessage::Reply(reply));
+            }
+            RegistrationOutcome::Refused { name } => {
+                if self.config.announce {
+                    println!("{name} has been refused");
+                }
+                self.send_message(token, &SimMessage::Reply(Reply::Refused));
+                self.clients.remove(&token);
+            }
+        }
+    }
+
     fn enrol(&mut self, token: ClientToken, role: Role) {
-        let tx = self.tx.clone();
-        let counters = self.counters.clone();
         if let Some(client) = self.clients.get_mut(&token) {
             client.role = role;
-            client.reader = Some(read_datagrams(
-                client.socket.clone(),
-                Some(client.addr),
-                token,
-                tx,
-                counters,
-            ));
         }
+    }
+
+    fn close_log(&mut self) {
+        if let Some(log) = self.log.take() {
+            let path = log.path().display().to_string();
+            if let Err(e) = log.close() {
+                tracing::error!(error = %e, path, "cannot close the log");
+            }
+        }
+    }
+}
+
+fn send_bytes(
+    clients: &HashMap<ClientToken, Client>,
+    counters: &ServerCounters,
+    token: ClientToken,
+    bytes: &[u8],
+) {
+    if let Some(client) = clients.get(&token)
+        && client.sender.send_to(bytes, client.addr).is_err()
+    {
+        // A vanished client is not an error of the server; the reference never drops clients.
+        bump(&counters.send_errors);
     }
 }
