@@ -304,10 +304,6 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
     let config = spec.load()?;
     let cycle = Duration::from_millis(u64::from(config.params.cycle_time.max(1)));
     let sim = Simulator::new(config)?;
-    println!(
-        " CiberRato embedded simulator (ciberrato {})",
-        env!("CARGO_PKG_VERSION")
-    );
     let handle = server::spawn(
         sim,
         ServerConfig {
@@ -325,6 +321,11 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
         },
     )
     .await?;
+    // Printed once the reception socket is bound, so a script may wait for it.
+    println!(
+        " CiberRato embedded simulator (ciberrato {})",
+        env!("CARGO_PKG_VERSION")
+    );
     let stop = ctrl_c_token();
     stop.cancelled().await;
     handle.shutdown().await?;

@@ -545,3 +545,81 @@ async fn autostart_waits_for_n_robots() {
     assert_eq!(seen, vec![(0, true), (1, true), (2, true)]);
     handle.shutdown().await.unwrap();
 }
+
+#[tokio::test]
+async fn the_log_file_has_the_header_one_loginfo_per_running_step_and_the_end() {
+    let path = std::env::temp_dir().join(format!("ciberrato-log-{}.xml", std::process::id()));
+    let (lab, grid) = one_robot_world();
+    let params = Parameters {
+        sim_time: 3,
+        ..quiet_params()
+    };
+    let config = ServerConfig {
+        log: Some(path.clone()),
+        ..lockstep(60_000)
+    };
+    let handle = serve(lab, grid, params, config).await;
+    let addr = handle.addr();
+    let mut robot = Peer::robot(&handle, "R1", 1).await;
+    let view = Peer::view(addr).await;
+    start_running(&handle, &view, &mut [&mut robot]).await;
+    robot
+        .send("<Actions LeftMotor=\"0.15\" RightMotor=\"0.15\"/>")
+        .await;
+    while robot.measures().await.buttons.unwrap().start {
+        robot.idle().await;
+    }
+    handle.shutdown().await.unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::remove_file(&path).ok();
+    assert!(text.starts_with("<Log Date=\""), "{text}");
+    let parameters = text.find("<Parameters SimTime=\"3\"").unwrap();
+    let lab_at = text
+        .find("<Lab Name=\"test\" Height=\"10\" Width=\"20\">")
+        .unwrap();
+    let grid_at = text
+        .find("<Grid>\n\t<Position X=\"2\" Y=\"5\" Dir=\"0\"/>")
+        .unwrap();
+    assert!(parameters < lab_at && lab_at < grid_at);
+    let infos: Vec<&str> = text.split("<LogInfo ").skip(1).collect();
+    assert_eq!(infos.len(), 3);
+    let xs = ["2", "2", "2.075"];
+    for (t, (info, x)) in infos.iter().zip(xs).enumerate() {
+        assert!(info.starts_with(&format!("Time=\"{t}\">\n")), "{info}");
+        assert!(
+            info.contains(&format!(
+                "<Robot Name=\"R1\" Id=\"1\" State=\"Running\">\n\t<Pos X=\"{x}\" Y=\"5\" Dir=\"0\"/>"
+            )),
+            "{info}"
+        );
+        assert!(info.contains("<Scores Score="), "{info}");
+        assert!(info.contains(&format!("<Measures Time=\"{t}\">")), "{info}");
+    }
+    assert!(text.ends_with("</LogInfo>\n</Log>\n"));
+}
+
+#[tokio::test]
+async fn a_log_file_that_cannot_be_created_is_an_error_at_start() {
+    let (lab, grid) = one_robot_world();
+    let sim = ciberrato::sim::Simulator::new(ciberrato::sim::SimConfig {
+        lab,
+        grid,
+        params: quiet_params(),
+        seed: 1,
+        scoring: 0,
+    })
+    .unwrap();
+    let config = ServerConfig {
+        log: Some("/nonexistent-dir/run.log".into()),
+        ..lockstep(50)
+    };
+    let err = ciberrato::sim::server::spawn(sim, config)
+        .await
+        .err()
+        .unwrap();
+    let message = err.to_string();
+    assert!(
+        message.starts_with("cannot create log file /nonexistent-dir/run.log:"),
+        "{message}"
+    );
+}
