@@ -272,10 +272,13 @@ impl World {
     }
 
     fn ray(&self, p: Point, angle: f64, min_height: f64) -> Option<f64> {
+        let direction = Point::polar(angle);
         self.solid_edges
             .iter()
             .filter(|e| e.2 >= min_height)
-            .filter_map(|&(a, b, _)| super::geometry::ray_segment_distance(p, angle, a, b))
+            .filter_map(|&(a, b, _)| {
+                super::geometry::ray_segment_distance_towards(p, direction, a, b)
+            })
             .reduce(f64::min)
     }
 }
@@ -1201,19 +1204,27 @@ fn ir_distance(
     psi: f64,
 ) -> Option<f64> {
     let mut best: Option<f64> = None;
-    let mut consider = |d: f64| {
+    let consider = |best: &mut Option<f64>, d: f64| {
         if best.is_none_or(|b| d < b) {
-            best = Some(d);
+            *best = Some(d);
         }
     };
     for angle in [psi, psi + IR_HALF_CONE, psi - IR_HALF_CONE] {
         if let Some(d) = world.ray(p, angle, f64::MIN_POSITIVE) {
-            consider(d);
+            consider(&mut best, d);
         }
     }
     for &corner in &world.solid_corners {
+        // Only a corner nearer than the best so far can matter; test that before the atan2.
+        // The squared-distance filter is loose by a relative 1e-9, the decision stays exact.
+        if let Some(b) = best {
+            let (dx, dy) = (corner.x - p.x, corner.y - p.y);
+            if dx * dx + dy * dy > b * b * (1.0 + 1e-9) {
+                continue;
+            }
+        }
         if angle_diff_abs(p.bearing_to(corner), psi) <= IR_HALF_CONE {
-            consider(p.dist(corner));
+            consider(&mut best, p.dist(corner));
         }
     }
     for (k, other) in robots.iter().enumerate() {
@@ -1226,11 +1237,11 @@ fn ir_distance(
         let margin = (ROBOT_RADIUS / distance).asin();
         // A sensor inside the other disc reads 100 whatever its direction (03-robots-say).
         if delta <= IR_HALF_CONE || distance < ROBOT_RADIUS {
-            consider(distance - ROBOT_RADIUS);
+            consider(&mut best, distance - ROBOT_RADIUS);
         } else if delta <= IR_HALF_CONE + margin {
             let off = delta - IR_HALF_CONE;
             let l = distance * off.sin();
-            consider(distance * off.cos() - (0.25 - l * l).sqrt());
+            consider(&mut best, distance * off.cos() - (0.25 - l * l).sqrt());
         }
     }
     best

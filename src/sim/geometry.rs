@@ -92,7 +92,12 @@ pub fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
 /// endpoints); `None` when the ray misses. When the ray runs along the segment, the nearer
 /// endpoint in front of `p` is used.
 pub fn ray_segment_distance(p: Point, angle: f64, a: Point, b: Point) -> Option<f64> {
-    let d = Point::polar(angle);
+    ray_segment_distance_towards(p, Point::polar(angle), a, b)
+}
+
+/// [`ray_segment_distance`] with the ray's unit direction `d` already computed (the hot path
+/// casts one ray against every edge).
+pub fn ray_segment_distance_towards(p: Point, d: Point, a: Point, b: Point) -> Option<f64> {
     let e = b.minus(a);
     let denom = d.cross(e);
     let ap = a.minus(p);
