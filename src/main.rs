@@ -220,27 +220,12 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
                 default_map()
             };
             let sim_config = world_spec(&world, args.seed).load()?;
-            let cycle = Duration::from_millis(u64::from(sim_config.params.cycle_time.max(1)));
-            let sim = Simulator::new(sim_config)?;
-            let handle = server::spawn(
-                sim,
-                ServerConfig {
-                    bind: SocketAddr::from(([127, 0, 0, 1], 0)),
-                    mode: if args.realtime {
-                        StepMode::RealTime
-                    } else {
-                        StepMode::Lockstep
-                    },
-                    cycle,
-                    autostart: Some(config.positions.len()),
-                    ..ServerConfig::default()
-                },
-            )
-            .await?;
-            let scores = ScoreSource::Embedded(handle.watch());
-            let report = team::run_team(handle.addr(), config, scores, shutdown, progress_tx).await;
-            handle.shutdown().await?;
-            report
+            let mode = if args.realtime {
+                StepMode::RealTime
+            } else {
+                StepMode::Lockstep
+            };
+            team::run_embedded(sim_config, mode, config, shutdown, progress_tx).await?
         }
     };
     if let Some(display) = display {

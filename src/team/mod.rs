@@ -19,7 +19,8 @@ use crate::protocol::{
     Actions, IrPlacement, Registration, RobotRegistration, RobotState, SimMessage, ViewCommand,
 };
 use crate::sensors::{Freshness, SensorCache};
-use crate::sim::server::Snapshot;
+use crate::sim::server::{self, ServerConfig, ServerError, Snapshot, StepMode};
+use crate::sim::{SimConfig, SimError, Simulator};
 
 pub use report::{EndReason, RobotReport, RobotStatus, TeamReport};
 
@@ -193,6 +194,47 @@ pub async fn run_team(
         }
     }
     report::assemble(robots, interrupted, view_error)
+}
+
+/// Start the embedded simulator in-process on loopback (port 0, autostart when the whole team
+/// is registered) and run the team on it over real UDP. In lockstep a step waits for the team's
+/// answers up to half the robot time-out, so a loaded machine does not change the trajectory.
+pub async fn run_embedded(
+    sim: SimConfig,
+    mode: StepMode,
+    config: TeamConfig,
+    shutdown: CancellationToken,
+    progress: Option<mpsc::UnboundedSender<RobotProgress>>,
+) -> Result<TeamReport, EmbeddedError> {
+    let cycle = match mode {
+        StepMode::RealTime => Duration::from_millis(u64::from(sim.params.cycle_time.max(1))),
+        StepMode::Lockstep => config.timeout / 2,
+    };
+    let simulator = Simulator::new(sim)?;
+    let handle = server::spawn(
+        simulator,
+        ServerConfig {
+            bind: SocketAddr::from(([127, 0, 0, 1], 0)),
+            mode,
+            cycle,
+            autostart: Some(config.positions.len()),
+            ..ServerConfig::default()
+        },
+    )
+    .await?;
+    let scores = ScoreSource::Embedded(handle.watch());
+    let report = run_team(handle.addr(), config, scores, shutdown, progress).await;
+    handle.shutdown().await?;
+    Ok(report)
+}
+
+/// Why the embedded simulator of a run could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum EmbeddedError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Server(#[from] ServerError),
 }
 
 struct RobotTask {

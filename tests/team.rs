@@ -1,0 +1,236 @@
+//! The team supervisor on the embedded simulator as the fake async server: real UDP on loopback,
+//! port 0, the server spawned in-process.
+
+use std::time::Duration;
+
+use ciberrato::link::{Link, LinkConfig};
+use ciberrato::protocol::{Registration, ViewCommand};
+use ciberrato::sim::server::{self, ServerConfig, SimHandle, StepMode};
+use ciberrato::sim::setup::WorldSpec;
+use ciberrato::sim::{SimConfig, Simulator};
+use ciberrato::team::{self, EndReason, RobotStatus, ScoreSource, TeamConfig, TeamReport};
+use tokio_util::sync::CancellationToken;
+
+fn map(name: &str, sim_time: u32) -> SimConfig {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("maps")
+        .join(name);
+    WorldSpec {
+        lab: Some(dir.join("lab.xml")),
+        grid: Some(dir.join("grid.xml")),
+        param: Some(dir.join("params.xml")),
+        sim_time: Some(sim_time),
+        seed: 7,
+        ..WorldSpec::default()
+    }
+    .load()
+    .expect("our maps load")
+}
+
+fn team(positions: Vec<u32>, timeout_ms: u64) -> TeamConfig {
+    TeamConfig {
+        positions,
+        seed: 3,
+        timeout: Duration::from_millis(timeout_ms),
+        ..TeamConfig::default()
+    }
+}
+
+async fn embedded(sim: SimConfig, cycle_ms: u64, autostart: usize) -> SimHandle {
+    server::spawn(
+        Simulator::new(sim).expect("simulator"),
+        ServerConfig {
+            bind: "127.0.0.1:0".parse().unwrap(),
+            mode: StepMode::Lockstep,
+            cycle: Duration::from_millis(cycle_ms),
+            autostart: Some(autostart),
+            ..ServerConfig::default()
+        },
+    )
+    .await
+    .expect("server")
+}
+
+/// Wait until the simulator has stepped to `time`.
+async fn until_time(handle: &SimHandle, time: u32) {
+    let mut watch = handle.watch();
+    while watch.borrow_and_update().time < time {
+        watch.changed().await.expect("server alive");
+    }
+}
+
+#[tokio::test]
+async fn a_team_of_five_completes_and_reports_json() {
+    let sim_time = 400;
+    let report: TeamReport = team::run_embedded(
+        map("open", sim_time),
+        StepMode::Lockstep,
+        team((1..=5).collect(), 2000),
+        CancellationToken::new(),
+        None,
+    )
+    .await
+    .expect("run");
+    assert!(report.completed(), "{}", report.table());
+    assert_eq!(report.sim_time, sim_time);
+    let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
+    assert!(matches!(
+        json["end_reason"].as_str(),
+        Some("sim_time" | "all_finished")
+    ));
+    assert_eq!(json["sim_time"], sim_time);
+    let robots = json["robots"].as_array().unwrap();
+    assert_eq!(robots.len(), 5);
+    for (i, robot) in robots.iter().enumerate() {
+        let pos = i as u64 + 1;
+        assert_eq!(robot["pos"], pos);
+        assert_eq!(robot["name"], format!("ciberrato{pos}"));
+        assert!(matches!(
+            robot["status"].as_str(),
+            Some("finished" | "timed_out")
+        ));
+        assert!(
+            robot["score"].is_i64(),
+            "the embedded simulator gives scores"
+        );
+        assert!(robot["collisions"].is_u64());
+        let shares: f64 = robot["behaviours"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_f64().unwrap())
+            .sum();
+        assert!((shares - 1.0).abs() < 0.01, "shares sum to 1: {shares}");
+        assert_eq!(
+            robot["reached_target"].as_bool().unwrap(),
+            robot["arrival_cycle"].is_u64()
+        );
+    }
+    // In the open field the target is at least 18.5 units (≥ 124 cycles at top speed) away.
+    let reached: Vec<u64> = robots
+        .iter()
+        .filter_map(|r| r["arrival_cycle"].as_u64())
+        .collect();
+    assert!(reached.len() >= 3, "{}", report.table());
+    assert!(
+        reached.iter().all(|c| (120..400).contains(c)),
+        "{reached:?}"
+    );
+}
+
+#[tokio::test]
+async fn a_refused_position_is_reported_and_the_others_run() {
+    let handle = embedded(map("open", 60), 500, 1).await;
+    let scores = ScoreSource::Embedded(handle.watch());
+    let report = team::run_team(
+        handle.addr(),
+        team(vec![1, 9], 1000),
+        scores,
+        CancellationToken::new(),
+        None,
+    )
+    .await;
+    handle.shutdown().await.unwrap();
+    assert_eq!(report.robots[0].status, RobotStatus::TimedOut);
+    assert_eq!(report.robots[0].cycles, 60);
+    assert_eq!(report.robots[1].status, RobotStatus::Refused);
+    assert_eq!(
+        report.robots[1].error.as_deref(),
+        Some("position 9 refused: taken, or beyond the grid")
+    );
+    assert!(!report.completed());
+}
+
+#[tokio::test]
+async fn a_robot_whose_simulator_goes_silent_is_lost_and_the_others_carry_on() {
+    let sim_time = 150;
+    let handle = embedded(map("open", sim_time), 500, 3).await;
+    let addr = handle.addr();
+    let scores = ScoreSource::Embedded(handle.watch());
+    let run = tokio::spawn(team::run_team(
+        addr,
+        team(vec![1, 2, 3], 300),
+        scores,
+        CancellationToken::new(),
+        None,
+    ));
+    until_time(&handle, 20).await;
+    // A viewer removes robot 2: the simulator stops sending it Measures.
+    let mut view = Link::register(addr, &Registration::View, &LinkConfig::default())
+        .await
+        .unwrap();
+    view.send_view_command(ViewCommand::RemoveRobot { id: 2 })
+        .await
+        .unwrap();
+    let report = run.await.unwrap();
+    handle.shutdown().await.unwrap();
+    let lost = &report.robots[1];
+    assert_eq!(lost.status, RobotStatus::Lost, "{}", report.table());
+    assert!(lost.error.as_deref().unwrap().contains("silent"));
+    assert!(lost.cycles >= 20 && lost.cycles < sim_time);
+    for other in [&report.robots[0], &report.robots[2]] {
+        assert_ne!(other.status, RobotStatus::Lost);
+        assert!(other.cycles == sim_time || other.status == RobotStatus::Finished);
+    }
+    assert!(!report.completed());
+}
+
+#[tokio::test]
+async fn a_killed_simulator_ends_the_run_with_partial_scores() {
+    let handle = embedded(map("default", 1800), 500, 2).await;
+    let scores = ScoreSource::Embedded(handle.watch());
+    let run = tokio::spawn(team::run_team(
+        handle.addr(),
+        team(vec![1, 2], 300),
+        scores,
+        CancellationToken::new(),
+        None,
+    ));
+    until_time(&handle, 50).await;
+    handle.shutdown().await.unwrap();
+    let report = run.await.unwrap();
+    assert_eq!(report.end_reason, EndReason::SimulatorVanished);
+    assert!(!report.completed());
+    for robot in &report.robots {
+        assert_eq!(robot.status, RobotStatus::Lost);
+        assert!(
+            robot.cycles >= 49 && robot.cycles < 1800,
+            "{}",
+            robot.cycles
+        );
+        assert!(robot.score.is_some(), "partial scores are kept");
+    }
+}
+
+#[tokio::test]
+async fn cancellation_stops_every_task_and_the_motors() {
+    let handle = embedded(map("open", 1800), 20, 2).await;
+    let scores = ScoreSource::Embedded(handle.watch());
+    let stop = CancellationToken::new();
+    let run = tokio::spawn(team::run_team(
+        handle.addr(),
+        team(vec![1, 2], 1000),
+        scores,
+        stop.clone(),
+        None,
+    ));
+    until_time(&handle, 40).await;
+    stop.cancel();
+    let report = run.await.unwrap();
+    assert_eq!(report.end_reason, EndReason::Interrupted);
+    // The last Actions zeroed the motors: the wheel outputs halve towards 0 on every step.
+    until_time(&handle, report.cycles + 12).await;
+    for robot in handle.snapshot().robots {
+        assert!(robot.left_out.abs() < 1e-3 && robot.right_out.abs() < 1e-3);
+    }
+    handle.shutdown().await.unwrap();
+    // Nothing of the team or the server is left running.
+    let metrics = tokio::runtime::Handle::current().metrics();
+    for _ in 0..100 {
+        if metrics.num_alive_tasks() == 0 {
+            break;
+        }
+        tokio::task::yield_now().await;
+    }
+    assert_eq!(metrics.num_alive_tasks(), 0);
+}
