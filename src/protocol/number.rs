@@ -5,14 +5,14 @@ use std::fmt::Write as _;
 
 /// A fixed stack buffer implementing `fmt::Write`, so formatting allocates nothing.
 struct StackBuf {
-    bytes: [u8; 400],
+    bytes: [u8; 64],
     len: usize,
 }
 
 impl StackBuf {
     fn new() -> Self {
         StackBuf {
-            bytes: [0; 400],
+            bytes: [0; 64],
             len: 0,
         }
     }
@@ -107,8 +107,24 @@ pub fn write_g(out: &mut Vec<u8>, v: f64) {
         write_integer(out, v as i64);
         return;
     }
+    // Fast path: when the shortest round-trip decimal has at most 6 significant digits and %g
+    // would use fixed notation, rounding the exact value to 6 digits gives that same decimal
+    // (it lies within half an ulp of it), so %g prints exactly the shortest form.
+    if (1e-4..1e6).contains(&v.abs()) {
+        let mut shortest = StackBuf::new();
+        if write!(shortest, "{v}").is_ok() {
+            let digits = shortest.as_str().trim_start_matches(['-', '0', '.']);
+            let significant = digits.bytes().filter(u8::is_ascii_digit).count();
+            if significant <= 6 {
+                out.extend_from_slice(shortest.as_str().as_bytes());
+                return;
+            }
+        }
+    }
     let mut sci = StackBuf::new();
     if write!(sci, "{v:.5e}").is_err() {
+        // Cannot happen: "-d.ddddde-ddd" is far shorter than the buffer.
+        out.extend_from_slice(format!("{v:.5e}").as_bytes());
         return;
     }
     let sci = sci.as_str();
@@ -118,6 +134,7 @@ pub fn write_g(out: &mut Vec<u8>, v: f64) {
         let precision = (5 - exponent) as usize;
         let mut fixed = StackBuf::new();
         if write!(fixed, "{v:.precision$}").is_err() {
+            out.extend_from_slice(format!("{v:.precision$}").as_bytes());
             return;
         }
         out.extend_from_slice(strip_fraction_zeros(fixed.as_str()).as_bytes());
@@ -201,9 +218,50 @@ mod tests {
             (-45.1, "-45.1"),
             (1e-300, "1e-300"),
             (2.5e22, "2.5e+22"),
+            (0.1 + 0.2, "0.3"),
+            (0.00012, "0.00012"),
+            (-0.000123456789, "-0.000123457"),
+            (123456.4, "123456"),
+            (99999.95, "99999.9"),
+            (1.0 / 3.0, "0.333333"),
+            (840.1877 + 2.0, "842.188"),
         ];
         for &(v, want) in cases {
             assert_eq!(format_g(v), want, "{v}");
+        }
+    }
+
+    /// The fast path and the general path agree on a sweep of values.
+    #[test]
+    fn g_fast_path_agrees_with_the_general_path() {
+        fn general(v: f64) -> String {
+            let sci = format!("{v:.5e}");
+            let (mantissa, exponent) = sci.split_once('e').unwrap();
+            let exponent: i32 = exponent.parse().unwrap();
+            if (-4..6).contains(&exponent) {
+                let precision = (5 - exponent) as usize;
+                strip_fraction_zeros(&format!("{v:.precision$}")).to_string()
+            } else {
+                format!(
+                    "{}e{}{:02}",
+                    strip_fraction_zeros(mantissa),
+                    if exponent < 0 { '-' } else { '+' },
+                    exponent.unsigned_abs()
+                )
+            }
+        }
+        let mut v = 1.0e-5_f64;
+        while v < 2e6 {
+            for x in [
+                v,
+                -v,
+                v * 1.000_000_7,
+                (v * 10.0).round() / 10.0,
+                (v * 1000.0).round() / 1000.0,
+            ] {
+                assert_eq!(format_g(x), general(x), "{x}");
+            }
+            v *= 1.0137;
         }
     }
 
