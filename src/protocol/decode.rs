@@ -127,7 +127,7 @@ fn root_name(text: &str) -> Result<&str, DecodeError> {
 /// The text a client datagram carries, after the reference's truncation rule: only the bytes
 /// before the first NUL count, and they must fit the reader's buffer.
 fn client_text(bytes: &[u8], limit: usize) -> Result<&str, DecodeError> {
-    let content = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    let content = xml::first_nul(bytes).unwrap_or(bytes.len());
     if content > limit {
         return Err(DecodeError::TooLarge {
             len: bytes.len(),
@@ -550,7 +550,7 @@ fn view_robot_from_text(text: &str) -> Result<ViewRobot, DecodeError> {
 /// Decode anything a client sends (registration, Actions, viewer command). A `<Robot>` with a
 /// `Removed` attribute is the viewer's removal command; any other `<Robot>` is a registration.
 pub fn decode_client(bytes: &[u8]) -> Result<ClientMessage, DecodeError> {
-    let content = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    let content = xml::first_nul(bytes).unwrap_or(bytes.len());
     let prefix = bytes
         .get(..content.min(MAX_CLIENT_DATAGRAM))
         .unwrap_or(bytes);

@@ -162,6 +162,16 @@ where
 {
     for attr in start.attributes() {
         let attr = attr.map_err(|e| xml_error(offset as u64, e))?;
+        // Short values without entities or line breaks need no normalisation; checking that
+        // here is much cheaper than quick-xml's general path.
+        let raw: &str = &attr.value;
+        if !raw
+            .bytes()
+            .any(|b| matches!(b, b'&' | b'\t' | b'\n' | b'\r'))
+        {
+            f(attr.key.0, raw)?;
+            continue;
+        }
         let value = attr
             .normalized_value(XmlVersion::Implicit1_0)
             .map_err(|e| xml_error(offset as u64, e))?;
@@ -207,7 +217,7 @@ pub(crate) fn lenient_u32(value: &str) -> u32 {
 /// Byte length of the text the reference reads: everything before the first NUL, then without
 /// trailing white space. Returns the UTF-8 text.
 pub(crate) fn datagram_text(bytes: &[u8]) -> Result<&str, DecodeError> {
-    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    let end = first_nul(bytes).unwrap_or(bytes.len());
     let cut = bytes.get(..end).unwrap_or(bytes);
     let text = std::str::from_utf8(cut).map_err(|e| DecodeError::NotUtf8 {
         offset: e.valid_up_to(),
@@ -217,4 +227,52 @@ pub(crate) fn datagram_text(bytes: &[u8]) -> Result<&str, DecodeError> {
         return Err(DecodeError::Empty);
     }
     Ok(text)
+}
+
+/// Index of the first NUL byte, eight bytes at a time.
+pub(crate) fn first_nul(bytes: &[u8]) -> Option<usize> {
+    const LOW: u64 = 0x0101_0101_0101_0101;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    let mut chunks = bytes.chunks_exact(8);
+    let mut base = 0;
+    for chunk in &mut chunks {
+        let mut word = [0u8; 8];
+        word.copy_from_slice(chunk);
+        let x = u64::from_le_bytes(word);
+        if x.wrapping_sub(LOW) & !x & HIGH != 0 {
+            return chunk.iter().position(|&b| b == 0).map(|i| base + i);
+        }
+        base += 8;
+    }
+    chunks
+        .remainder()
+        .iter()
+        .position(|&b| b == 0)
+        .map(|i| base + i)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_nul;
+
+    #[test]
+    fn first_nul_finds_the_first_zero_anywhere() {
+        assert_eq!(first_nul(b""), None);
+        assert_eq!(first_nul(b"abc"), None);
+        assert_eq!(first_nul(b"abcdefghijklmnop"), None);
+        for at in 0..20 {
+            let mut bytes = vec![b'x'; 20];
+            bytes[at] = 0;
+            if at + 3 < 20 {
+                bytes[at + 3] = 0;
+            }
+            assert_eq!(first_nul(&bytes), Some(at));
+        }
+        // Bytes >= 0x80 next to a zero do not confuse the word test.
+        assert_eq!(
+            first_nul(&[0x80, 0xff, 0x01, 0x81, 0, 0x80, 0x80, 0x80, 0]),
+            Some(4)
+        );
+        assert_eq!(first_nul(&[0x80; 9]), None);
+    }
 }
