@@ -1,8 +1,8 @@
 //! `Simulator::step()` alone: the Ciber2005 final lab with 5 robots driving arcs, default noise.
 
+use ciberrato::protocol::files::load_lab;
 use ciberrato::protocol::{
-    Actions, Beacon, Grid, GridPosition, Lab, Parameters, Registration, RobotRegistration, Target,
-    ViewCommand, Wall,
+    Actions, Grid, GridPosition, Parameters, Registration, RobotRegistration, ViewCommand,
 };
 use ciberrato::sim::{SimConfig, Simulator};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -19,61 +19,9 @@ fn shared_dir() -> PathBuf {
     PathBuf::from("/work/shared")
 }
 
-/// Minimal reader of a polygon lab (enough for this bench).
-fn read_lab(text: &str) -> Lab {
-    let attr = |tag: &str, name: &str| -> Option<f64> {
-        let key = format!("{name}=\"");
-        let start = tag.find(&key)? + key.len();
-        let end = tag[start..].find('"')? + start;
-        tag[start..end].trim().parse().ok()
-    };
-    let mut lab = Lab {
-        name: "bench".into(),
-        width: 28.0,
-        height: 14.0,
-        beacons: vec![],
-        targets: vec![],
-        walls: vec![],
-    };
-    for tag in text.split('<').skip(1) {
-        let name = tag
-            .split([' ', '/', '>', '\t', '\r', '\n'])
-            .next()
-            .unwrap_or("");
-        match name {
-            "Lab" => {
-                lab.width = attr(tag, "Width").unwrap_or(16.0);
-                lab.height = attr(tag, "Height").unwrap_or(16.0);
-            }
-            "Beacon" => lab.beacons.push(Beacon {
-                x: attr(tag, "X").unwrap_or(0.0),
-                y: attr(tag, "Y").unwrap_or(0.0),
-                height: attr(tag, "Height").unwrap_or(0.0),
-            }),
-            "Target" => lab.targets.push(Target {
-                x: attr(tag, "X").unwrap_or(0.0),
-                y: attr(tag, "Y").unwrap_or(0.0),
-                radius: attr(tag, "Radius").unwrap_or(2.0),
-            }),
-            "Wall" => lab.walls.push(Wall {
-                height: attr(tag, "Height").unwrap_or(4.0),
-                corners: vec![],
-            }),
-            "Corner" => {
-                if let Some(w) = lab.walls.last_mut() {
-                    w.corners
-                        .push((attr(tag, "X").unwrap_or(0.0), attr(tag, "Y").unwrap_or(0.0)));
-                }
-            }
-            _ => {}
-        }
-    }
-    lab
-}
-
 fn bench_step(c: &mut Criterion) {
     let path = shared_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml");
-    let lab = read_lab(&std::fs::read_to_string(path).expect("lab file"));
+    let lab = load_lab(&path).expect("lab file");
     let grid = Grid {
         positions: [
             (2.0, 12.5, -15.0),

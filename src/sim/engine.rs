@@ -272,10 +272,11 @@ impl World {
     }
 
     fn ray(&self, p: Point, angle: f64, min_height: f64) -> Option<f64> {
+        let d = Point::polar(angle);
         self.solid_edges
             .iter()
             .filter(|e| e.2 >= min_height)
-            .filter_map(|&(a, b, _)| super::geometry::ray_segment_distance(p, angle, a, b))
+            .filter_map(|&(a, b, _)| super::geometry::ray_segment_distance_dir(p, d, a, b))
             .reduce(f64::min)
     }
 }
@@ -1206,9 +1207,14 @@ fn ir_distance(
             consider(d);
         }
     }
+    // Within the cone ⇔ the angle to the axis is ≤ 30°, tested with a dot product (no atan2).
+    let axis = Point::polar(psi);
+    let cos_cone = IR_HALF_CONE.cos();
     for &corner in &world.solid_corners {
-        if angle_diff_abs(p.bearing_to(corner), psi) <= IR_HALF_CONE {
-            consider(p.dist(corner));
+        let v = corner.minus(p);
+        let distance = v.norm();
+        if v.dot(axis) >= distance * cos_cone {
+            consider(distance);
         }
     }
     for (k, other) in robots.iter().enumerate() {
