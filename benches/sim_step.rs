@@ -5,7 +5,7 @@ use ciberrato::protocol::{
     Actions, Grid, GridPosition, Parameters, Registration, RobotRegistration, ViewCommand,
 };
 use ciberrato::sim::{SimConfig, Simulator};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use std::path::PathBuf;
 
 fn shared_dir() -> PathBuf {
@@ -19,7 +19,7 @@ fn shared_dir() -> PathBuf {
     PathBuf::from("/work/shared")
 }
 
-fn bench_step(c: &mut Criterion) {
+fn running_simulator() -> Simulator {
     let path = shared_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml");
     let lab = load_lab(&path).expect("lab file");
     let grid = Grid {
@@ -63,29 +63,73 @@ fn bench_step(c: &mut Criterion) {
     sim.step();
     sim.queue_view_command(0, ViewCommand::Start);
     sim.step();
+    sim
+}
+
+fn one_step(sim: &mut Simulator, t: u32) -> usize {
+    for id in 1..=5u32 {
+        let turn = if (t / 40 + id).is_multiple_of(2) {
+            0.05
+        } else {
+            -0.05
+        };
+        sim.queue_actions(
+            id,
+            Actions {
+                left_motor: Some(0.1 - turn),
+                right_motor: Some(0.1 + turn),
+                ..Actions::default()
+            },
+        );
+    }
+    sim.step().measures.len()
+}
+
+fn bench_step(c: &mut Criterion) {
+    let mut sim = running_simulator();
     let mut t = 0u32;
     c.bench_function("step_5_robots_ciber2005_final", |b| {
         b.iter(|| {
             t = t.wrapping_add(1);
-            for id in 1..=5u32 {
-                let turn = if (t / 40 + id).is_multiple_of(2) {
-                    0.05
-                } else {
-                    -0.05
-                };
-                sim.queue_actions(
-                    id,
-                    Actions {
-                        left_motor: Some(0.1 - turn),
-                        right_motor: Some(0.1 + turn),
-                        ..Actions::default()
-                    },
-                );
-            }
-            std::hint::black_box(sim.step().measures.len())
+            std::hint::black_box(one_step(&mut sim, t))
         })
     });
 }
 
+/// This thread's CPU time (user + system) in seconds, from /proc (Linux only).
+fn thread_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    let after = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let user: f64 = fields.get(11)?.parse().ok()?;
+    let system: f64 = fields.get(12)?.parse().ok()?;
+    Some((user + system) / 100.0)
+}
+
 criterion_group!(benches, bench_step);
-criterion_main!(benches);
+
+fn main() {
+    // On a loaded shared machine wall-clock figures mislead; `SIM_STEP_CPU=N` runs N steps and
+    // reports CPU time per step instead.
+    if let Some(n) = std::env::var("SIM_STEP_CPU")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    {
+        let mut sim = running_simulator();
+        let wall = std::time::Instant::now();
+        let cpu0 = thread_cpu_seconds().unwrap_or(0.0);
+        let mut sink = 0;
+        for t in 0..n {
+            sink += one_step(&mut sim, t);
+        }
+        let cpu = thread_cpu_seconds().unwrap_or(0.0) - cpu0;
+        println!(
+            "{n} steps ({sink} measures): CPU {:.1} us/step, wall {:.1} us/step",
+            cpu * 1e6 / f64::from(n),
+            wall.elapsed().as_secs_f64() * 1e6 / f64::from(n)
+        );
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

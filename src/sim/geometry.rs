@@ -152,6 +152,27 @@ pub struct WallShape {
     pub height: f64,
     pub corners: Vec<Point>,
     pub is_border: bool,
+    /// Bounding box, for quick rejection.
+    pub min: Point,
+    pub max: Point,
+}
+
+impl WallShape {
+    pub fn new(height: f64, corners: Vec<Point>, is_border: bool) -> WallShape {
+        let mut min = Point::new(f64::INFINITY, f64::INFINITY);
+        let mut max = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for c in &corners {
+            min = Point::new(min.x.min(c.x), min.y.min(c.y));
+            max = Point::new(max.x.max(c.x), max.y.max(c.y));
+        }
+        WallShape {
+            height,
+            corners,
+            is_border,
+            min,
+            max,
+        }
+    }
 }
 
 impl WallShape {
@@ -179,6 +200,9 @@ impl WallShape {
 
     /// Even-odd point-in-polygon test.
     pub fn contains(&self, p: Point) -> bool {
+        if p.x < self.min.x || p.x > self.max.x || p.y < self.min.y || p.y > self.max.y {
+            return false;
+        }
         let mut inside = false;
         for (a, b) in self.edges() {
             if (a.y > p.y) != (b.y > p.y) {
@@ -217,16 +241,16 @@ impl WorldGeometry {
     /// polygons too).
     pub fn from_lab(lab: &Lab) -> WorldGeometry {
         let (w, h) = (lab.width, lab.height);
-        let mut walls = vec![WallShape {
-            height: 4.0,
-            corners: vec![
+        let mut walls = vec![WallShape::new(
+            4.0,
+            vec![
                 Point::new(0.0, 0.0),
                 Point::new(w, 0.0),
                 Point::new(w, h),
                 Point::new(0.0, h),
             ],
-            is_border: true,
-        }];
+            true,
+        )];
         for wall in &lab.walls {
             let mut corners: Vec<Point> = wall
                 .corners
@@ -243,11 +267,7 @@ impl WorldGeometry {
             if area < 0.0 {
                 corners.reverse();
             }
-            walls.push(WallShape {
-                height: wall.height,
-                corners,
-                is_border: false,
-            });
+            walls.push(WallShape::new(wall.height, corners, false));
         }
         WorldGeometry {
             width: w,
