@@ -741,3 +741,53 @@ fn same_seed_same_run_different_seed_different_run() {
     assert_ne!(a, c);
     assert_ne!(a.last().unwrap().0, c.last().unwrap().0);
 }
+
+#[test]
+fn return_starts_at_full_path_ratio_and_timeout_while_returning_costs_fifteen() {
+    let mut l = lab(16.0, 8.0);
+    l.targets.push(Target {
+        x: 10.0,
+        y: 4.0,
+        radius: 1.0,
+    });
+    let params = Parameters {
+        sim_time: 80,
+        ..quiet()
+    };
+    let mut s = sim(l, grid(&[(3.0, 4.0, 0.0)]), params);
+    started(&mut s, &[("a", 1)]);
+    s.queue_actions(1, motors(0.15, 0.15));
+    while pose(&s, 1).0 < 9.6 {
+        s.step();
+    }
+    s.queue_actions(1, motors(0.0, 0.0));
+    for _ in 0..10 {
+        s.step();
+    }
+    let led = |visiting: Option<bool>, returning: Option<bool>| Actions {
+        visiting_led: visiting,
+        returning_led: returning,
+        ..Actions::default()
+    };
+    s.queue_actions(1, led(Some(true), None));
+    s.step();
+    s.queue_actions(1, led(Some(false), None));
+    s.step();
+    s.queue_actions(1, led(None, Some(true)));
+    let m = measures_of(&mut s, 1);
+    let at_return = m.score.unwrap().score;
+    assert!(
+        at_return == 100 || at_return == 99,
+        "P = 0, f = {at_return}"
+    );
+    assert_eq!(s.robots().next().unwrap().state, RobotState::Returning);
+    let mut last = None;
+    while s.state() != SimState::Finished {
+        let m = measures_of(&mut s, 1);
+        last = Some((m.time, m.score.unwrap()));
+    }
+    let (time, score) = last.unwrap();
+    assert_eq!(time, 80);
+    assert_eq!(score.score, at_return + 15);
+    assert!(score.returning_time > 0);
+}

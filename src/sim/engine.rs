@@ -267,8 +267,9 @@ impl World {
     fn wall_distance(&self, p: Point) -> f64 {
         self.solid_edges
             .iter()
-            .map(|&(a, b, _)| super::geometry::point_segment_distance(p, a, b))
+            .map(|&(a, b, _)| super::geometry::point_segment_distance_squared(p, a, b))
             .fold(f64::INFINITY, f64::min)
+            .sqrt()
     }
 
     fn ray(&self, p: Point, angle: f64, min_height: f64) -> Option<f64> {
@@ -1209,12 +1210,13 @@ fn ir_distance(
     }
     // Within the cone ⇔ the angle to the axis is ≤ 30°, tested with a dot product (no atan2).
     let axis = Point::polar(psi);
-    let cos_cone = IR_HALF_CONE.cos();
+    let cos_cone_squared = IR_HALF_CONE.cos().powi(2);
     for &corner in &world.solid_corners {
         let v = corner.minus(p);
-        let distance = v.norm();
-        if v.dot(axis) >= distance * cos_cone {
-            consider(distance);
+        let along = v.dot(axis);
+        let squared = v.dot(v);
+        if along >= 0.0 && along * along >= squared * cos_cone_squared {
+            consider(squared.sqrt());
         }
     }
     for (k, other) in robots.iter().enumerate() {

@@ -31,7 +31,7 @@ impl Point {
         self.x * o.y - self.y * o.x
     }
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        self.dot(self).sqrt()
     }
     pub fn dist(self, o: Point) -> f64 {
         self.minus(o).norm()
@@ -79,13 +79,20 @@ pub fn angle_diff_abs(a: f64, b: f64) -> f64 {
 
 /// Distance from `p` to the segment `a`–`b`.
 pub fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
+    point_segment_distance_squared(p, a, b).sqrt()
+}
+
+/// Squared distance from `p` to the segment `a`–`b`.
+pub fn point_segment_distance_squared(p: Point, a: Point, b: Point) -> f64 {
     let ab = b.minus(a);
     let len2 = ab.dot(ab);
+    let ap = p.minus(a);
     if len2 <= 0.0 {
-        return p.dist(a);
+        return ap.dot(ap);
     }
-    let t = (p.minus(a).dot(ab) / len2).clamp(0.0, 1.0);
-    p.dist(a.plus(ab.scale(t)))
+    let t = (ap.dot(ab) / len2).clamp(0.0, 1.0);
+    let q = ap.minus(ab.scale(t));
+    q.dot(q)
 }
 
 /// Distance along the ray from `p` in direction `angle` to the segment `a`–`b` (inclusive at the
