@@ -244,23 +244,24 @@ struct World {
     geometry: WorldGeometry,
     /// Edges of walls with height > 0 (border included), with their wall height.
     solid_edges: Vec<(Point, Point, f64)>,
-    /// Corners of walls with height > 0 (border included).
-    solid_corners: Vec<Point>,
+    /// Per solid wall: bounding box and its range in `solid_edges` (edge i starts at corner i).
+    solid_walls: Vec<(Point, Point, std::ops::Range<usize>)>,
 }
 
 impl World {
     fn new(lab: &Lab) -> World {
         let geometry = WorldGeometry::from_lab(lab);
         let mut solid_edges = Vec::new();
-        let mut solid_corners = Vec::new();
+        let mut solid_walls = Vec::new();
         for wall in geometry.solid_walls() {
+            let start = solid_edges.len();
             solid_edges.extend(wall.edges().map(|(a, b)| (a, b, wall.height)));
-            solid_corners.extend(wall.corners.iter().copied());
+            solid_walls.push((wall.min, wall.max, start..solid_edges.len()));
         }
         World {
             geometry,
             solid_edges,
-            solid_corners,
+            solid_walls,
         }
     }
 
@@ -270,6 +271,57 @@ impl World {
             .map(|&(a, b, _)| super::geometry::point_segment_distance_squared(p, a, b))
             .fold(f64::INFINITY, f64::min)
             .sqrt()
+    }
+
+    /// The nearest solid-wall hit of three rays from `p` (one pass over the edges, no division
+    /// unless a hit is nearer than the best so far).
+    fn cast_three(&self, p: Point, dirs: [Point; 3]) -> Option<f64> {
+        const EPS: f64 = 1e-9;
+        let mut best = f64::INFINITY;
+        let [axis, left, right] = dirs;
+        for (min, max, range) in &self.solid_walls {
+            let bbox = [
+                *min,
+                Point::new(max.x, min.y),
+                *max,
+                Point::new(min.x, max.y),
+            ];
+            if outside_cone(p, axis, left, right, &bbox) {
+                continue;
+            }
+            for &(a, b, _) in self.solid_edges.get(range.clone()).unwrap_or(&[]) {
+                let ap = a.minus(p);
+                if outside_cone(p, axis, left, right, &[a, b]) {
+                    continue;
+                }
+                let e = b.minus(a);
+                let t_cross = ap.cross(e);
+                for d in dirs {
+                    let mut denom = d.cross(e);
+                    if denom.abs() < 1e-12 {
+                        if let Some(t) = super::geometry::ray_segment_distance_dir(p, d, a, b) {
+                            best = best.min(t);
+                        }
+                        continue;
+                    }
+                    let mut t_num = t_cross;
+                    let mut s_num = ap.cross(d);
+                    if denom < 0.0 {
+                        denom = -denom;
+                        t_num = -t_num;
+                        s_num = -s_num;
+                    }
+                    if t_num >= -EPS * denom
+                        && s_num >= -EPS * denom
+                        && s_num <= (1.0 + EPS) * denom
+                        && t_num < best * denom
+                    {
+                        best = best.min((t_num / denom).max(0.0));
+                    }
+                }
+            }
+        }
+        best.is_finite().then_some(best)
     }
 
     fn ray(&self, p: Point, angle: f64, min_height: f64) -> Option<f64> {
@@ -1189,6 +1241,16 @@ impl Simulator {
     }
 }
 
+/// Whether every point lies behind the sensor at `p`, or wholly beyond its +30° or −30° ray:
+/// then no segment or polygon spanned by them can meet the 60° cone (each half-plane is convex).
+fn outside_cone(p: Point, axis: Point, left: Point, right: Point, points: &[Point]) -> bool {
+    const MARGIN: f64 = 1e-9;
+    let all = |f: &dyn Fn(Point) -> bool| points.iter().all(|&q| f(q.minus(p)));
+    all(&|v| v.dot(axis) < -MARGIN)
+        || all(&|v| left.cross(v) > MARGIN)
+        || all(&|v| right.cross(v) < -MARGIN)
+}
+
 /// The IR distance candidates of spec §6.1 for a sensor at `p` pointing along `psi`.
 fn ir_distance(
     world: &World,
@@ -1203,20 +1265,40 @@ fn ir_distance(
             best = Some(d);
         }
     };
-    for angle in [psi, psi + IR_HALF_CONE, psi - IR_HALF_CONE] {
-        if let Some(d) = world.ray(p, angle, f64::MIN_POSITIVE) {
-            consider(d);
-        }
+    if let Some(d) = world.cast_three(
+        p,
+        [
+            Point::polar(psi),
+            Point::polar(psi + IR_HALF_CONE),
+            Point::polar(psi - IR_HALF_CONE),
+        ],
+    ) {
+        consider(d);
     }
     // Within the cone ⇔ the angle to the axis is ≤ 30°, tested with a dot product (no atan2).
     let axis = Point::polar(psi);
     let cos_cone_squared = IR_HALF_CONE.cos().powi(2);
-    for &corner in &world.solid_corners {
-        let v = corner.minus(p);
-        let along = v.dot(axis);
-        let squared = v.dot(v);
-        if along >= 0.0 && along * along >= squared * cos_cone_squared {
-            consider(squared.sqrt());
+    let (left, right) = (
+        Point::polar(psi + IR_HALF_CONE),
+        Point::polar(psi - IR_HALF_CONE),
+    );
+    for (min, max, range) in &world.solid_walls {
+        let bbox = [
+            *min,
+            Point::new(max.x, min.y),
+            *max,
+            Point::new(min.x, max.y),
+        ];
+        if outside_cone(p, axis, left, right, &bbox) {
+            continue;
+        }
+        for &(corner, _, _) in world.solid_edges.get(range.clone()).unwrap_or(&[]) {
+            let v = corner.minus(p);
+            let along = v.dot(axis);
+            let squared = v.dot(v);
+            if along >= 0.0 && along * along >= squared * cos_cone_squared {
+                consider(squared.sqrt());
+            }
         }
     }
     for (k, other) in robots.iter().enumerate() {
