@@ -11,6 +11,11 @@
 //! compass, GPS and line-sensor noise in slot order. A noise parameter of 0 draws nothing. Reset
 //! draws a new GPS offset from the same stream. Same seed and same inputs ⇒ bit-identical output.
 //!
+//! # Observed behaviour reproduced beyond the spec
+//! - An IR sensor lying inside another robot's disc reads 100 whatever its direction (reference
+//!   trace `03-robots-say`, Time 60, robot 3, IR 2); the formula of spec §6.1 gives no candidate
+//!   there (asin of a value above 1).
+//!
 //! # Deliberate differences from the reference (robustness)
 //! - Long robot names never abort (the reference aborts above ~1 KiB of view XML).
 //! - `IRSensor Id` ≥ 4 in a registration is ignored (the reference writes out of bounds);
@@ -27,6 +32,11 @@
 //! - Registrations stay open while STOPPED and FINISHED and are refused while RUNNING (the
 //!   reference's GUI closes them on the first Start; in practice the same).
 //! - Once the simulator is FINISHED robot states are frozen (only removal still applies).
+//! - The IR cone test for wall corners uses a dot product instead of comparing atan2 bearings;
+//!   both agree except for corners exactly on the ±30° boundary (last-bit rounding).
+//! - The path distance D (spec §7.2) is computed on our own visibility graph (bitangents between
+//!   the R = 0.5 circles of convex corners, arcs around corners, Dijkstra); it is exact for the
+//!   disc but may differ in the last digits from the reference's graph, which only affects f.
 
 pub mod engine;
 pub mod geometry;
