@@ -1,5 +1,9 @@
 //! Unit behaviour of the step engine with exact numbers from the spec and the wire captures.
 
+mod sim_common;
+
+use sim_common::shared_dir;
+
 use ciberrato::protocol::{
     Actions, Beacon, BeaconReading, Grid, GridPosition, IrPlacement, Lab, Measures, Parameters,
     Registration, RobotRegistration, RobotState, SensorId, Target, ViewCommand, Wall,
@@ -790,4 +794,83 @@ fn return_starts_at_full_path_ratio_and_timeout_while_returning_costs_fifteen() 
     assert_eq!(time, 80);
     assert_eq!(score.score, at_return + 15);
     assert!(score.returning_time > 0);
+}
+
+/// Wire scenario 04: R4 starts inside target 0; VisitingLed, then ReturningLed, then EndLed.
+#[test]
+fn score_sequence_matches_wire_scenario_04() {
+    use ciberrato::protocol::files::{load_grid, load_lab, load_parameters};
+    let dir = shared_dir().join("wire/inputs");
+    let mut params = Parameters::default();
+    load_parameters(&dir.join("p-score.xml"), &mut params).unwrap();
+    let mut s = Simulator::new(SimConfig {
+        lab: load_lab(&dir.join("wire-lab.xml")).unwrap(),
+        grid: load_grid(&dir.join("wire-grid.xml")).unwrap(),
+        params,
+        seed: 0,
+        scoring: 0,
+    })
+    .unwrap();
+    started(&mut s, &[("R4", 4)]);
+    let mut seen = Vec::new();
+    for _ in 1..=10 {
+        let out = s.step();
+        let (_, m) = &out.measures[0];
+        let sc = m.score.clone().unwrap();
+        let l = m.leds.unwrap();
+        let v = &out.view_robots[0];
+        seen.push((
+            m.time,
+            sc.score,
+            sc.visited_mask.clone(),
+            sc.returning_time,
+            sc.arrival_time,
+            (l.end, l.returning, l.visiting),
+            v.state,
+        ));
+        let t = m.time;
+        let leds = match t {
+            2 => Some((None, None, Some(true))),
+            3 => Some((None, Some(true), Some(false))),
+            6 => Some((Some(true), None, None)),
+            _ => None,
+        };
+        if let Some((end_led, returning_led, visiting_led)) = leds {
+            s.queue_actions(
+                4,
+                Actions {
+                    end_led,
+                    returning_led,
+                    visiting_led,
+                    ..Actions::default()
+                },
+            );
+        }
+    }
+    use RobotState::{Finished as F, Returning as Ret, Running as Run};
+    let off = (false, false, false);
+    let expected = [
+        (1, 200, "0", 0, 1, off, Run),
+        (2, 200, "0", 0, 2, off, Run),
+        (3, 200, "1", 0, 2, (false, false, true), Run),
+        (4, 0, "1", 0, 2, (false, true, false), Run),
+        (5, 0, "1", 1, 2, (false, true, false), Ret),
+        (6, 0, "1", 2, 2, (false, true, false), Ret),
+        (7, 0, "1", 3, 2, (true, true, false), Ret),
+        (8, 0, "1", 3, 2, (true, true, false), F),
+        (9, 0, "1", 3, 2, (true, true, false), F),
+        (10, 0, "1", 3, 2, (true, true, false), F),
+    ];
+    for (want, got) in expected.iter().zip(&seen) {
+        let want = (
+            want.0,
+            want.1,
+            want.2.to_string(),
+            want.3,
+            want.4,
+            want.5,
+            want.6,
+        );
+        assert_eq!(&want, got);
+    }
 }
