@@ -151,7 +151,6 @@ struct Requested {
 struct Robot {
     id: u32,
     name: String,
-    start: Point,
     pos: Point,
     dir: f64,
     next_pos: Point,
@@ -689,7 +688,6 @@ impl Simulator {
         let mut robot = Robot {
             id,
             name: reg.name,
-            start: pos,
             pos,
             dir,
             next_pos: pos,
@@ -931,23 +929,33 @@ impl Simulator {
         }
     }
 
-    fn path_distance(&mut self, slot: usize, query: Point) -> f64 {
+    /// Build the path graph and the distance field of every start position now, instead of
+    /// lazily at the first step that needs D (a real-time server should call this before
+    /// running, so that the first return does not stall a cycle).
+    pub fn prepare_path_distances(&mut self) {
+        for slot in 0..self.path_fields.len() {
+            let _ = self.path_field(slot);
+        }
+    }
+
+    fn path_field(&mut self, slot: usize) -> Option<(&PathGraph, &PathField)> {
         let graph = self
             .path_graph
             .get_or_insert_with(|| PathGraph::build(&self.world.geometry));
-        let Some(start) = self
-            .slots
-            .get(slot)
-            .and_then(|s| s.as_ref())
-            .map(|r| r.start)
-        else {
-            return f64::MAX;
-        };
-        let Some(field_slot) = self.path_fields.get_mut(slot) else {
-            return f64::MAX;
-        };
-        let field = field_slot.get_or_insert_with(|| graph.field_from(start));
-        graph.distance(field, query)
+        let start = self.grid.positions.get(slot)?;
+        let start = Point::new(start.x, start.y);
+        let field = self
+            .path_fields
+            .get_mut(slot)?
+            .get_or_insert_with(|| graph.field_from(start));
+        Some((graph, field))
+    }
+
+    fn path_distance(&mut self, slot: usize, query: Point) -> f64 {
+        match self.path_field(slot) {
+            Some((graph, field)) => graph.distance(field, query),
+            None => f64::MAX,
+        }
     }
 
     fn path_ratio(&mut self, slot: usize) -> i64 {

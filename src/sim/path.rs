@@ -204,6 +204,8 @@ impl PathGraph {
     }
 
     /// D(query) from a field's start; `f64::MAX` when unreachable, 0 at the start itself.
+    /// Candidates (via each tangent point of each convex corner) are tried shortest first, so
+    /// the costly reachability test runs only until the first one that is clear.
     pub fn distance(&self, field: &PathField, query: Point) -> f64 {
         if query == field.start {
             return 0.0;
@@ -212,6 +214,7 @@ impl PathGraph {
         if self.reachable(field.start, query) {
             best = field.start.dist(query);
         }
+        let mut candidates: Vec<(f64, Point)> = Vec::new();
         for (c, &corner) in self.corners.iter().enumerate() {
             let Some(tangents) = tangent_points(query, corner) else {
                 continue;
@@ -226,9 +229,19 @@ impl PathGraph {
                     })
                     .fold(f64::INFINITY, f64::min);
                 let total = via + t.dist(query);
-                if total < best && self.reachable(t, query) {
-                    best = total;
+                if total < best {
+                    candidates.push((total, t));
                 }
+            }
+        }
+        candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (total, t) in candidates {
+            if total >= best {
+                break;
+            }
+            if self.reachable(t, query) {
+                best = total;
+                break;
             }
         }
         best
