@@ -1,11 +1,11 @@
 //! `Simulator::step()` alone: the Ciber2005 final lab with 5 robots driving arcs, default noise.
 
+use ciberrato::protocol::files::load_lab;
 use ciberrato::protocol::{
-    Actions, Beacon, Grid, GridPosition, Lab, Parameters, Registration, RobotRegistration, Target,
-    ViewCommand, Wall,
+    Actions, Grid, GridPosition, Parameters, Registration, RobotRegistration, ViewCommand,
 };
 use ciberrato::sim::{SimConfig, Simulator};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use std::path::PathBuf;
 
 fn shared_dir() -> PathBuf {
@@ -19,61 +19,9 @@ fn shared_dir() -> PathBuf {
     PathBuf::from("/work/shared")
 }
 
-/// Minimal reader of a polygon lab (enough for this bench).
-fn read_lab(text: &str) -> Lab {
-    let attr = |tag: &str, name: &str| -> Option<f64> {
-        let key = format!("{name}=\"");
-        let start = tag.find(&key)? + key.len();
-        let end = tag[start..].find('"')? + start;
-        tag[start..end].trim().parse().ok()
-    };
-    let mut lab = Lab {
-        name: "bench".into(),
-        width: 28.0,
-        height: 14.0,
-        beacons: vec![],
-        targets: vec![],
-        walls: vec![],
-    };
-    for tag in text.split('<').skip(1) {
-        let name = tag
-            .split([' ', '/', '>', '\t', '\r', '\n'])
-            .next()
-            .unwrap_or("");
-        match name {
-            "Lab" => {
-                lab.width = attr(tag, "Width").unwrap_or(16.0);
-                lab.height = attr(tag, "Height").unwrap_or(16.0);
-            }
-            "Beacon" => lab.beacons.push(Beacon {
-                x: attr(tag, "X").unwrap_or(0.0),
-                y: attr(tag, "Y").unwrap_or(0.0),
-                height: attr(tag, "Height").unwrap_or(0.0),
-            }),
-            "Target" => lab.targets.push(Target {
-                x: attr(tag, "X").unwrap_or(0.0),
-                y: attr(tag, "Y").unwrap_or(0.0),
-                radius: attr(tag, "Radius").unwrap_or(2.0),
-            }),
-            "Wall" => lab.walls.push(Wall {
-                height: attr(tag, "Height").unwrap_or(4.0),
-                corners: vec![],
-            }),
-            "Corner" => {
-                if let Some(w) = lab.walls.last_mut() {
-                    w.corners
-                        .push((attr(tag, "X").unwrap_or(0.0), attr(tag, "Y").unwrap_or(0.0)));
-                }
-            }
-            _ => {}
-        }
-    }
-    lab
-}
-
-fn bench_step(c: &mut Criterion) {
+fn running_simulator() -> Simulator {
     let path = shared_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml");
-    let lab = read_lab(&std::fs::read_to_string(path).expect("lab file"));
+    let lab = load_lab(&path).expect("lab file");
     let grid = Grid {
         positions: [
             (2.0, 12.5, -15.0),
@@ -115,29 +63,73 @@ fn bench_step(c: &mut Criterion) {
     sim.step();
     sim.queue_view_command(0, ViewCommand::Start);
     sim.step();
+    sim
+}
+
+fn one_step(sim: &mut Simulator, t: u32) -> usize {
+    for id in 1..=5u32 {
+        let turn = if (t / 40 + id).is_multiple_of(2) {
+            0.05
+        } else {
+            -0.05
+        };
+        sim.queue_actions(
+            id,
+            Actions {
+                left_motor: Some(0.1 - turn),
+                right_motor: Some(0.1 + turn),
+                ..Actions::default()
+            },
+        );
+    }
+    sim.step().measures.len()
+}
+
+fn bench_step(c: &mut Criterion) {
+    let mut sim = running_simulator();
     let mut t = 0u32;
     c.bench_function("step_5_robots_ciber2005_final", |b| {
         b.iter(|| {
             t = t.wrapping_add(1);
-            for id in 1..=5u32 {
-                let turn = if (t / 40 + id).is_multiple_of(2) {
-                    0.05
-                } else {
-                    -0.05
-                };
-                sim.queue_actions(
-                    id,
-                    Actions {
-                        left_motor: Some(0.1 - turn),
-                        right_motor: Some(0.1 + turn),
-                        ..Actions::default()
-                    },
-                );
-            }
-            std::hint::black_box(sim.step().measures.len())
+            std::hint::black_box(one_step(&mut sim, t))
         })
     });
 }
 
+/// This thread's CPU time (user + system) in seconds, from /proc (Linux only).
+fn thread_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    let after = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let user: f64 = fields.get(11)?.parse().ok()?;
+    let system: f64 = fields.get(12)?.parse().ok()?;
+    Some((user + system) / 100.0)
+}
+
 criterion_group!(benches, bench_step);
-criterion_main!(benches);
+
+fn main() {
+    // On a loaded shared machine wall-clock figures mislead; `SIM_STEP_CPU=N` runs N steps and
+    // reports CPU time per step instead.
+    if let Some(n) = std::env::var("SIM_STEP_CPU")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    {
+        let mut sim = running_simulator();
+        let wall = std::time::Instant::now();
+        let cpu0 = thread_cpu_seconds().unwrap_or(0.0);
+        let mut sink = 0;
+        for t in 0..n {
+            sink += one_step(&mut sim, t);
+        }
+        let cpu = thread_cpu_seconds().unwrap_or(0.0) - cpu0;
+        println!(
+            "{n} steps ({sink} measures): CPU {:.1} us/step, wall {:.1} us/step",
+            cpu * 1e6 / f64::from(n),
+            wall.elapsed().as_secs_f64() * 1e6 / f64::from(n)
+        );
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
