@@ -220,3 +220,123 @@ fn deterministic_from_the_seed() {
     assert_eq!(run(11), run(11));
     assert_ne!(run(11), run(12));
 }
+
+mod world;
+
+/// Run an agent in `world` for up to `cycles`; returns the world afterwards.
+fn run_closed_loop(mut world: world::World, config: AgentConfig, cycles: u32) -> world::World {
+    let params = world::World::params();
+    let mut agent = Agent::new(config, &params);
+    let mut cache = SensorCache::new();
+    for _ in 0..cycles {
+        let freshness = cache.update(&world.measures());
+        let actions = agent.decide(&cache, freshness);
+        world.apply(&actions);
+        if world.finished_at.is_some() {
+            break;
+        }
+        world.step();
+    }
+    world
+}
+
+#[test]
+fn closed_loop_open_field_reaches_visits_and_finishes() {
+    for seed in 0..4 {
+        let world = world::World::new(20.0, 20.0, (3.0, 3.0, 1.5), (15.0, 12.0));
+        let config = AgentConfig {
+            seed,
+            ..AgentConfig::default()
+        };
+        let w = run_closed_loop(world, config, 600);
+        let visited = w.visited_at.expect("visited");
+        let finished = w.finished_at.expect("finished");
+        assert!(visited < finished, "visit before end");
+        assert!(finished < 250, "seed {seed}: finished at {finished}");
+        assert!((w.x - 15.0).hypot(w.y - 12.0) <= 0.5, "parked on the target");
+        assert_eq!(w.collisions, 0);
+    }
+}
+
+#[test]
+fn closed_loop_long_wall_between_robot_and_visible_beacon() {
+    let mut results = Vec::new();
+    for seed in 0..4 {
+        let mut world = world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (15.0, 10.0));
+        world.walls.push(((9.0, 2.5), (9.0, 17.5)));
+        let config = AgentConfig {
+            seed,
+            ..AgentConfig::default()
+        };
+        let w = run_closed_loop(world, config, 3000);
+        results.push((w.finished_at, w.collisions));
+        eprintln!("seed {seed}: finished {:?} collisions {}", w.finished_at, w.collisions);
+    }
+    assert!(
+        results.iter().all(|(f, _)| f.is_some()),
+        "all finish: {results:?}"
+    );
+}
+
+#[test]
+fn closed_loop_hidden_beacon_behind_a_wall_is_found() {
+    let mut results = Vec::new();
+    for seed in 0..4 {
+        let mut world = world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (15.0, 10.0));
+        world.walls.push(((9.0, 2.5), (9.0, 17.5)));
+        world.walls_hide_beacon = true;
+        let config = AgentConfig {
+            seed,
+            ..AgentConfig::default()
+        };
+        let w = run_closed_loop(world, config, 3000);
+        results.push((w.finished_at, w.collisions));
+        eprintln!("seed {seed}: finished {:?} collisions {}", w.finished_at, w.collisions);
+    }
+    assert!(
+        results.iter().all(|(f, _)| f.is_some()),
+        "all finish: {results:?}"
+    );
+}
+
+#[test]
+#[ignore = "diagnostic trace"]
+fn trace_closed_loop() {
+    let seed: u64 = std::env::var("SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(3);
+    let hide = std::env::var("HIDE").is_ok();
+    let mut world = world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (15.0, 10.0));
+    world.walls.push(((9.0, 2.5), (9.0, 17.5)));
+    world.walls_hide_beacon = hide;
+    let params = world::World::params();
+    let config = AgentConfig {
+        seed,
+        ..AgentConfig::default()
+    };
+    let mut agent = Agent::new(config, &params);
+    let mut cache = SensorCache::new();
+    for _ in 0..3000 {
+        let freshness = cache.update(&world.measures());
+        let actions = agent.decide(&cache, freshness);
+        if world.time % 10 == 0 {
+            let m = agent.memory();
+            eprintln!(
+                "t={} true=({:.2},{:.2},{:.0}) est=({:.2},{:.2}) act={:?} est_beacon={:?} explore={}",
+                world.time,
+                world.x,
+                world.y,
+                world.heading.to_degrees(),
+                m.pose.x,
+                m.pose.y,
+                agent.active_behaviour(),
+                m.beacon_estimate().map(|(x, y)| ((x * 10.0).round() / 10.0, (y * 10.0).round() / 10.0)),
+                m.exploring()
+            );
+        }
+        world.apply(&actions);
+        if world.finished_at.is_some() {
+            break;
+        }
+        world.step();
+    }
+    eprintln!("{:?} {:?}", world.finished_at, agent.behaviour_cycles());
+}

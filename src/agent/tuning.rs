@@ -33,6 +33,8 @@ pub struct Tuning {
     pub avoid_side_distance: f64,
     /// Avoid: rotation rate in place (rad/cycle).
     pub avoid_turn_rate: f64,
+    /// Avoid: cycles it keeps rotating after a collision (the IR cones can miss a wall corner).
+    pub avoid_collision_cycles: u32,
 
     /// Beacon: the sensor looking towards the beacon must read farther than this for the way to
     /// count as clear.
@@ -130,6 +132,7 @@ impl Default for Tuning {
             avoid_front_distance: 0.25,
             avoid_side_distance: 0.12,
             avoid_turn_rate: 0.25,
+            avoid_collision_cycles: 6,
             clear_distance: 0.7,
             beacon_turn_gain: 0.35,
             beacon_rotate_bearing: 1.2,

@@ -1,5 +1,6 @@
-//! AvoidCollision: an obstacle very close (or a collision) → stop and rotate towards the freer
-//! side, keeping the chosen side until the way ahead is clear.
+//! AvoidCollision: an obstacle very close → stop and rotate towards the freer side, keeping the
+//! chosen side until the way ahead is clear. A collision (which the IR cones may not explain: a
+//! wall corner between two rays) keeps it rotating for `avoid_collision_cycles`.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{Memory, Side};
@@ -10,6 +11,8 @@ use crate::agent::percept::Percept;
 pub struct Avoid {
     /// The side it is turning to, kept while it stays in control.
     turning: Option<Side>,
+    /// Keeps control until this cycle after a collision.
+    hold_until: u32,
 }
 
 impl Avoid {
@@ -25,10 +28,13 @@ impl Behaviour for Avoid {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let t = &m.tuning;
+        if p.colliding() {
+            self.hold_until = m.cycle.saturating_add(t.avoid_collision_cycles);
+        }
         let close = p.front() < t.avoid_front_distance
             || p.left() < t.avoid_side_distance
             || p.right() < t.avoid_side_distance
-            || (p.colliding() && p.front() < t.clear_distance);
+            || m.cycle < self.hold_until;
         if !close {
             self.turning = None;
         }
