@@ -109,19 +109,22 @@ impl VisitedGrid {
         Some(*count)
     }
 
-    /// Centre of the least-entered of the 8 neighbours of the robot's cell.
+    /// Centre of the least-entered cell within two cells of the robot's (the nearer ring first
+    /// on ties).
     pub fn least_visited_neighbour(&self, x: f64, y: f64) -> (f64, f64) {
         let (cx, cy) = self.cell_of(x, y);
         let mut best = ((cx + 1, cy), u16::MAX);
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                if dx == 0 && dy == 0 {
-                    continue;
-                }
-                let cell = (cx + dx, cy + dy);
-                let n = self.entries(cell);
-                if n < best.1 {
-                    best = (cell, n);
+        for ring in 1i32..=2 {
+            for dy in -ring..=ring {
+                for dx in -ring..=ring {
+                    if dx.abs().max(dy.abs()) != ring {
+                        continue;
+                    }
+                    let cell = (cx + dx, cy + dy);
+                    let n = self.entries(cell);
+                    if n < best.1 {
+                        best = (cell, n);
+                    }
                 }
             }
         }

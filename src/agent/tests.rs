@@ -253,7 +253,10 @@ fn closed_loop_open_field_reaches_visits_and_finishes() {
         let finished = w.finished_at.expect("finished");
         assert!(visited < finished, "visit before end");
         assert!(finished < 250, "seed {seed}: finished at {finished}");
-        assert!((w.x - 15.0).hypot(w.y - 12.0) <= 0.5, "parked on the target");
+        assert!(
+            (w.x - 15.0).hypot(w.y - 12.0) <= 0.5,
+            "parked on the target"
+        );
         assert_eq!(w.collisions, 0);
     }
 }
@@ -270,7 +273,10 @@ fn closed_loop_long_wall_between_robot_and_visible_beacon() {
         };
         let w = run_closed_loop(world, config, 3000);
         results.push((w.finished_at, w.collisions));
-        eprintln!("seed {seed}: finished {:?} collisions {}", w.finished_at, w.collisions);
+        eprintln!(
+            "seed {seed}: finished {:?} collisions {}",
+            w.finished_at, w.collisions
+        );
     }
     assert!(
         results.iter().all(|(f, _)| f.is_some()),
@@ -291,7 +297,10 @@ fn closed_loop_hidden_beacon_behind_a_wall_is_found() {
         };
         let w = run_closed_loop(world, config, 3000);
         results.push((w.finished_at, w.collisions));
-        eprintln!("seed {seed}: finished {:?} collisions {}", w.finished_at, w.collisions);
+        eprintln!(
+            "seed {seed}: finished {:?} collisions {}",
+            w.finished_at, w.collisions
+        );
     }
     assert!(
         results.iter().all(|(f, _)| f.is_some()),
@@ -299,44 +308,99 @@ fn closed_loop_hidden_beacon_behind_a_wall_is_found() {
     );
 }
 
-#[test]
-#[ignore = "diagnostic trace"]
-fn trace_closed_loop() {
-    let seed: u64 = std::env::var("SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(3);
-    let hide = std::env::var("HIDE").is_ok();
-    let mut world = world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (15.0, 10.0));
-    world.walls.push(((9.0, 2.5), (9.0, 17.5)));
-    world.walls_hide_beacon = hide;
-    let params = world::World::params();
-    let config = AgentConfig {
-        seed,
-        ..AgentConfig::default()
-    };
-    let mut agent = Agent::new(config, &params);
-    let mut cache = SensorCache::new();
-    for _ in 0..3000 {
-        let freshness = cache.update(&world.measures());
-        let actions = agent.decide(&cache, freshness);
-        if world.time % 10 == 0 {
-            let m = agent.memory();
+fn finish_times(
+    make: impl Fn() -> world::World,
+    params: Parameters,
+    cycles: u32,
+) -> Vec<Option<u32>> {
+    (0..4)
+        .map(|seed| {
+            let world = make();
+            let config = AgentConfig {
+                seed,
+                ..AgentConfig::default()
+            };
+            let mut agent = Agent::new(config, &params);
+            let mut cache = SensorCache::new();
+            let mut w = world;
+            for _ in 0..cycles {
+                let freshness = cache.update(&w.measures());
+                let actions = agent.decide(&cache, freshness);
+                w.apply(&actions);
+                if w.finished_at.is_some() {
+                    break;
+                }
+                w.step();
+            }
             eprintln!(
-                "t={} true=({:.2},{:.2},{:.0}) est=({:.2},{:.2}) act={:?} est_beacon={:?} explore={}",
-                world.time,
-                world.x,
-                world.y,
-                world.heading.to_degrees(),
-                m.pose.x,
-                m.pose.y,
-                agent.active_behaviour(),
-                m.beacon_estimate().map(|(x, y)| ((x * 10.0).round() / 10.0, (y * 10.0).round() / 10.0)),
-                m.exploring()
+                "seed {seed}: {:?} {:?}",
+                w.finished_at,
+                agent.behaviour_cycles()
             );
-        }
-        world.apply(&actions);
-        if world.finished_at.is_some() {
-            break;
-        }
-        world.step();
-    }
-    eprintln!("{:?} {:?}", world.finished_at, agent.behaviour_cycles());
+            w.finished_at
+        })
+        .collect()
+}
+
+fn square(w: &mut world::World, x0: f64, y0: f64, x1: f64, y1: f64) {
+    w.walls.extend([
+        ((x0, y0), (x1, y0)),
+        ((x1, y0), (x1, y1)),
+        ((x1, y1), (x0, y1)),
+        ((x0, y1), (x0, y0)),
+    ]);
+}
+
+#[test]
+fn closed_loop_start_box_opening_away_from_the_beacon() {
+    let times = finish_times(
+        || {
+            let mut w = world::World::new(20.0, 20.0, (5.0, 10.0, 0.0), (16.0, 10.0));
+            w.walls.extend([
+                ((3.0, 8.0), (7.0, 8.0)),
+                ((7.0, 8.0), (7.0, 12.0)),
+                ((7.0, 12.0), (3.0, 12.0)),
+            ]);
+            w
+        },
+        world::World::params(),
+        1800,
+    );
+    assert!(times.iter().all(Option::is_some), "{times:?}");
+}
+
+#[test]
+fn closed_loop_pillar_between_robot_and_beacon() {
+    let times = finish_times(
+        || {
+            let mut w = world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (16.0, 10.0));
+            square(&mut w, 9.0, 9.0, 11.0, 11.0);
+            w
+        },
+        world::World::params(),
+        1800,
+    );
+    assert!(times.iter().all(Option::is_some), "{times:?}");
+}
+
+#[test]
+fn closed_loop_without_beacon_sensor_explores_until_the_ground_shows_the_target() {
+    let params = Parameters {
+        beacon_sensor: false,
+        ..world::World::params()
+    };
+    let times = finish_times(
+        || {
+            let mut w = world::World::new(12.0, 12.0, (2.0, 2.0, 0.3), (8.0, 8.0));
+            w.target_radius = 1.5;
+            w.beacon_sensor = false;
+            w
+        },
+        params,
+        1800,
+    );
+    assert!(
+        times.iter().filter(|t| t.is_some()).count() >= 3,
+        "{times:?}"
+    );
 }

@@ -73,6 +73,10 @@ pub struct Tuning {
     pub follow_opening_turn: f64,
     /// FollowWall: cycles it keeps looking for a lost wall before letting go.
     pub follow_lost_cycles: u32,
+    /// FollowWall: longest stretch of following one wall; then it lets go (to explore the open).
+    pub follow_max_cycles: u32,
+    /// FollowWall: after letting go it does not engage again for this many cycles.
+    pub follow_cooldown_cycles: u32,
 
     /// Wander: fraction of cycles driving straight.
     pub wander_straight_fraction: f64,
@@ -150,6 +154,8 @@ impl Default for Tuning {
             follow_corner_distance: 0.5,
             follow_opening_turn: 0.12,
             follow_lost_cycles: 25,
+            follow_max_cycles: 250,
+            follow_cooldown_cycles: 60,
             wander_straight_fraction: 0.25,
             wander_flip_probability: 0.05,
             wander_turn_rate: 0.1,

@@ -43,13 +43,16 @@ impl Behaviour for EscapeLoop {
         let Some((x, y)) = m.explore_point else {
             return false;
         };
-        m.exploring()
-            && m.pose.distance_to(x, y) > 0.5 * t.visited_cell
-            && p.clear_towards(m.pose.bearing_to(x, y), t.follow_engage_distance)
-            && p.left().min(p.right()) > t.follow_set_distance
+        m.exploring() && p.clear_towards(m.pose.bearing_to(x, y), t.follow_engage_distance)
     }
 
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
+        if let Some((x, y)) = m.explore_point
+            && m.pose.distance_to(x, y) < 0.5 * m.tuning.visited_cell
+        {
+            // Reached: on to the next least-visited place.
+            m.explore_point = Some(m.visited.least_visited_neighbour(m.pose.x, m.pose.y));
+        }
         let bearing = m
             .explore_point
             .map_or(0.0, |(x, y)| m.pose.bearing_to(x, y));

@@ -1,5 +1,6 @@
 //! FollowWall: keeps a set distance to the wall on one side with a PD controller, rotating away
-//! at corners (wall ahead) and turning towards the wall side at openings (wall lost).
+//! at corners (wall ahead) and turning towards the wall side at openings (wall lost). After a long
+//! stretch on one wall it lets go for a while, so that the open middle gets explored too.
 //! `follow_step` is the controller, shared with WallBug and GiveWay.
 
 use crate::agent::arbiter::Behaviour;
@@ -48,6 +49,10 @@ pub struct FollowWall {
     side: Option<Side>,
     lost_for: u32,
     loops_seen: u32,
+    /// Cycle the current stretch of following began.
+    since: u32,
+    /// Does not engage before this cycle.
+    cooldown_until: u32,
 }
 
 impl FollowWall {
@@ -73,6 +78,10 @@ impl Behaviour for FollowWall {
         }
         let engage = t.follow_engage_distance;
         let (left, right, front) = (p.left(), p.right(), p.front());
+        if self.side.is_some() && m.cycle.saturating_sub(self.since) > t.follow_max_cycles {
+            self.side = None;
+            self.cooldown_until = m.cycle.saturating_add(t.follow_cooldown_cycles);
+        }
         match self.side {
             Some(side) => {
                 let wall = match side {
@@ -90,8 +99,9 @@ impl Behaviour for FollowWall {
                 }
                 true
             }
-            None if left.min(right).min(front) < engage => {
+            None if left.min(right).min(front) < engage && m.cycle >= self.cooldown_until => {
                 self.lost_for = 0;
+                self.since = m.cycle;
                 self.side = Some(if (left - right).abs() < 0.1 {
                     m.side_bias
                 } else if left < right {
@@ -162,5 +172,23 @@ mod tests {
             .filter(|_| f.wants_control(&open.percept(), &m))
             .count();
         assert_eq!(kept, 24, "keeps looking for follow_lost_cycles");
+    }
+
+    #[test]
+    fn lets_go_after_a_long_stretch_and_cools_down() {
+        let near = Scene::new(3).distances([3.0, 3.0, 0.5, 3.0]).build();
+        let mut f = FollowWall::new();
+        let mut m = near.memory();
+        m.cycle = 100;
+        assert!(f.wants_control(&near.percept(), &m));
+        m.last_behaviour = Some("follow-wall");
+        m.cycle = 350;
+        assert!(f.wants_control(&near.percept(), &m));
+        m.cycle = 351;
+        assert!(!f.wants_control(&near.percept(), &m));
+        m.cycle = 410;
+        assert!(!f.wants_control(&near.percept(), &m));
+        m.cycle = 411;
+        assert!(f.wants_control(&near.percept(), &m));
     }
 }

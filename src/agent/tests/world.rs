@@ -6,9 +6,7 @@
 use std::f64::consts::PI;
 
 use crate::agent::percept::wrap_angle;
-use crate::protocol::{
-    Actions, BeaconMeasure, BeaconReading, Buttons, Leds, Measures, Parameters,
-};
+use crate::protocol::{Actions, BeaconMeasure, BeaconReading, Buttons, Leds, Measures, Parameters};
 
 type Segment = ((f64, f64), (f64, f64));
 
@@ -18,6 +16,8 @@ pub struct World {
     pub target_radius: f64,
     /// Walls hide the beacon (they are at least as high as it).
     pub walls_hide_beacon: bool,
+    /// The beacon sensor switch (BeaconSensor).
+    pub beacon_sensor: bool,
     pub x: f64,
     pub y: f64,
     pub heading: f64,
@@ -66,6 +66,7 @@ impl World {
             beacon,
             target_radius: 1.0,
             walls_hide_beacon: false,
+            beacon_sensor: true,
             x: start.0,
             y: start.1,
             heading: start.2,
@@ -119,7 +120,11 @@ impl World {
                 }
             }
         }
-        let ideal = if d > 0.01 && d.is_finite() { 1.0 / d } else { 100.0 };
+        let ideal = if d > 0.01 && d.is_finite() {
+            1.0 / d
+        } else {
+            100.0
+        };
         (10.0 * ideal + 0.5).floor() / 10.0
     }
 
@@ -128,9 +133,10 @@ impl World {
         let distance = (bx - self.x).hypot(by - self.y);
         let angle = (by - self.y).atan2(bx - self.x);
         let hidden = self.walls_hide_beacon
-            && self.walls.iter().any(|w| {
-                ray_segment((self.x, self.y), angle, *w).is_some_and(|t| t < distance)
-            });
+            && self
+                .walls
+                .iter()
+                .any(|w| ray_segment((self.x, self.y), angle, *w).is_some_and(|t| t < distance));
         if hidden {
             BeaconReading::NotVisible
         } else {
@@ -146,10 +152,14 @@ impl World {
             compass: Some((self.heading.to_degrees() + 0.5).floor()),
             ground: Some(ground),
             ir: [0, 1, 2, 3].map(|i| Some(self.ir(i))),
-            beacons: vec![BeaconMeasure {
-                id: 0,
-                reading: self.beacon_reading(),
-            }],
+            beacons: if self.beacon_sensor {
+                vec![BeaconMeasure {
+                    id: 0,
+                    reading: self.beacon_reading(),
+                }]
+            } else {
+                Vec::new()
+            },
             leds: Some(self.leds),
             buttons: Some(Buttons {
                 start: true,
