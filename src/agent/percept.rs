@@ -168,9 +168,7 @@ impl<'a> Percept<'a> {
         best.1
     }
 
-    /// The way in direction `bearing` is clear for at least `distance`. Directions more than
-    /// 90° off the front are checked with the nearer front sensor too, since the robot has to turn
-    /// through them.
+    /// The way in direction `bearing` is clear for at least `distance` (by the covering sensor).
     pub fn clear_towards(&self, bearing: f64, distance: f64) -> bool {
         self.distance_towards(bearing) > distance
     }

@@ -404,3 +404,27 @@ fn closed_loop_without_beacon_sensor_explores_until_the_ground_shows_the_target(
         "{times:?}"
     );
 }
+
+#[test]
+fn hearing_a_finished_robot_is_remembered_and_collisions_refuse_translation() {
+    let params = Parameters::default();
+    let mut agent = Agent::new(AgentConfig::default(), &params);
+    let mut cache = SensorCache::new();
+    agent.decide(cache_with(&mut cache, &running(1)), Freshness::NewCycle);
+    let mut m = running(2);
+    m.messages.push(crate::protocol::HeardMessage {
+        from: 3,
+        text: FINISHED_MESSAGE.into(),
+    });
+    agent.decide(cache_with(&mut cache, &m), Freshness::NewCycle);
+    assert_eq!(agent.memory().finished_heard_at, Some(2));
+    assert!(agent.memory().finished_robot_nearby());
+    // A collision at 3: the translation of step 3 is refused, the heading change kept.
+    let before = agent.memory().pose;
+    let mut hit = running(3);
+    hit.collision = Some(true);
+    agent.decide(cache_with(&mut cache, &hit), Freshness::NewCycle);
+    let after = agent.memory().pose;
+    assert!((after.x - before.x).abs() < 1e-12 && (after.y - before.y).abs() < 1e-12);
+    assert!(before.x > 0.0, "it had moved before");
+}

@@ -25,7 +25,12 @@ impl Finish {
 }
 
 fn creep(m: &Memory) -> Command {
-    let turn = m.beacon_bearing.map_or(0.0, |b| 0.3 * b);
+    // Towards the beacon (the target's centre) while it is ahead; straight on once past it, so
+    // the far edge is reached instead of circling the centre.
+    let turn = m
+        .beacon_bearing
+        .filter(|b| b.abs() < std::f64::consts::FRAC_PI_2)
+        .map_or(0.0, |b| 0.3 * b);
     Command::arc(m.tuning.park_speed, turn.clamp(-0.05, 0.05)).with_visiting(false)
 }
 
@@ -133,6 +138,14 @@ mod tests {
         assert_eq!(c.visiting_led, Some(false));
         assert_eq!(c.end_led, None, "never EndLed together with the visit");
         assert_eq!(wheels(&c), (0.03, 0.03));
+        // Past the centre the beacon is behind: straight on, no circling back.
+        m.cycle = 12;
+        m.beacon_bearing = Some(3.0);
+        let inside = Scene::new(12).ground(0).build();
+        assert_eq!(
+            wheels(&finish.command(&inside.percept(), &mut m)),
+            (0.03, 0.03)
+        );
 
         // Off the far edge: back up; back on: EndLed.
         m.cycle = 20;
