@@ -229,7 +229,8 @@ fn run_closed_loop(mut world: world::World, config: AgentConfig, cycles: u32) ->
     let mut agent = Agent::new(config, &params);
     let mut cache = SensorCache::new();
     for _ in 0..cycles {
-        let freshness = cache.update(&world.measures());
+        let m = world.measures();
+        let freshness = cache.update(&m);
         let actions = agent.decide(&cache, freshness);
         world.apply(&actions);
         if world.finished_at.is_some() {
@@ -309,13 +310,13 @@ fn closed_loop_hidden_beacon_behind_a_wall_is_found() {
 }
 
 fn finish_times(
-    make: impl Fn() -> world::World,
+    make: impl Fn(u64) -> world::World,
     params: Parameters,
     cycles: u32,
 ) -> Vec<Option<u32>> {
     (0..4)
         .map(|seed| {
-            let world = make();
+            let world = make(seed);
             let config = AgentConfig {
                 seed,
                 ..AgentConfig::default()
@@ -324,7 +325,8 @@ fn finish_times(
             let mut cache = SensorCache::new();
             let mut w = world;
             for _ in 0..cycles {
-                let freshness = cache.update(&w.measures());
+                let m = w.measures();
+                let freshness = cache.update(&m);
                 let actions = agent.decide(&cache, freshness);
                 w.apply(&actions);
                 if w.finished_at.is_some() {
@@ -354,7 +356,7 @@ fn square(w: &mut world::World, x0: f64, y0: f64, x1: f64, y1: f64) {
 #[test]
 fn closed_loop_start_box_opening_away_from_the_beacon() {
     let times = finish_times(
-        || {
+        |_| {
             let mut w = world::World::new(20.0, 20.0, (5.0, 10.0, 0.0), (16.0, 10.0));
             w.walls.extend([
                 ((3.0, 8.0), (7.0, 8.0)),
@@ -372,7 +374,7 @@ fn closed_loop_start_box_opening_away_from_the_beacon() {
 #[test]
 fn closed_loop_pillar_between_robot_and_beacon() {
     let times = finish_times(
-        || {
+        |_| {
             let mut w = world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (16.0, 10.0));
             square(&mut w, 9.0, 9.0, 11.0, 11.0);
             w
@@ -390,7 +392,7 @@ fn closed_loop_without_beacon_sensor_explores_until_the_ground_shows_the_target(
         ..world::World::params()
     };
     let times = finish_times(
-        || {
+        |_| {
             let mut w = world::World::new(12.0, 12.0, (2.0, 2.0, 0.3), (8.0, 8.0));
             w.target_radius = 1.5;
             w.beacon_sensor = false;
@@ -427,4 +429,49 @@ fn hearing_a_finished_robot_is_remembered_and_collisions_refuse_translation() {
     let after = agent.memory().pose;
     assert!((after.x - before.x).abs() < 1e-12 && (after.y - before.y).abs() < 1e-12);
     assert!(before.x > 0.0, "it had moved before");
+}
+
+#[test]
+fn closed_loop_with_reference_noise_still_gets_round_walls() {
+    let long_wall = finish_times(
+        |seed| {
+            let mut w =
+                world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (15.0, 10.0)).with_noise(seed);
+            w.walls.push(((9.0, 2.5), (9.0, 17.5)));
+            w
+        },
+        world::World::noisy_params(),
+        1800,
+    );
+    let box_start = finish_times(
+        |seed| {
+            let mut w =
+                world::World::new(20.0, 20.0, (5.0, 10.0, 0.0), (16.0, 10.0)).with_noise(seed);
+            w.walls.extend([
+                ((3.0, 8.0), (7.0, 8.0)),
+                ((7.0, 8.0), (7.0, 12.0)),
+                ((7.0, 12.0), (3.0, 12.0)),
+            ]);
+            w
+        },
+        world::World::noisy_params(),
+        1800,
+    );
+    let hidden = finish_times(
+        |seed| {
+            let mut w =
+                world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (15.0, 10.0)).with_noise(seed);
+            w.walls.push(((9.0, 2.5), (9.0, 17.5)));
+            w.walls_hide_beacon = true;
+            w
+        },
+        world::World::noisy_params(),
+        1800,
+    );
+    eprintln!("long wall {long_wall:?} box {box_start:?} hidden {hidden:?}");
+    let within =
+        |times: &[Option<u32>], limit: u32| times.iter().all(|t| t.is_some_and(|t| t < limit));
+    assert!(within(&long_wall, 400));
+    assert!(within(&box_start, 400));
+    assert!(within(&hidden, 900));
 }

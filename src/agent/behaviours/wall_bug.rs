@@ -14,7 +14,9 @@ use crate::agent::percept::{Percept, wrap_angle};
 struct Episode {
     side: Side,
     since: u32,
-    hit_distance: Option<f64>,
+    /// Where the wall was met (agent frame); compared against the latest beacon estimate, so a
+    /// refined estimate does not leave a stale hit distance behind.
+    hit_point: (f64, f64),
     turned: f64,
     last_heading: f64,
 }
@@ -40,8 +42,11 @@ impl WallBug {
         if !clear || along < 5 {
             return false;
         }
-        match (e.hit_distance, goal.distance) {
-            (Some(hit), Some(now)) => now < hit - t.bug_leave_margin,
+        match (m.beacon_estimate(), goal.distance) {
+            (Some((bx, by)), Some(now)) => {
+                let hit = (bx - e.hit_point.0).hypot(by - e.hit_point.1);
+                now < hit - t.bug_leave_margin
+            }
             _ => along >= t.bug_min_cycles && e.turned.abs() < t.bug_leave_turn,
         }
     }
@@ -86,11 +91,12 @@ impl Behaviour for WallBug {
         if !blocked {
             return false;
         }
-        // Goal to the left of a wall ahead: turn right, wall on the left (and vice versa).
+        // Goal to the right of a wall ahead: turn right, keeping the wall on the left (and vice
+        // versa); that is the shorter way round a wall met at an angle.
         let mut side = if goal.bearing.abs() < 0.15 {
             m.side_bias
         } else {
-            Side::of_bearing(goal.bearing)
+            Side::of_bearing(goal.bearing).flipped()
         };
         if self.flip_next {
             side = side.flipped();
@@ -98,7 +104,7 @@ impl Behaviour for WallBug {
         self.episode = Some(Episode {
             side,
             since: m.cycle,
-            hit_distance: goal.distance,
+            hit_point: (m.pose.x, m.pose.y),
             turned: 0.0,
             last_heading: m.pose.heading,
         });
@@ -111,8 +117,15 @@ impl Behaviour for WallBug {
         };
         e.turned += wrap_angle(m.pose.heading - e.last_heading);
         e.last_heading = m.pose.heading;
-        if e.hit_distance.is_none() {
-            e.hit_distance = m.goal().and_then(|g| g.distance);
+        // The wall is where the sensors say: after going round an end it may be on the other side.
+        let t = &m.tuning;
+        let (own, other) = match e.side {
+            Side::Left => (p.left(), p.right()),
+            Side::Right => (p.right(), p.left()),
+        };
+        let settled = m.cycle.saturating_sub(e.since) >= 10 && p.front() > t.follow_engage_distance;
+        if settled && own > 2.0 * t.follow_engage_distance && other < t.follow_engage_distance {
+            e.side = e.side.flipped();
         }
         let side = e.side;
         follow_step(p, m, side)
@@ -126,7 +139,7 @@ mod tests {
     use crate::agent::triangulation::BearingRay;
 
     #[test]
-    fn a_wall_towards_the_beacon_starts_following_with_the_wall_on_the_beacon_side() {
+    fn a_wall_towards_the_beacon_is_followed_round_the_beacon_side() {
         let scene = Scene::new(10)
             .beacon_deg(30.0)
             .distances([0.45, 0.4, 3.0, 3.0])
@@ -134,11 +147,11 @@ mod tests {
         let mut bug = WallBug::new();
         let mut m = scene.memory();
         assert!(bug.wants_control(&scene.percept(), &m));
-        assert_eq!(bug.episode.map(|e| e.side), Some(Side::Left));
-        // Front is a corner (0.5 ≤ corner distance): rotate right, away from the left wall.
+        assert_eq!(bug.episode.map(|e| e.side), Some(Side::Right));
+        // Front is a corner: rotate left (towards the beacon), away from the wall on the right.
         assert_eq!(
             wheels(&bug.command(&scene.percept(), &mut m)),
-            (0.125, -0.125)
+            (-0.125, 0.125)
         );
     }
 
@@ -181,8 +194,7 @@ mod tests {
         }
         let mut bug = WallBug::new();
         assert!(bug.wants_control(&hit.percept(), &m));
-        let hit_distance = bug.episode.and_then(|e| e.hit_distance).expect("estimate");
-        assert!((hit_distance - 5.0).abs() < 1e-9);
+        assert_eq!(bug.episode.map(|e| e.hit_point), Some((0.0, 0.0)));
         m.last_behaviour = Some("wall-bug");
         let clear = Scene::new(40).build();
         m.cycle = 40;

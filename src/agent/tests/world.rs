@@ -5,6 +5,10 @@
 
 use std::f64::consts::PI;
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
 use crate::agent::percept::wrap_angle;
 use crate::protocol::{Actions, BeaconMeasure, BeaconReading, Buttons, Leds, Measures, Parameters};
 
@@ -30,6 +34,8 @@ pub struct World {
     pub collisions: u32,
     colliding: bool,
     ir_angles: [f64; 4],
+    /// Reference default noise (spec §1.5) when set: motors 1.5 %, compass and beacon 2°, IR 0.1.
+    noise: Option<ChaCha8Rng>,
 }
 
 fn ray_segment(p: (f64, f64), angle: f64, s: Segment) -> Option<f64> {
@@ -79,6 +85,28 @@ impl World {
             collisions: 0,
             colliding: false,
             ir_angles: [0.0, 60.0, -60.0, 180.0].map(f64::to_radians),
+            noise: None,
+        }
+    }
+
+    /// Switch on the reference's default noise, drawn from `seed`.
+    pub fn with_noise(mut self, seed: u64) -> World {
+        self.noise = Some(ChaCha8Rng::seed_from_u64(seed));
+        self
+    }
+
+    /// The parameters the world's noise corresponds to.
+    pub fn noisy_params() -> Parameters {
+        Parameters {
+            beacon_sensor: true,
+            ..Parameters::default()
+        }
+    }
+
+    fn gauss(&mut self, std: f64) -> f64 {
+        match (&mut self.noise, Normal::new(0.0, std)) {
+            (Some(rng), Ok(normal)) => normal.sample(rng),
+            _ => 0.0,
         }
     }
 
@@ -97,7 +125,7 @@ impl World {
         (self.x - self.beacon.0).hypot(self.y - self.beacon.1) <= self.target_radius - 0.5
     }
 
-    fn ir(&self, i: usize) -> f64 {
+    fn ir(&mut self, i: usize) -> f64 {
         let phi = self.ir_angles[i];
         let p = (
             self.x + 0.5 * (self.heading + phi).cos(),
@@ -128,7 +156,7 @@ impl World {
         (10.0 * ideal + 0.5).floor() / 10.0
     }
 
-    fn beacon_reading(&self) -> BeaconReading {
+    fn beacon_reading(&mut self) -> BeaconReading {
         let (bx, by) = self.beacon;
         let distance = (bx - self.x).hypot(by - self.y);
         let angle = (by - self.y).atan2(bx - self.x);
@@ -140,22 +168,27 @@ impl World {
         if hidden {
             BeaconReading::NotVisible
         } else {
-            BeaconReading::Visible((wrap_angle(angle - self.heading).to_degrees() + 0.5).floor())
+            let noise = self.gauss(2f64.to_radians());
+            let bearing = wrap_angle(angle - self.heading + noise);
+            BeaconReading::Visible((bearing.to_degrees() + 0.5).floor())
         }
     }
 
-    pub fn measures(&self) -> Measures {
+    pub fn measures(&mut self) -> Measures {
         let ground = if self.on_target() { 0 } else { -1 };
+        let compass = wrap_angle(self.heading + self.gauss(2f64.to_radians()));
+        let ir = [0, 1, 2, 3].map(|i| Some(self.ir(i)));
+        let beacon = self.beacon_reading();
         Measures {
             time: self.time,
             collision: Some(self.colliding),
-            compass: Some((self.heading.to_degrees() + 0.5).floor()),
+            compass: Some((compass.to_degrees() + 0.5).floor()),
             ground: Some(ground),
-            ir: [0, 1, 2, 3].map(|i| Some(self.ir(i))),
+            ir,
             beacons: if self.beacon_sensor {
                 vec![BeaconMeasure {
                     id: 0,
-                    reading: self.beacon_reading(),
+                    reading: beacon,
                 }]
             } else {
                 Vec::new()
@@ -188,8 +221,9 @@ impl World {
     /// One running step (spec §4.1): move, collide, score.
     pub fn step(&mut self) {
         self.time += 1;
-        self.out.0 = (self.input.0 + self.out.0) / 2.0;
-        self.out.1 = (self.input.1 + self.out.1) / 2.0;
+        let (gl, gr) = (1.0 + self.gauss(0.015), 1.0 + self.gauss(0.015));
+        self.out.0 = (self.input.0 + self.out.0) / 2.0 * gl;
+        self.out.1 = (self.input.1 + self.out.1) / 2.0 * gr;
         if self.finished_at.is_some() {
             return;
         }
