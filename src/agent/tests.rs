@@ -475,3 +475,33 @@ fn closed_loop_with_reference_noise_still_gets_round_walls() {
     assert!(within(&box_start, 400));
     assert!(within(&hidden, 900));
 }
+
+#[test]
+fn closed_loop_with_reference_noise_pillar_and_blind_exploration() {
+    let pillar = finish_times(
+        |seed| {
+            let mut w =
+                world::World::new(20.0, 20.0, (3.0, 10.0, 0.0), (16.0, 10.0)).with_noise(seed);
+            square(&mut w, 9.0, 9.0, 11.0, 11.0);
+            w
+        },
+        world::World::noisy_params(),
+        1800,
+    );
+    let blind = finish_times(
+        |seed| {
+            let mut w = world::World::new(12.0, 12.0, (2.0, 2.0, 0.3), (8.0, 8.0)).with_noise(seed);
+            w.target_radius = 1.5;
+            w.beacon_sensor = false;
+            w
+        },
+        Parameters {
+            beacon_sensor: false,
+            ..world::World::noisy_params()
+        },
+        1800,
+    );
+    eprintln!("pillar {pillar:?} blind {blind:?}");
+    assert!(pillar.iter().all(|t| t.is_some_and(|t| t < 400)));
+    assert!(blind.iter().filter(|t| t.is_some()).count() >= 3);
+}
