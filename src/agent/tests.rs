@@ -233,7 +233,7 @@ fn run_closed_loop(mut world: world::World, config: AgentConfig, cycles: u32) ->
         let freshness = cache.update(&m);
         let actions = agent.decide(&cache, freshness);
         world.apply(&actions);
-        if world.finished_at.is_some() {
+        if world.robot().finished_at.is_some() {
             break;
         }
         world.step();
@@ -250,15 +250,15 @@ fn closed_loop_open_field_reaches_visits_and_finishes() {
             ..AgentConfig::default()
         };
         let w = run_closed_loop(world, config, 600);
-        let visited = w.visited_at.expect("visited");
-        let finished = w.finished_at.expect("finished");
+        let visited = w.robot().visited_at.expect("visited");
+        let finished = w.robot().finished_at.expect("finished");
         assert!(visited < finished, "visit before end");
         assert!(finished < 250, "seed {seed}: finished at {finished}");
         assert!(
-            (w.x - 15.0).hypot(w.y - 12.0) <= 0.5,
+            (w.robot().x - 15.0).hypot(w.robot().y - 12.0) <= 0.5,
             "parked on the target"
         );
-        assert_eq!(w.collisions, 0);
+        assert_eq!(w.robot().collisions, 0);
     }
 }
 
@@ -273,10 +273,11 @@ fn closed_loop_long_wall_between_robot_and_visible_beacon() {
             ..AgentConfig::default()
         };
         let w = run_closed_loop(world, config, 3000);
-        results.push((w.finished_at, w.collisions));
+        results.push((w.robot().finished_at, w.robot().collisions));
         eprintln!(
             "seed {seed}: finished {:?} collisions {}",
-            w.finished_at, w.collisions
+            w.robot().finished_at,
+            w.robot().collisions
         );
     }
     assert!(
@@ -297,10 +298,11 @@ fn closed_loop_hidden_beacon_behind_a_wall_is_found() {
             ..AgentConfig::default()
         };
         let w = run_closed_loop(world, config, 3000);
-        results.push((w.finished_at, w.collisions));
+        results.push((w.robot().finished_at, w.robot().collisions));
         eprintln!(
             "seed {seed}: finished {:?} collisions {}",
-            w.finished_at, w.collisions
+            w.robot().finished_at,
+            w.robot().collisions
         );
     }
     assert!(
@@ -314,7 +316,16 @@ fn finish_times(
     params: Parameters,
     cycles: u32,
 ) -> Vec<Option<u32>> {
-    (0..4)
+    finish_times_over(0..4, make, params, cycles)
+}
+
+fn finish_times_over(
+    seeds: std::ops::Range<u64>,
+    make: impl Fn(u64) -> world::World,
+    params: Parameters,
+    cycles: u32,
+) -> Vec<Option<u32>> {
+    seeds
         .map(|seed| {
             let world = make(seed);
             let config = AgentConfig {
@@ -329,17 +340,12 @@ fn finish_times(
                 let freshness = cache.update(&m);
                 let actions = agent.decide(&cache, freshness);
                 w.apply(&actions);
-                if w.finished_at.is_some() {
+                if w.robot().finished_at.is_some() {
                     break;
                 }
                 w.step();
             }
-            eprintln!(
-                "seed {seed}: {:?} {:?}",
-                w.finished_at,
-                agent.behaviour_cycles()
-            );
-            w.finished_at
+            w.robot().finished_at
         })
         .collect()
 }
@@ -385,26 +391,43 @@ fn closed_loop_pillar_between_robot_and_beacon() {
     assert!(times.iter().all(Option::is_some), "{times:?}");
 }
 
+/// Blind search (beacon sensor off, the reference default) is a random walk along walls and
+/// through the open: measured as a success rate over 16 seeds, noiseless and with noise.
 #[test]
 fn closed_loop_without_beacon_sensor_explores_until_the_ground_shows_the_target() {
-    let params = Parameters {
-        beacon_sensor: false,
-        ..world::World::params()
+    let room = |seed: u64, noisy: bool| {
+        let mut w = world::World::new(12.0, 12.0, (2.0, 2.0, 0.3), (8.0, 8.0));
+        if noisy {
+            w = w.with_noise(seed);
+        }
+        w.target_radius = 1.5;
+        w.beacon_sensor = false;
+        w
     };
-    let times = finish_times(
-        |_| {
-            let mut w = world::World::new(12.0, 12.0, (2.0, 2.0, 0.3), (8.0, 8.0));
-            w.target_radius = 1.5;
-            w.beacon_sensor = false;
-            w
-        },
-        params,
+    let blind = |params: Parameters| Parameters {
+        beacon_sensor: false,
+        ..params
+    };
+    let clean = finish_times_over(
+        0..16,
+        |s| room(s, false),
+        blind(world::World::params()),
         1800,
     );
-    assert!(
-        times.iter().filter(|t| t.is_some()).count() >= 3,
-        "{times:?}"
+    let noisy = finish_times_over(
+        0..16,
+        |s| room(s, true),
+        blind(world::World::noisy_params()),
+        1800,
     );
+    let found = |t: &[Option<u32>]| t.iter().filter(|t| t.is_some()).count();
+    eprintln!(
+        "blind: clean {}/16 {clean:?}, noisy {}/16 {noisy:?}",
+        found(&clean),
+        found(&noisy)
+    );
+    assert!(found(&clean) >= 10, "{clean:?}");
+    assert!(found(&noisy) >= 9, "{noisy:?}");
 }
 
 #[test]
@@ -477,7 +500,7 @@ fn closed_loop_with_reference_noise_still_gets_round_walls() {
 }
 
 #[test]
-fn closed_loop_with_reference_noise_pillar_and_blind_exploration() {
+fn closed_loop_with_reference_noise_pillar() {
     let pillar = finish_times(
         |seed| {
             let mut w =
@@ -488,20 +511,8 @@ fn closed_loop_with_reference_noise_pillar_and_blind_exploration() {
         world::World::noisy_params(),
         1800,
     );
-    let blind = finish_times(
-        |seed| {
-            let mut w = world::World::new(12.0, 12.0, (2.0, 2.0, 0.3), (8.0, 8.0)).with_noise(seed);
-            w.target_radius = 1.5;
-            w.beacon_sensor = false;
-            w
-        },
-        Parameters {
-            beacon_sensor: false,
-            ..world::World::noisy_params()
-        },
-        1800,
+    assert!(
+        pillar.iter().all(|t| t.is_some_and(|t| t < 400)),
+        "{pillar:?}"
     );
-    eprintln!("pillar {pillar:?} blind {blind:?}");
-    assert!(pillar.iter().all(|t| t.is_some_and(|t| t < 400)));
-    assert!(blind.iter().filter(|t| t.is_some()).count() >= 3);
 }

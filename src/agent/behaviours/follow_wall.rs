@@ -182,13 +182,13 @@ mod tests {
         m.cycle = 100;
         assert!(f.wants_control(&near.percept(), &m));
         m.last_behaviour = Some("follow-wall");
-        m.cycle = 350;
+        m.cycle = 220;
         assert!(f.wants_control(&near.percept(), &m));
-        m.cycle = 351;
+        m.cycle = 221;
         assert!(!f.wants_control(&near.percept(), &m));
-        m.cycle = 410;
+        m.cycle = 280;
         assert!(!f.wants_control(&near.percept(), &m));
-        m.cycle = 411;
+        m.cycle = 281;
         assert!(f.wants_control(&near.percept(), &m));
     }
 }
