@@ -90,9 +90,10 @@ mod tests {
             "straight fraction {fraction}"
         );
         assert!((150..250).contains(&flips), "flips {flips}");
+        let rate = crate::agent::Tuning::default().wander_turn_rate;
         assert!(
             out.iter()
-                .all(|(l, r)| l == r || (r - l).abs() - 0.1 < 1e-12)
+                .all(|(l, r)| l == r || ((r - l).abs() - rate).abs() < 1e-12)
         );
     }
 
