@@ -516,3 +516,116 @@ fn closed_loop_with_reference_noise_pillar() {
         "{pillar:?}"
     );
 }
+
+/// Run several agents in one world; returns it afterwards.
+fn run_team(
+    mut world: world::World,
+    params: &Parameters,
+    tuning: Tuning,
+    cycles: u32,
+) -> world::World {
+    let n = world.bodies.len();
+    let mut agents: Vec<Agent> = (0..n as u64)
+        .map(|seed| {
+            let config = AgentConfig {
+                seed,
+                tuning: tuning.clone(),
+                ..AgentConfig::default()
+            };
+            Agent::new(config, params)
+        })
+        .collect();
+    let mut caches = vec![SensorCache::new(); n];
+    for _ in 0..cycles {
+        for (i, (agent, cache)) in agents.iter_mut().zip(&mut caches).enumerate() {
+            let m = world.measures_of(i);
+            let freshness = cache.update(&m);
+            let actions = agent.decide(cache, freshness);
+            world.apply_to(i, &actions);
+        }
+        if world.bodies.iter().all(|b| b.finished_at.is_some()) {
+            break;
+        }
+        world.step();
+    }
+    world
+}
+
+#[test]
+fn closed_loop_two_robots_share_a_small_target() {
+    let make = || {
+        let mut w = world::World::new(20.0, 20.0, (3.0, 9.0, 0.0), (15.0, 10.0));
+        w.add_robot((3.0, 11.0, 0.0));
+        w.target_radius = 1.5;
+        w
+    };
+    let params = world::World::params();
+    let deep = run_team(make(), &params, Tuning::default(), 1800);
+    let shallow = run_team(
+        make(),
+        &params,
+        Tuning {
+            park_deep: false,
+            ..Tuning::default()
+        },
+        1800,
+    );
+    let summary = |w: &world::World| {
+        w.bodies
+            .iter()
+            .map(|b| (b.finished_at, b.visited_at, b.collisions))
+            .collect::<Vec<_>>()
+    };
+    eprintln!("deep {:?} shallow {:?}", summary(&deep), summary(&shallow));
+    assert!(
+        deep.bodies
+            .iter()
+            .all(|b| b.finished_at.is_some() && b.visited_at.is_some())
+    );
+}
+
+#[test]
+fn closed_loop_second_robot_in_line_gets_onto_the_target_too() {
+    let params = world::World::params();
+    for radius in [1.5, 2.0] {
+        let mut w = world::World::new(20.0, 20.0, (6.0, 10.0, 0.0), (15.0, 10.0));
+        w.add_robot((3.0, 10.0, 0.0));
+        w.target_radius = radius;
+        let w = run_team(w, &params, Tuning::default(), 1800);
+        for b in &w.bodies {
+            assert!(
+                b.visited_at.is_some() && b.finished_at.is_some(),
+                "radius {radius}"
+            );
+            assert_eq!(b.collisions, 0);
+        }
+    }
+}
+
+/// Five robots, one target: how many fit depends on its radius (the disc must be fully inside).
+/// Measured with both parking strategies; parking at the far edge (`park_deep`) did not help
+/// (r 1.5: 2/5 against 3/5), so it is off by default.
+#[test]
+fn closed_loop_team_of_five_on_a_target() {
+    let params = world::World::params();
+    let finished_on_target = |radius: f64, park_deep: bool| {
+        let mut w = world::World::new(20.0, 20.0, (3.0, 6.0, 0.0), (15.0, 10.0));
+        for k in 1..5 {
+            w.add_robot((3.0, 6.0 + 2.0 * f64::from(k), 0.0));
+        }
+        w.target_radius = radius;
+        let tuning = Tuning {
+            park_deep,
+            ..Tuning::default()
+        };
+        let w = run_team(w, &params, tuning, 1800);
+        w.bodies
+            .iter()
+            .filter(|b| b.finished_at.is_some() && b.visited_at.is_some())
+            .count()
+    };
+    assert_eq!(finished_on_target(2.0, false), 5);
+    assert_eq!(finished_on_target(2.25, false), 5);
+    assert_eq!(finished_on_target(1.5, false), 3);
+    assert_eq!(finished_on_target(1.5, true), 2);
+}

@@ -104,7 +104,7 @@ pub struct Tuning {
     /// EscapeLoop: cycles the beacon seekers stand down after a loop was detected.
     pub loop_explore_cycles: u32,
 
-    /// Finish: creep further into the target before parking, leaving its near side free.
+    /// Finish: creep across the target and park at its far edge (measured no better; off).
     pub park_deep: bool,
     /// Finish: creep speed while looking for the far edge of the target.
     pub park_speed: f64,
@@ -167,7 +167,7 @@ impl Default for Tuning {
             visited_cell: 2.0,
             loop_entries: 4,
             loop_explore_cycles: 150,
-            park_deep: true,
+            park_deep: false,
             park_speed: 0.03,
             park_max_cycles: 80,
             visit_wait_cycles: 3,

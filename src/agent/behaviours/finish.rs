@@ -3,9 +3,11 @@
 //! scored first, and two intents must never land in the same step).
 //!
 //! Parking: a FINISHED robot never moves again and is an obstacle to the others, and a small
-//! target fits only one or two robots. After the visit it creeps on across the target until the
-//! ground sensor says it left, backs in again and parks there, at the far edge, leaving the side
-//! the team arrives from free. It then says `FINISHED_MESSAGE` every cycle.
+//! target fits only one or two robots. By default it parks where it entered (braking at once, so
+//! at the edge of the valid disc); with `Tuning::park_deep` it instead creeps on across the target
+//! until the ground sensor says it left, backs in again and parks at the far edge. Measured in the
+//! test world the far edge did not fit more robots, so it is off by default. Either way it then
+//! says `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{FinishPhase, Memory};
@@ -115,6 +117,7 @@ mod tests {
         let mut finish = Finish::new();
         let off = Scene::new(9).build();
         let mut m = off.memory();
+        m.tuning.park_deep = true;
         assert!(!finish.wants_control(&off.percept(), &m));
 
         let on = Scene::new(10).ground(0).build();
