@@ -137,6 +137,10 @@ impl VisitedGrid {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FinishPhase {
     Idle,
+    /// Ground latency: driving back to where the (delayed) ground reading saw the target.
+    Returning {
+        since: u32,
+    },
     /// VisitingLed sent at `since`, waiting for its echo.
     Visiting {
         since: u32,
@@ -190,6 +194,12 @@ pub struct Memory {
     /// The wall-following PD controller's previous error.
     pub wall_error: Option<f64>,
     pub finish: FinishPhase,
+    /// Estimated pose at the cycle the latest ground reading showing a target describes (with
+    /// ground latency that is in the past).
+    pub target_pose: Option<Pose>,
+    /// The same for the first such reading since Finish was idle: with `target_pose` it spans
+    /// the stretch driven on the target.
+    pub target_entry: Option<Pose>,
     /// Last cycle a robot was heard saying it finished.
     pub finished_heard_at: Option<u32>,
     /// Name of the behaviour that acted last cycle.
@@ -218,6 +228,8 @@ impl Memory {
             explore_point: None,
             wall_error: None,
             finish: FinishPhase::Idle,
+            target_pose: None,
+            target_entry: None,
             finished_heard_at: None,
             last_behaviour: None,
         }

@@ -321,6 +321,16 @@ impl Agent {
         {
             m.beacon.clear();
         }
+        if let Some(g) = p.ground
+            && g.fresh
+            && g.value >= 0
+        {
+            let then = self.pose.pose_at(g.measured_at);
+            if m.finish == memory::FinishPhase::Idle {
+                m.target_entry = Some(then);
+            }
+            m.target_pose = Some(then);
+        }
         if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
             m.finished_heard_at = Some(p.cycle);
         }

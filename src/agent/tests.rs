@@ -629,3 +629,45 @@ fn closed_loop_team_of_five_on_a_target() {
     assert_eq!(finished_on_target(1.5, false), 3);
     assert_eq!(finished_on_target(1.5, true), 2);
 }
+
+/// Driving straight across the target (Finish over a straight-only Wander) with the ground sensor
+/// 0–14 cycles late: it goes back to where the late reading was taken and visits there.
+#[test]
+fn closed_loop_ground_latency_backs_onto_the_target() {
+    for latency in [0usize, 6, 14] {
+        let mut w = world::World::new(20.0, 20.0, (12.0, 10.0, 0.0), (15.0, 10.0));
+        w.beacon_sensor = false;
+        w.ground_latency = latency;
+        let params = Parameters {
+            ground_latency: latency as u32,
+            beacon_sensor: false,
+            ..world::World::params()
+        };
+        let config = AgentConfig {
+            behaviours: vec![BehaviourKind::Finish, BehaviourKind::Wander],
+            seed: 0,
+            tuning: Tuning {
+                wander_straight_fraction: 1.0,
+                ..Tuning::default()
+            },
+        };
+        let mut agent = Agent::new(config, &params);
+        let mut cache = SensorCache::new();
+        for _ in 0..200 {
+            let m = w.measures();
+            let freshness = cache.update(&m);
+            let actions = agent.decide(&cache, freshness);
+            w.apply(&actions);
+            if w.robot().finished_at.is_some() {
+                break;
+            }
+            w.step();
+        }
+        let b = w.robot();
+        assert!(
+            b.visited_at.is_some() && b.finished_at.is_some(),
+            "latency {latency}"
+        );
+        assert!(w.on_target(0), "latency {latency}: parked on the target");
+    }
+}

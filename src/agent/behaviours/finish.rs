@@ -12,7 +12,7 @@
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{FinishPhase, Memory};
 use crate::agent::motion::Command;
-use crate::agent::percept::Percept;
+use crate::agent::percept::{Percept, wrap_angle};
 
 /// What a finished robot says (heard within 8 units).
 pub const FINISHED_MESSAGE: &str = "ciberrato:finished";
@@ -36,6 +36,31 @@ fn creep(m: &Memory) -> Command {
     Command::arc(m.tuning.park_speed, turn.clamp(-0.05, 0.05)).with_visiting(false)
 }
 
+/// Distance within which a remembered target pose counts as reached.
+const RETURN_TOLERANCE: f64 = 0.05;
+/// Cycles to try reaching it before visiting anyway.
+const RETURN_MAX_CYCLES: u32 = 80;
+
+/// Drive slowly to a point, backwards when it is behind.
+fn go_to(m: &Memory, x: f64, y: f64) -> Command {
+    let distance = m.pose.distance_to(x, y);
+    let bearing = m.pose.bearing_to(x, y);
+    let speed = (0.5 * distance).min(0.05);
+    if bearing.abs() <= std::f64::consts::FRAC_PI_2 {
+        Command::arc(speed, (0.5 * bearing).clamp(-0.1, 0.1))
+    } else {
+        let back = wrap_angle(bearing - std::f64::consts::PI);
+        Command::arc(-speed, (0.5 * back).clamp(-0.1, 0.1))
+    }
+}
+
+/// With ground latency: the middle of the stretch the late readings saw on the target.
+fn returning_target(m: &Memory) -> Option<(f64, f64)> {
+    let last = m.target_pose.filter(|_| m.params.ground_latency > 0)?;
+    let first = m.target_entry.unwrap_or(last);
+    Some(((first.x + last.x) / 2.0, (first.y + last.y) / 2.0))
+}
+
 fn done(m: &mut Memory) -> Command {
     m.finish = FinishPhase::Done;
     Command::brake().with_end(true).with_say(FINISHED_MESSAGE)
@@ -56,9 +81,28 @@ impl Behaviour for Finish {
         let left_target = p.ground.is_some_and(|g| g.fresh && g.value < 0);
         match m.finish {
             FinishPhase::Idle => {
+                // With ground latency the reading is L cycles old: go back to where it was taken.
+                if let Some((x, y)) = returning_target(m)
+                    && m.pose.distance_to(x, y) > RETURN_TOLERANCE
+                {
+                    m.finish = FinishPhase::Returning { since: now };
+                    return go_to(m, x, y);
+                }
                 m.finish = FinishPhase::Visiting { since: now };
                 Command::brake().with_visiting(true)
             }
+            FinishPhase::Returning { since } => match returning_target(m) {
+                Some((x, y))
+                    if m.pose.distance_to(x, y) > RETURN_TOLERANCE
+                        && now.saturating_sub(since) < RETURN_MAX_CYCLES =>
+                {
+                    go_to(m, x, y)
+                }
+                _ => {
+                    m.finish = FinishPhase::Visiting { since: now };
+                    Command::brake().with_visiting(true)
+                }
+            },
             FinishPhase::Visiting { since } => {
                 let echoed = p.leds.is_some_and(|l| l.visiting);
                 let waited = now.saturating_sub(since) >= t.visit_wait_cycles;
@@ -180,6 +224,27 @@ mod tests {
         m.cycle = 13;
         let c = finish.command(&Scene::new(13).ground(1).build().percept(), &mut m);
         assert_eq!(c.end_led, Some(true));
+    }
+
+    #[test]
+    fn with_ground_latency_it_backs_to_where_the_reading_was_taken_then_visits() {
+        let on = Scene::new(10).ground(0).build();
+        let mut m = on.memory();
+        m.params.ground_latency = 2;
+        m.pose.x = 0.3;
+        m.target_pose = Some(Default::default());
+        let mut finish = Finish::new();
+        assert!(finish.wants_control(&on.percept(), &m));
+        let (l, r) = wheels(&finish.command(&on.percept(), &mut m));
+        assert!(
+            (l - -0.05).abs() < 1e-12 && (r - -0.05).abs() < 1e-12,
+            "reverses"
+        );
+        assert_eq!(m.finish, FinishPhase::Returning { since: 10 });
+        m.cycle = 11;
+        m.pose.x = 0.04;
+        let c = finish.command(&Scene::new(11).build().percept(), &mut m);
+        assert_eq!((c.drive, c.visiting_led), (Drive::Brake, Some(true)));
     }
 
     #[test]

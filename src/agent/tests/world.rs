@@ -31,6 +31,8 @@ pub struct Body {
     pub collisions: u32,
     colliding: bool,
     say: Option<String>,
+    /// Ground readings so far, for GroundLatency.
+    ground_history: Vec<i32>,
 }
 
 pub struct World {
@@ -43,6 +45,8 @@ pub struct World {
     pub beacon_sensor: bool,
     pub bodies: Vec<Body>,
     pub time: u32,
+    /// GroundLatency: the ground value reported is the one measured this many updates ago.
+    pub ground_latency: usize,
     ir_angles: [f64; 4],
     /// Reference default noise (spec §1.5) when set: motors 1.5 %, compass and beacon 2°, IR 0.1.
     noise: Option<ChaCha8Rng>,
@@ -100,6 +104,7 @@ impl World {
             beacon_sensor: true,
             bodies: Vec::new(),
             time: 0,
+            ground_latency: 0,
             ir_angles: [0.0, 60.0, -60.0, 180.0].map(f64::to_radians),
             noise: None,
         };
@@ -120,6 +125,7 @@ impl World {
             collisions: 0,
             colliding: false,
             say: None,
+            ground_history: Vec::new(),
         });
     }
 
@@ -231,7 +237,15 @@ impl World {
 
     /// The Measures robot `i` gets this cycle.
     pub fn measures_of(&mut self, i: usize) -> Measures {
-        let ground = if self.on_target(i) { 0 } else { -1 };
+        let now = if self.on_target(i) { 0 } else { -1 };
+        let latency = self.ground_latency;
+        let history = &mut self.bodies[i].ground_history;
+        history.push(now);
+        let ground = history
+            .len()
+            .checked_sub(1 + latency)
+            .and_then(|k| history.get(k).copied())
+            .unwrap_or(-1);
         let compass = wrap_angle(self.bodies[i].heading + self.gauss(2f64.to_radians()));
         let ir = [0, 1, 2, 3].map(|s| Some(self.ir(i, s)));
         let beacon = self.beacon_reading(i);
