@@ -153,6 +153,14 @@ pub enum FinishPhase {
     Backing {
         since: u32,
     },
+    /// ReturningLed sent (on the target, after the visit), waiting for its echo.
+    Announcing {
+        since: u32,
+    },
+    /// Backing out of the target along the way it came, to leave room for the team.
+    Vacating {
+        since: u32,
+    },
     /// EndLed sent.
     Done,
 }

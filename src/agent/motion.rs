@@ -75,6 +75,11 @@ impl Command {
         self
     }
 
+    pub fn with_returning(mut self, on: bool) -> Command {
+        self.returning_led = Some(on);
+        self
+    }
+
     pub fn with_end(mut self, on: bool) -> Command {
         self.end_led = Some(on);
         self

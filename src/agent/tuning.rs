@@ -112,6 +112,14 @@ pub struct Tuning {
     pub park_max_cycles: u32,
     /// Finish: cycles to wait for the VisitingLed echo before sending EndLed anyway.
     pub visit_wait_cycles: u32,
+    /// Finish: after the visit, switch ReturningLed on (a later step, still on the target), back
+    /// out of the target for `vacate_cycles` and only then send EndLed, leaving the target free
+    /// for the team (a FINISHED robot never moves again). Measured on the 23 real labs with the
+    /// embedded simulator (3 robots, 2 seeds, beacon on) it changed nothing (65/138 reached
+    /// either way: the robots that fail are stuck elsewhere), so it is off.
+    pub vacate_target: bool,
+    /// Finish: cycles of backing out at `careful_speed` before EndLed.
+    pub vacate_cycles: u32,
 
     /// GiveWay: a "finished" message heard within this many cycles makes robots near the beacon
     /// obstacles to go around.
@@ -171,6 +179,8 @@ impl Default for Tuning {
             park_speed: 0.03,
             park_max_cycles: 80,
             visit_wait_cycles: 3,
+            vacate_target: false,
+            vacate_cycles: 30,
             give_way_memory: 40,
             give_way_distance: 0.8,
             give_way_max_cycles: 300,

@@ -114,7 +114,10 @@ impl Behaviour for Finish {
                     m.finish = FinishPhase::Idle;
                     return Command::brake().with_visiting(false);
                 }
-                if t.park_deep && m.params.ground_latency == 0 {
+                if t.vacate_target {
+                    m.finish = FinishPhase::Announcing { since: now };
+                    Command::brake().with_visiting(false).with_returning(true)
+                } else if t.park_deep && m.params.ground_latency == 0 {
                     m.finish = FinishPhase::Creeping { since: now };
                     creep(m)
                 } else {
@@ -142,6 +145,25 @@ impl Behaviour for Finish {
                     Command::brake()
                 } else {
                     Command::forward(-t.park_speed)
+                }
+            }
+            FinishPhase::Announcing { since } => {
+                let echoed = p.leds.is_some_and(|l| l.returning);
+                if echoed || now.saturating_sub(since) >= t.visit_wait_cycles {
+                    m.finish = FinishPhase::Vacating { since: now };
+                    Command::forward(-t.careful_speed)
+                } else {
+                    Command::brake()
+                }
+            }
+            FinishPhase::Vacating { since } => {
+                if now.saturating_sub(since) >= t.vacate_cycles
+                    || p.back() < t.avoid_front_distance
+                    || p.colliding()
+                {
+                    done(m)
+                } else {
+                    Command::forward(-t.careful_speed)
                 }
             }
             FinishPhase::Done => Command::idle().with_end(true).with_say(FINISHED_MESSAGE),
@@ -245,6 +267,44 @@ mod tests {
         m.pose.x = 0.04;
         let c = finish.command(&Scene::new(11).build().percept(), &mut m);
         assert_eq!((c.drive, c.visiting_led), (Drive::Brake, Some(true)));
+    }
+
+    #[test]
+    fn vacating_announces_returning_after_the_visit_then_backs_out_and_ends() {
+        let mut finish = Finish::new();
+        let on = Scene::new(10).ground(0).build();
+        let mut m = on.memory();
+        m.tuning.vacate_target = true;
+        let c = finish.command(&on.percept(), &mut m);
+        assert_eq!((c.visiting_led, c.returning_led), (Some(true), None));
+        let visited = Leds {
+            visiting: true,
+            ..Leds::default()
+        };
+        m.cycle = 11;
+        let c = finish.command(
+            &Scene::new(11).ground(0).leds(visited).build().percept(),
+            &mut m,
+        );
+        assert_eq!(
+            (c.visiting_led, c.returning_led, c.end_led),
+            (Some(false), Some(true), None),
+            "ReturningLed a step after the visit, never with it"
+        );
+        let returning = Leds {
+            returning: true,
+            ..Leds::default()
+        };
+        m.cycle = 12;
+        let c = finish.command(
+            &Scene::new(12).ground(0).leds(returning).build().percept(),
+            &mut m,
+        );
+        assert_eq!(wheels(&c), (-0.08, -0.08));
+        m.cycle = 42;
+        let c = finish.command(&Scene::new(42).build().percept(), &mut m);
+        assert_eq!(c.end_led, Some(true));
+        assert_eq!(m.finish, FinishPhase::Done);
     }
 
     #[test]
