@@ -291,7 +291,8 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
     }
     let config = spec.load()?;
     let cycle = Duration::from_millis(u64::from(config.params.cycle_time.max(1)));
-    let sim = Simulator::new(config)?;
+    let mut sim = Simulator::new(config)?;
+    sim.prepare_path_distances();
     println!(
         " CiberRato embedded simulator (ciberrato {})",
         env!("CARGO_PKG_VERSION")

@@ -196,8 +196,8 @@ pub async fn run_team(
     report::assemble(robots, interrupted, view_error)
 }
 
-/// Start the embedded simulator in-process on loopback (port 0, autostart when the whole team
-/// is registered) and run the team on it over real UDP. In lockstep a step waits for the team's
+/// Start the embedded simulator in-process on loopback (port 0) and run the team on it over
+/// real UDP; a View sends Start once every robot has its registration answer. In lockstep a step waits for the team's
 /// answers up to half the robot time-out, so a loaded machine does not change the trajectory.
 pub async fn run_embedded(
     sim: SimConfig,
@@ -210,18 +210,25 @@ pub async fn run_embedded(
         StepMode::RealTime => Duration::from_millis(u64::from(sim.params.cycle_time.max(1))),
         StepMode::Lockstep => config.timeout / 2,
     };
-    let simulator = Simulator::new(sim)?;
+    let mut simulator = Simulator::new(sim)?;
+    simulator.prepare_path_distances();
     let handle = server::spawn(
         simulator,
         ServerConfig {
             bind: SocketAddr::from(([127, 0, 0, 1], 0)),
             mode,
             cycle,
-            autostart: Some(config.positions.len()),
+            autostart: None,
             ..ServerConfig::default()
         },
     )
     .await?;
+    // Start as a viewer would, once every position has its answer: refused positions must not
+    // keep the others waiting.
+    let config = TeamConfig {
+        send_start: true,
+        ..config
+    };
     let scores = ScoreSource::Embedded(handle.watch());
     let report = run_team(handle.addr(), config, scores, shutdown, progress).await;
     handle.shutdown().await?;
