@@ -119,18 +119,16 @@ async fn a_team_of_five_completes_and_reports_json() {
 }
 
 #[tokio::test]
-async fn a_refused_position_is_reported_and_the_others_run() {
-    let handle = embedded(map("open", 60), 500, 1).await;
-    let scores = ScoreSource::Embedded(handle.watch());
-    let report = team::run_team(
-        handle.addr(),
+async fn a_refused_position_is_reported_and_does_not_block_the_others() {
+    let report = team::run_embedded(
+        map("open", 60),
+        StepMode::Lockstep,
         team(vec![1, 9], 1000),
-        scores,
         CancellationToken::new(),
         None,
     )
-    .await;
-    handle.shutdown().await.unwrap();
+    .await
+    .expect("run");
     assert_eq!(report.robots[0].status, RobotStatus::TimedOut);
     assert_eq!(report.robots[0].cycles, 60);
     assert_eq!(report.robots[1].status, RobotStatus::Refused);
