@@ -31,7 +31,7 @@ impl Point {
         self.x * o.y - self.y * o.x
     }
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        self.dot(self).sqrt()
     }
     pub fn dist(self, o: Point) -> f64 {
         self.minus(o).norm()
@@ -79,25 +79,31 @@ pub fn angle_diff_abs(a: f64, b: f64) -> f64 {
 
 /// Distance from `p` to the segment `a`–`b`.
 pub fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
+    point_segment_distance_squared(p, a, b).sqrt()
+}
+
+/// Squared distance from `p` to the segment `a`–`b`.
+pub fn point_segment_distance_squared(p: Point, a: Point, b: Point) -> f64 {
     let ab = b.minus(a);
     let len2 = ab.dot(ab);
+    let ap = p.minus(a);
     if len2 <= 0.0 {
-        return p.dist(a);
+        return ap.dot(ap);
     }
-    let t = (p.minus(a).dot(ab) / len2).clamp(0.0, 1.0);
-    p.dist(a.plus(ab.scale(t)))
+    let t = (ap.dot(ab) / len2).clamp(0.0, 1.0);
+    let q = ap.minus(ab.scale(t));
+    q.dot(q)
 }
 
 /// Distance along the ray from `p` in direction `angle` to the segment `a`–`b` (inclusive at the
 /// endpoints); `None` when the ray misses. When the ray runs along the segment, the nearer
 /// endpoint in front of `p` is used.
 pub fn ray_segment_distance(p: Point, angle: f64, a: Point, b: Point) -> Option<f64> {
-    ray_segment_distance_towards(p, Point::polar(angle), a, b)
+    ray_segment_distance_dir(p, Point::polar(angle), a, b)
 }
 
-/// [`ray_segment_distance`] with the ray's unit direction `d` already computed (the hot path
-/// casts one ray against every edge).
-pub fn ray_segment_distance_towards(p: Point, d: Point, a: Point, b: Point) -> Option<f64> {
+/// [`ray_segment_distance`] with the ray's unit direction `d` given.
+pub fn ray_segment_distance_dir(p: Point, d: Point, a: Point, b: Point) -> Option<f64> {
     let e = b.minus(a);
     let denom = d.cross(e);
     let ap = a.minus(p);
@@ -153,6 +159,27 @@ pub struct WallShape {
     pub height: f64,
     pub corners: Vec<Point>,
     pub is_border: bool,
+    /// Bounding box, for quick rejection.
+    pub min: Point,
+    pub max: Point,
+}
+
+impl WallShape {
+    pub fn new(height: f64, corners: Vec<Point>, is_border: bool) -> WallShape {
+        let mut min = Point::new(f64::INFINITY, f64::INFINITY);
+        let mut max = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for c in &corners {
+            min = Point::new(min.x.min(c.x), min.y.min(c.y));
+            max = Point::new(max.x.max(c.x), max.y.max(c.y));
+        }
+        WallShape {
+            height,
+            corners,
+            is_border,
+            min,
+            max,
+        }
+    }
 }
 
 impl WallShape {
@@ -180,6 +207,9 @@ impl WallShape {
 
     /// Even-odd point-in-polygon test.
     pub fn contains(&self, p: Point) -> bool {
+        if p.x < self.min.x || p.x > self.max.x || p.y < self.min.y || p.y > self.max.y {
+            return false;
+        }
         let mut inside = false;
         for (a, b) in self.edges() {
             if (a.y > p.y) != (b.y > p.y) {
@@ -218,16 +248,16 @@ impl WorldGeometry {
     /// polygons too).
     pub fn from_lab(lab: &Lab) -> WorldGeometry {
         let (w, h) = (lab.width, lab.height);
-        let mut walls = vec![WallShape {
-            height: 4.0,
-            corners: vec![
+        let mut walls = vec![WallShape::new(
+            4.0,
+            vec![
                 Point::new(0.0, 0.0),
                 Point::new(w, 0.0),
                 Point::new(w, h),
                 Point::new(0.0, h),
             ],
-            is_border: true,
-        }];
+            true,
+        )];
         for wall in &lab.walls {
             let mut corners: Vec<Point> = wall
                 .corners
@@ -244,11 +274,7 @@ impl WorldGeometry {
             if area < 0.0 {
                 corners.reverse();
             }
-            walls.push(WallShape {
-                height: wall.height,
-                corners,
-                is_border: false,
-            });
+            walls.push(WallShape::new(wall.height, corners, false));
         }
         WorldGeometry {
             width: w,
