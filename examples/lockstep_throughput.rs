@@ -127,7 +127,8 @@ fn main() -> anyhow::Result<()> {
     if flavour == "engine" {
         return engine_only(robots, steps);
     }
-    let sim = Simulator::new(world(robots, steps)?)?;
+    let mut sim = Simulator::new(world(robots, steps)?)?;
+    sim.prepare_path_distances();
     let handle = runtime.block_on(spawn(
         sim,
         ServerConfig {
@@ -162,6 +163,7 @@ fn main() -> anyhow::Result<()> {
 fn engine_only(robots: usize, steps: u32) -> anyhow::Result<()> {
     use ciberrato::protocol::{Actions, Registration, RobotRegistration, encode_measures};
     let mut sim = Simulator::new(world(robots, steps)?)?;
+    sim.prepare_path_distances();
     for id in 1..=robots {
         sim.queue_registration(
             id as u64,
