@@ -35,7 +35,7 @@ enum Command {
     /// Run the embedded simulator as a drop-in for the reference simulator.
     Sim(SimArgs),
     /// Stress-test a simulator's timing with a full team.
-    Stress,
+    Stress(StressArgs),
     /// Evaluate the agent over labs, start positions and seeds.
     Eval,
 }
@@ -142,6 +142,48 @@ struct SimArgs {
     /// Override CycleTime (ms).
     #[arg(long)]
     cycle_ms: Option<u32>,
+}
+
+#[derive(Args, Debug)]
+struct StressArgs {
+    /// Simulator host (`H` or `H:P`); without it the embedded simulator runs in-process.
+    #[arg(long)]
+    host: Option<String>,
+    /// Simulator reception port.
+    #[arg(long, default_value_t = 6000)]
+    port: u16,
+    /// Field N robots at positions 1..N.
+    #[arg(long, default_value_t = 5)]
+    robots: u32,
+    /// Cycles to record per robot.
+    #[arg(long, default_value_t = 500)]
+    cycles: u32,
+    /// CycleTime of the embedded simulator (ms); a remote simulator's comes in its Reply.
+    #[arg(long)]
+    cycle_ms: Option<u32>,
+    /// What answers: `trivial` (fixed zero motors) or `full` (the real agent).
+    #[arg(long, default_value = "trivial")]
+    agent: ciberrato::tools::stress::AgentKind,
+    /// Send every answer this many microseconds after its Measures arrived.
+    #[arg(long, default_value_t = 0)]
+    reply_delay_us: u64,
+    /// Register as a View too and send Start (to drive a simulator nobody starts).
+    #[arg(long)]
+    start: bool,
+    /// Embedded simulator in lockstep: report its throughput instead of a period.
+    #[arg(long, conflicts_with = "host")]
+    lockstep: bool,
+    #[command(flatten)]
+    world: WorldArgs,
+    /// Seed of the full agents and of the embedded simulator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// A robot silent this long (ms) stops with an error.
+    #[arg(long, default_value_t = 2000)]
+    timeout_ms: u64,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 /// The default map of the main job, relative to the crate (or the working directory).
@@ -333,6 +375,55 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+async fn stress(args: StressArgs) -> Result<ExitCode> {
+    use ciberrato::tools::stress::{self as st, StressConfig};
+    let config = StressConfig {
+        positions: (1..=args.robots).collect(),
+        cycles: args.cycles,
+        agent: args.agent,
+        reply_delay: Duration::from_micros(args.reply_delay_us),
+        send_start: args.start,
+        seed: args.seed,
+        silence: Duration::from_millis(args.timeout_ms),
+        ..StressConfig::default()
+    };
+    let stop = ctrl_c_token();
+    let report = match &args.host {
+        Some(host) => {
+            if args.cycle_ms.is_some() {
+                tracing::warn!("--cycle-ms is ignored: a remote simulator's CycleTime is its own");
+            }
+            let addr = resolve(host, args.port).await?;
+            st::run_remote(addr, &config, stop).await?
+        }
+        None => {
+            let world = if args.world.lab.is_some() || args.world.param.is_some() {
+                args.world.clone()
+            } else {
+                default_map()
+            };
+            let mut spec = world_spec(&world, args.seed);
+            spec.cycle_ms = args.cycle_ms;
+            let mode = if args.lockstep {
+                StepMode::Lockstep
+            } else {
+                StepMode::RealTime
+            };
+            st::run_embedded(spec.load()?, mode, &config, stop).await?
+        }
+    };
+    if let Some(path) = &args.json {
+        std::fs::write(path, report.to_json())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    print!("{}", report.table());
+    Ok(if report.robots.iter().any(|r| r.error.is_some()) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
 fn not_yet(name: &str) -> Result<ExitCode> {
     bail!("ciberrato {name}: not yet implemented")
 }
@@ -357,7 +448,7 @@ fn main() -> ExitCode {
         match cli.command {
             Command::Run(args) => run(args).await,
             Command::Sim(args) => sim(args).await,
-            Command::Stress => not_yet("stress"),
+            Command::Stress(args) => stress(args).await,
             Command::Eval => not_yet("eval"),
         }
     });

@@ -93,6 +93,27 @@ pub struct ServerCounters {
     pub overflow_dropped: AtomicU64,
     /// Lockstep steps that ran on the CycleTime deadline because an answer was missing.
     pub lockstep_timeouts: AtomicU64,
+    /// Actions that arrived after the step they were meant for, by robot id (see
+    /// [`ServerCounters::late_actions_of`]).
+    pub late_actions: std::sync::Mutex<HashMap<u32, u64>>,
+}
+
+impl ServerCounters {
+    /// Actions of robot `id` that arrived after the step they were meant for. The k-th Actions
+    /// of a robot is taken to answer the k-th Measures it was sent, and is late when Measures
+    /// of a later step had already been sent when it arrived. Exact for a client that answers
+    /// every Measures once (as `ciberrato stress` does).
+    pub fn late_actions_of(&self, id: u32) -> u64 {
+        let late = self.late_actions.lock().unwrap_or_else(|e| e.into_inner());
+        late.get(&id).copied().unwrap_or(0)
+    }
+}
+
+/// Per robot: Measures sent and Actions received, to tell late Actions.
+#[derive(Debug, Default, Clone, Copy)]
+struct AnswerCount {
+    measures_sent: u64,
+    actions_in: u64,
 }
 
 /// What the server knows after each step.
@@ -276,6 +297,7 @@ struct Server {
     pending_registrations: usize,
     replies: Vec<(ClientToken, RegistrationOutcome)>,
     viewers: Vec<ClientToken>,
+    answers: HashMap<u32, AnswerCount>,
 }
 
 /// Run the server on an already bound reception socket until `shutdown` is cancelled.
@@ -303,6 +325,7 @@ pub async fn run(
         pending_registrations: 0,
         replies: Vec::new(),
         viewers: Vec::new(),
+        answers: HashMap::new(),
     };
     let mut ticker = tokio::time::interval(server.config.cycle);
     ticker.set_missed_tick_behavior(MissedTickBehavior::Skip);
@@ -406,6 +429,7 @@ impl Server {
                 };
                 match client.role {
                     Role::Robot(id) => {
+                        self.count_answer(id);
                         let bytes = truncated(&bytes, MAX_CLIENT_DATAGRAM, &self.counters);
                         match decode_actions(bytes) {
                             Ok(actions) => self.sim.queue_actions(id, actions),
@@ -453,6 +477,7 @@ impl Server {
                 RegistrationOutcome::Accepted { robot_id, reply } => {
                     self.enrol(token, Role::Robot(robot_id));
                     self.robot_tokens.insert(robot_id, token);
+                    self.answers.insert(robot_id, AnswerCount::default());
                     if self.config.announce
                         && let Some(client) = self.clients.get(&token)
                     {
@@ -491,6 +516,7 @@ impl Server {
                 continue;
             };
             self.awaited.push(*robot_id);
+            self.answers.entry(*robot_id).or_default().measures_sent += 1;
             self.out.clear();
             encode_measures(m, &mut self.out);
             send_bytes(&self.clients, token, &self.out).await;
@@ -554,6 +580,20 @@ impl Server {
             s.robots.clear();
             s.robots.extend(sim.robots());
         });
+    }
+
+    fn count_answer(&mut self, id: u32) {
+        let count = self.answers.entry(id).or_default();
+        let outstanding = count.measures_sent.saturating_sub(count.actions_in);
+        count.actions_in += 1;
+        if outstanding >= 2 {
+            let mut late = self
+                .counters
+                .late_actions
+                .lock()
+                .unwrap_or_else(|e| e.into_inner());
+            *late.entry(id).or_default() += 1;
+        }
     }
 
     fn enrol(&mut self, token: ClientToken, role: Role) {
