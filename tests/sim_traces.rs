@@ -3,9 +3,11 @@
 
 mod sim_common;
 
+use ciberrato::protocol::Parameters;
+use ciberrato::protocol::files::{load_grid, load_lab, load_parameters};
 use ciberrato::sim::trace::{Script, Trace, first_mismatch, replay_on_engine};
 use ciberrato::sim::{SimConfig, Simulator};
-use sim_common::{read_grid, read_lab, shared_dir, zero_noise_params};
+use sim_common::shared_dir;
 
 fn check(name: &str) {
     let traces = shared_dir().join("traces");
@@ -16,9 +18,10 @@ fn check(name: &str) {
     let header = &trace.header;
     let lab_path = traces.join(header["lab"].as_str().unwrap());
     let grid_path = traces.join(header["grid"].as_str().unwrap());
-    let lab = read_lab(&std::fs::read_to_string(lab_path).unwrap());
-    let grid = read_grid(&std::fs::read_to_string(grid_path).unwrap());
-    let params = zero_noise_params();
+    let lab = load_lab(&lab_path).unwrap();
+    let grid = load_grid(&grid_path).unwrap();
+    let mut params = Parameters::default();
+    load_parameters(&traces.join(header["param"].as_str().unwrap()), &mut params).unwrap();
     let sim_time = params.sim_time;
     let mut sim = Simulator::new(SimConfig {
         lab,
