@@ -426,6 +426,9 @@ pub fn assemble(
     let mut team_periods = Vec::new();
     let mut team_reactions = Vec::new();
     let mut team_skews = Vec::new();
+    // Time → how many robots saw a stall end with it (every stall, not only the listed ones).
+    let mut stalled: Vec<(u32, usize)> = Vec::new();
+    let stall_us = 3.0 * micros(cycle);
     for (index, record) in records.iter().enumerate() {
         let mut timing = analyse_robot(record.pos, &record.name, &record.samples, cycle);
         if index > 0 {
@@ -436,7 +439,16 @@ pub fn assemble(
             timing.skew_us = Summary::of(&mut skews(reference, reference));
         }
         let firsts = first_receipts(&record.samples);
-        team_periods.extend(firsts.windows(2).map(|w| since(w[1].1, w[0].1)));
+        for w in firsts.windows(2) {
+            let period = since(w[1].1, w[0].1);
+            team_periods.push(period);
+            if period > stall_us {
+                match stalled.iter_mut().find(|(t, _)| *t == w[1].0) {
+                    Some((_, n)) => *n += 1,
+                    None => stalled.push((w[1].0, 1)),
+                }
+            }
+        }
         team_reactions.extend(
             record
                 .samples
@@ -448,15 +460,6 @@ pub fn assemble(
         timing.link = record.link.into();
         timing.error = record.error.clone();
         robots.push(timing);
-    }
-    let mut stalled: Vec<(u32, usize)> = Vec::new();
-    for robot in &robots {
-        for stall in &robot.stall_list {
-            match stalled.iter_mut().find(|(t, _)| *t == stall.time) {
-                Some((_, n)) => *n += 1,
-                None => stalled.push((stall.time, 1)),
-            }
-        }
     }
     let late: Vec<u64> = robots.iter().filter_map(|r| r.late_reported).collect();
     let team = TeamTiming {
