@@ -109,19 +109,22 @@ impl VisitedGrid {
         Some(*count)
     }
 
-    /// Centre of the least-entered of the 8 neighbours of the robot's cell.
+    /// Centre of the least-entered cell within two cells of the robot's (the nearer ring first
+    /// on ties).
     pub fn least_visited_neighbour(&self, x: f64, y: f64) -> (f64, f64) {
         let (cx, cy) = self.cell_of(x, y);
         let mut best = ((cx + 1, cy), u16::MAX);
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                if dx == 0 && dy == 0 {
-                    continue;
-                }
-                let cell = (cx + dx, cy + dy);
-                let n = self.entries(cell);
-                if n < best.1 {
-                    best = (cell, n);
+        for ring in 1i32..=2 {
+            for dy in -ring..=ring {
+                for dx in -ring..=ring {
+                    if dx.abs().max(dy.abs()) != ring {
+                        continue;
+                    }
+                    let cell = (cx + dx, cy + dy);
+                    let n = self.entries(cell);
+                    if n < best.1 {
+                        best = (cell, n);
+                    }
                 }
             }
         }
@@ -134,6 +137,10 @@ impl VisitedGrid {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FinishPhase {
     Idle,
+    /// Ground latency: driving back to where the (delayed) ground reading saw the target.
+    Returning {
+        since: u32,
+    },
     /// VisitingLed sent at `since`, waiting for its echo.
     Visiting {
         since: u32,
@@ -144,6 +151,14 @@ pub enum FinishPhase {
     },
     /// Backing into the target after leaving it.
     Backing {
+        since: u32,
+    },
+    /// ReturningLed sent (on the target, after the visit), waiting for its echo.
+    Announcing {
+        since: u32,
+    },
+    /// Backing out of the target along the way it came, to leave room for the team.
+    Vacating {
         since: u32,
     },
     /// EndLed sent.
@@ -187,6 +202,12 @@ pub struct Memory {
     /// The wall-following PD controller's previous error.
     pub wall_error: Option<f64>,
     pub finish: FinishPhase,
+    /// Estimated pose at the cycle the latest ground reading showing a target describes (with
+    /// ground latency that is in the past).
+    pub target_pose: Option<Pose>,
+    /// The same for the first such reading since Finish was idle: with `target_pose` it spans
+    /// the stretch driven on the target.
+    pub target_entry: Option<Pose>,
     /// Last cycle a robot was heard saying it finished.
     pub finished_heard_at: Option<u32>,
     /// Name of the behaviour that acted last cycle.
@@ -215,6 +236,8 @@ impl Memory {
             explore_point: None,
             wall_error: None,
             finish: FinishPhase::Idle,
+            target_pose: None,
+            target_entry: None,
             finished_heard_at: None,
             last_behaviour: None,
         }

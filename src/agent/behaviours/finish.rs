@@ -3,14 +3,16 @@
 //! scored first, and two intents must never land in the same step).
 //!
 //! Parking: a FINISHED robot never moves again and is an obstacle to the others, and a small
-//! target fits only one or two robots. After the visit it creeps on across the target until the
-//! ground sensor says it left, backs in again and parks there, at the far edge, leaving the side
-//! the team arrives from free. It then says `FINISHED_MESSAGE` every cycle.
+//! target fits only one or two robots. By default it parks where it entered (braking at once, so
+//! at the edge of the valid disc); with `Tuning::park_deep` it instead creeps on across the target
+//! until the ground sensor says it left, backs in again and parks at the far edge. Measured in the
+//! test world the far edge did not fit more robots, so it is off by default. Either way it then
+//! says `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{FinishPhase, Memory};
 use crate::agent::motion::Command;
-use crate::agent::percept::Percept;
+use crate::agent::percept::{Percept, wrap_angle};
 
 /// What a finished robot says (heard within 8 units).
 pub const FINISHED_MESSAGE: &str = "ciberrato:finished";
@@ -25,8 +27,38 @@ impl Finish {
 }
 
 fn creep(m: &Memory) -> Command {
-    let turn = m.beacon_bearing.map_or(0.0, |b| 0.3 * b);
+    // Towards the beacon (the target's centre) while it is ahead; straight on once past it, so
+    // the far edge is reached instead of circling the centre.
+    let turn = m
+        .beacon_bearing
+        .filter(|b| b.abs() < std::f64::consts::FRAC_PI_2)
+        .map_or(0.0, |b| 0.3 * b);
     Command::arc(m.tuning.park_speed, turn.clamp(-0.05, 0.05)).with_visiting(false)
+}
+
+/// Distance within which a remembered target pose counts as reached.
+const RETURN_TOLERANCE: f64 = 0.05;
+/// Cycles to try reaching it before visiting anyway.
+const RETURN_MAX_CYCLES: u32 = 80;
+
+/// Drive slowly to a point, backwards when it is behind.
+fn go_to(m: &Memory, x: f64, y: f64) -> Command {
+    let distance = m.pose.distance_to(x, y);
+    let bearing = m.pose.bearing_to(x, y);
+    let speed = (0.5 * distance).min(0.05);
+    if bearing.abs() <= std::f64::consts::FRAC_PI_2 {
+        Command::arc(speed, (0.5 * bearing).clamp(-0.1, 0.1))
+    } else {
+        let back = wrap_angle(bearing - std::f64::consts::PI);
+        Command::arc(-speed, (0.5 * back).clamp(-0.1, 0.1))
+    }
+}
+
+/// With ground latency: the middle of the stretch the late readings saw on the target.
+fn returning_target(m: &Memory) -> Option<(f64, f64)> {
+    let last = m.target_pose.filter(|_| m.params.ground_latency > 0)?;
+    let first = m.target_entry.unwrap_or(last);
+    Some(((first.x + last.x) / 2.0, (first.y + last.y) / 2.0))
 }
 
 fn done(m: &mut Memory) -> Command {
@@ -49,9 +81,28 @@ impl Behaviour for Finish {
         let left_target = p.ground.is_some_and(|g| g.fresh && g.value < 0);
         match m.finish {
             FinishPhase::Idle => {
+                // With ground latency the reading is L cycles old: go back to where it was taken.
+                if let Some((x, y)) = returning_target(m)
+                    && m.pose.distance_to(x, y) > RETURN_TOLERANCE
+                {
+                    m.finish = FinishPhase::Returning { since: now };
+                    return go_to(m, x, y);
+                }
                 m.finish = FinishPhase::Visiting { since: now };
                 Command::brake().with_visiting(true)
             }
+            FinishPhase::Returning { since } => match returning_target(m) {
+                Some((x, y))
+                    if m.pose.distance_to(x, y) > RETURN_TOLERANCE
+                        && now.saturating_sub(since) < RETURN_MAX_CYCLES =>
+                {
+                    go_to(m, x, y)
+                }
+                _ => {
+                    m.finish = FinishPhase::Visiting { since: now };
+                    Command::brake().with_visiting(true)
+                }
+            },
             FinishPhase::Visiting { since } => {
                 let echoed = p.leds.is_some_and(|l| l.visiting);
                 let waited = now.saturating_sub(since) >= t.visit_wait_cycles;
@@ -63,7 +114,10 @@ impl Behaviour for Finish {
                     m.finish = FinishPhase::Idle;
                     return Command::brake().with_visiting(false);
                 }
-                if t.park_deep && m.params.ground_latency == 0 {
+                if t.vacate_target {
+                    m.finish = FinishPhase::Announcing { since: now };
+                    Command::brake().with_visiting(false).with_returning(true)
+                } else if t.park_deep && m.params.ground_latency == 0 {
                     m.finish = FinishPhase::Creeping { since: now };
                     creep(m)
                 } else {
@@ -93,6 +147,25 @@ impl Behaviour for Finish {
                     Command::forward(-t.park_speed)
                 }
             }
+            FinishPhase::Announcing { since } => {
+                let echoed = p.leds.is_some_and(|l| l.returning);
+                if echoed || now.saturating_sub(since) >= t.visit_wait_cycles {
+                    m.finish = FinishPhase::Vacating { since: now };
+                    Command::forward(-t.careful_speed)
+                } else {
+                    Command::brake()
+                }
+            }
+            FinishPhase::Vacating { since } => {
+                if now.saturating_sub(since) >= t.vacate_cycles
+                    || p.back() < t.avoid_front_distance
+                    || p.colliding()
+                {
+                    done(m)
+                } else {
+                    Command::forward(-t.careful_speed)
+                }
+            }
             FinishPhase::Done => Command::idle().with_end(true).with_say(FINISHED_MESSAGE),
         }
     }
@@ -110,6 +183,7 @@ mod tests {
         let mut finish = Finish::new();
         let off = Scene::new(9).build();
         let mut m = off.memory();
+        m.tuning.park_deep = true;
         assert!(!finish.wants_control(&off.percept(), &m));
 
         let on = Scene::new(10).ground(0).build();
@@ -133,6 +207,14 @@ mod tests {
         assert_eq!(c.visiting_led, Some(false));
         assert_eq!(c.end_led, None, "never EndLed together with the visit");
         assert_eq!(wheels(&c), (0.03, 0.03));
+        // Past the centre the beacon is behind: straight on, no circling back.
+        m.cycle = 12;
+        m.beacon_bearing = Some(3.0);
+        let inside = Scene::new(12).ground(0).build();
+        assert_eq!(
+            wheels(&finish.command(&inside.percept(), &mut m)),
+            (0.03, 0.03)
+        );
 
         // Off the far edge: back up; back on: EndLed.
         m.cycle = 20;
@@ -164,6 +246,65 @@ mod tests {
         m.cycle = 13;
         let c = finish.command(&Scene::new(13).ground(1).build().percept(), &mut m);
         assert_eq!(c.end_led, Some(true));
+    }
+
+    #[test]
+    fn with_ground_latency_it_backs_to_where_the_reading_was_taken_then_visits() {
+        let on = Scene::new(10).ground(0).build();
+        let mut m = on.memory();
+        m.params.ground_latency = 2;
+        m.pose.x = 0.3;
+        m.target_pose = Some(Default::default());
+        let mut finish = Finish::new();
+        assert!(finish.wants_control(&on.percept(), &m));
+        let (l, r) = wheels(&finish.command(&on.percept(), &mut m));
+        assert!(
+            (l - -0.05).abs() < 1e-12 && (r - -0.05).abs() < 1e-12,
+            "reverses"
+        );
+        assert_eq!(m.finish, FinishPhase::Returning { since: 10 });
+        m.cycle = 11;
+        m.pose.x = 0.04;
+        let c = finish.command(&Scene::new(11).build().percept(), &mut m);
+        assert_eq!((c.drive, c.visiting_led), (Drive::Brake, Some(true)));
+    }
+
+    #[test]
+    fn vacating_announces_returning_after_the_visit_then_backs_out_and_ends() {
+        let mut finish = Finish::new();
+        let on = Scene::new(10).ground(0).build();
+        let mut m = on.memory();
+        m.tuning.vacate_target = true;
+        let c = finish.command(&on.percept(), &mut m);
+        assert_eq!((c.visiting_led, c.returning_led), (Some(true), None));
+        let visited = Leds {
+            visiting: true,
+            ..Leds::default()
+        };
+        m.cycle = 11;
+        let c = finish.command(
+            &Scene::new(11).ground(0).leds(visited).build().percept(),
+            &mut m,
+        );
+        assert_eq!(
+            (c.visiting_led, c.returning_led, c.end_led),
+            (Some(false), Some(true), None),
+            "ReturningLed a step after the visit, never with it"
+        );
+        let returning = Leds {
+            returning: true,
+            ..Leds::default()
+        };
+        m.cycle = 12;
+        let c = finish.command(
+            &Scene::new(12).ground(0).leds(returning).build().percept(),
+            &mut m,
+        );
+        assert_eq!(wheels(&c), (-0.08, -0.08));
+        m.cycle = 42;
+        let c = finish.command(&Scene::new(42).build().percept(), &mut m);
+        assert_eq!(c.end_led, Some(true));
+        assert_eq!(m.finish, FinishPhase::Done);
     }
 
     #[test]
