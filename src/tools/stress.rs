@@ -240,7 +240,7 @@ pub struct TeamTiming {
     pub stalls: u32,
     /// Distinct Times at which at least one robot stalled.
     pub stalled_cycles: u32,
-    /// Distinct Times at which every robot stalled.
+    /// Distinct Times at which every robot that recorded anything stalled.
     pub stalled_cycles_all: u32,
     /// The first robot's distinct cycles per second.
     pub steps_per_s: Option<f64>,
@@ -461,6 +461,8 @@ pub fn assemble(
         timing.error = record.error.clone();
         robots.push(timing);
     }
+    // Robots that recorded anything (a refused robot sees no stall).
+    let measuring = records.iter().filter(|r| !r.samples.is_empty()).count();
     let late: Vec<u64> = robots.iter().filter_map(|r| r.late_reported).collect();
     let team = TeamTiming {
         robots: robots.len(),
@@ -475,7 +477,7 @@ pub fn assemble(
         actions_sent: robots.iter().map(|r| r.actions_sent).sum(),
         stalls: robots.iter().map(|r| r.stalls).sum(),
         stalled_cycles: stalled.len() as u32,
-        stalled_cycles_all: stalled.iter().filter(|(_, n)| *n == robots.len()).count() as u32,
+        stalled_cycles_all: stalled.iter().filter(|(_, n)| *n == measuring).count() as u32,
         steps_per_s: robots.first().and_then(|r| r.steps_per_s),
     };
     StressReport {
