@@ -111,6 +111,27 @@ pub struct ServerCounters {
     pub send_errors: AtomicU64,
     /// Lockstep steps that ran on the CycleTime deadline because an answer was missing.
     pub lockstep_timeouts: AtomicU64,
+    /// Actions that arrived after the step they were meant for, by robot id (see
+    /// [`ServerCounters::late_actions_of`]).
+    pub late_actions: std::sync::Mutex<HashMap<u32, u64>>,
+}
+
+impl ServerCounters {
+    /// Actions of robot `id` that arrived after the step they were meant for. The k-th Actions
+    /// of a robot is taken to answer the k-th Measures it was sent, and is late when Measures
+    /// of a later step had already been sent when it arrived. Exact for a client that answers
+    /// every Measures once (as `ciberrato stress` does).
+    pub fn late_actions_of(&self, id: u32) -> u64 {
+        let late = self.late_actions.lock().unwrap_or_else(|e| e.into_inner());
+        late.get(&id).copied().unwrap_or(0)
+    }
+}
+
+/// Per robot: Measures sent and Actions received, to tell late Actions.
+#[derive(Debug, Default, Clone, Copy)]
+struct AnswerCount {
+    measures_sent: u64,
+    actions_in: u64,
 }
 
 /// What the server knows after each step.
@@ -257,6 +278,7 @@ struct Server {
     viewers: Vec<ClientToken>,
     poll_order: Vec<ClientToken>,
     log: Option<SimLog>,
+    answers: HashMap<u32, AnswerCount>,
 }
 
 /// Run the server on an already bound reception socket until `shutdown` is cancelled.
@@ -313,6 +335,7 @@ async fn run_with_log(
         viewers: Vec::new(),
         poll_order: Vec::new(),
         log,
+        answers: HashMap::new(),
     };
     let mut ticker = tokio::time::interval(cycle);
     ticker.set_missed_tick_behavior(MissedTickBehavior::Skip);
@@ -469,6 +492,7 @@ impl Server {
     fn on_client(&mut self, role: Role, token: ClientToken, bytes: &[u8]) {
         match role {
             Role::Robot(id) => {
+                self.count_answer(id);
                 let bytes = truncated(bytes, MAX_CLIENT_DATAGRAM, &self.counters);
                 match decode_actions(bytes) {
                     Ok(actions) => self.sim.queue_actions(id, actions),
@@ -533,6 +557,7 @@ impl Server {
                 continue;
             };
             self.awaited.push(*robot_id);
+            self.answers.entry(*robot_id).or_default().measures_sent += 1;
             self.out.clear();
             encode_measures(m, &mut self.out);
             send_bytes(&self.clients, &self.counters, token, &self.out);
@@ -609,6 +634,7 @@ impl Server {
             RegistrationOutcome::Accepted { robot_id, reply } => {
                 self.enrol(token, Role::Robot(robot_id));
                 self.robot_tokens.insert(robot_id, token);
+                self.answers.insert(robot_id, AnswerCount::default());
                 if self.config.announce
                     && let Some(client) = self.clients.get(&token)
                 {
@@ -635,6 +661,20 @@ impl Server {
                 self.send_message(token, &SimMessage::Reply(Reply::Refused));
                 self.clients.remove(&token);
             }
+        }
+    }
+
+    fn count_answer(&mut self, id: u32) {
+        let count = self.answers.entry(id).or_default();
+        let outstanding = count.measures_sent.saturating_sub(count.actions_in);
+        count.actions_in += 1;
+        if outstanding >= 2 {
+            let mut late = self
+                .counters
+                .late_actions
+                .lock()
+                .unwrap_or_else(|e| e.into_inner());
+            *late.entry(id).or_default() += 1;
         }
     }
 
