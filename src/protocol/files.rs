@@ -20,20 +20,21 @@ const ROW_CELL: f64 = 2.0;
 /// Column at which a `-` closes a horizontal run even without a following space.
 const ROW_LAST_COLUMN: usize = 39;
 
-/// An error of a file reader, with where it happened.
+/// An error of a file reader, with where it happened. The message already says what went wrong,
+/// so the cause is a field, not an error `source` (a report of the chain would repeat it).
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
-    #[error("{}:{line}:{column}: {source}", path.display())]
+    #[error("{}:{line}:{column}: {error}", path.display())]
     Parse {
         path: PathBuf,
         line: usize,
         column: usize,
-        source: DecodeError,
+        error: DecodeError,
     },
 }
 
@@ -671,9 +672,9 @@ pub fn encode_parameters(p: &Parameters, out: &mut Vec<u8>) {
 // Loading from disk
 
 fn read_text(path: &Path) -> Result<String, FileError> {
-    let bytes = std::fs::read(path).map_err(|source| FileError::Io {
+    let bytes = std::fs::read(path).map_err(|error| FileError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     Ok(match String::from_utf8(bytes) {
         Ok(text) => text,
@@ -682,13 +683,13 @@ fn read_text(path: &Path) -> Result<String, FileError> {
     })
 }
 
-fn parse_error(path: &Path, text: &str, (source, offset): Located) -> FileError {
+fn parse_error(path: &Path, text: &str, (error, offset): Located) -> FileError {
     let (line, column) = offset.map_or((1, 1), |o| line_col(text, o));
     FileError::Parse {
         path: path.to_path_buf(),
         line,
         column,
-        source,
+        error,
     }
 }
 
