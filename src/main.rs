@@ -37,7 +37,7 @@ enum Command {
     /// Stress-test a simulator's timing with a full team.
     Stress,
     /// Evaluate the agent over labs, start positions and seeds.
-    Eval,
+    Eval(EvalArgs),
 }
 
 /// Lab, grid and parameter files, as the reference simulator takes them.
@@ -92,6 +92,49 @@ struct RunArgs {
     #[arg(long)]
     json: Option<PathBuf>,
     /// No live progress line and no table.
+    #[arg(long)]
+    quiet: bool,
+    /// Write an SVG of the lab and every robot's true trajectory (embedded simulator only).
+    #[arg(long, conflicts_with = "host")]
+    svg: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct EvalArgs {
+    /// An index (INDEX.tsv: lab<TAB>grid lines), a directory of labs, or one lab file.
+    #[arg(long)]
+    labs: PathBuf,
+    /// Start grid for every lab (overrides the index).
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Parameter file (over the reference defaults with the beacon sensor on).
+    #[arg(long)]
+    param: Option<PathBuf>,
+    /// Runs per lab and start position.
+    #[arg(long, default_value_t = 3)]
+    seeds: u32,
+    /// Base seed every run's seeds derive from.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// 1: one robot per run from each start position; N > 1: positions 1..N together.
+    #[arg(long, default_value_t = 1)]
+    robots: u32,
+    /// Override SimTime (cycles); 1800 unless the parameter file says otherwise.
+    #[arg(long)]
+    sim_time: Option<u32>,
+    /// Behaviour priority list, highest first.
+    #[arg(long)]
+    behaviours: Option<String>,
+    /// Worker threads (default: the available parallelism).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write one SVG per run into this directory.
+    #[arg(long)]
+    svg_dir: Option<PathBuf>,
+    /// No progress bar and no table.
     #[arg(long)]
     quiet: bool,
 }
@@ -221,6 +264,7 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
             };
             let sim_config = world_spec(&world, args.seed).load()?;
             let cycle = Duration::from_millis(u64::from(sim_config.params.cycle_time.max(1)));
+            let pictured = (sim_config.lab.clone(), sim_config.grid.clone());
             let sim = Simulator::new(sim_config)?;
             let handle = server::spawn(
                 sim,
@@ -233,12 +277,16 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
                     },
                     cycle,
                     autostart: Some(config.positions.len()),
+                    record_trajectories: args.svg.is_some(),
                     ..ServerConfig::default()
                 },
             )
             .await?;
             let scores = ScoreSource::Embedded(handle.watch());
             let report = team::run_team(handle.addr(), config, scores, shutdown, progress_tx).await;
+            if let Some(path) = &args.svg {
+                write_run_svg(path, &pictured.0, &pictured.1, &handle.trajectories())?;
+            }
             handle.shutdown().await?;
             report
         }
@@ -258,6 +306,74 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
     } else {
         ExitCode::from(1)
     })
+}
+
+fn write_run_svg(
+    path: &std::path::Path,
+    lab: &ciberrato::protocol::Lab,
+    grid: &ciberrato::protocol::Grid,
+    trajectories: &[(u32, Vec<ciberrato::tools::episode::TrajectoryPoint>)],
+) -> Result<()> {
+    use ciberrato::tools::{episode::first_arrival, svg};
+    let tracks: Vec<svg::RobotTrack> = trajectories
+        .iter()
+        .map(|(id, points)| svg::RobotTrack {
+            label: format!("pos {id}"),
+            arrival_cycle: first_arrival(lab, points),
+            points: points.clone(),
+        })
+        .collect();
+    std::fs::write(path, svg::render(lab, grid, &tracks, &lab.name))
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn eval(args: EvalArgs) -> Result<ExitCode> {
+    use ciberrato::tools::eval::{EvalConfig, eval_parameters, load_cases, run_count, run_eval};
+    let behaviours = match &args.behaviours {
+        Some(list) => parse_behaviours(list)?,
+        None => ciberrato::agent::default_behaviours(),
+    };
+    let config = EvalConfig {
+        labs: load_cases(&args.labs, args.grid.as_deref())?,
+        params: eval_parameters(args.param.as_deref(), args.sim_time)?,
+        seeds: args.seeds,
+        robots: args.robots,
+        behaviours,
+        base_seed: args.seed,
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        svg_dir: args.svg_dir.clone(),
+    };
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(run_count(&config) as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs  {elapsed} (eta {eta})",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let started = std::time::Instant::now();
+    let report = run_eval(&config, &|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let elapsed = started.elapsed();
+    if let Some(path) = &args.json {
+        std::fs::write(path, report.to_json())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if !args.quiet {
+        print!("{}", report.table());
+        println!(
+            "{} runs in {:.1} s on {} thread(s)",
+            report.runs.len(),
+            elapsed.as_secs_f64(),
+            config.jobs
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 async fn show_progress(mut rx: tokio::sync::mpsc::UnboundedReceiver<team::RobotProgress>) {
@@ -358,7 +474,8 @@ fn main() -> ExitCode {
             Command::Run(args) => run(args).await,
             Command::Sim(args) => sim(args).await,
             Command::Stress => not_yet("stress"),
-            Command::Eval => not_yet("eval"),
+            // CPU-bound on its own threads; blocking the main future is harmless here.
+            Command::Eval(args) => eval(args),
         }
     });
     match result {

@@ -13,8 +13,8 @@
 
 use std::collections::HashMap;
 use std::net::SocketAddr;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use tokio::net::UdpSocket;
@@ -29,6 +29,7 @@ use crate::protocol::{
     decode_actions, decode_registration, decode_view_command, encode_measures, encode_sim,
     encode_view_robot,
 };
+use crate::tools::episode::{TrajectoryPoint, TrajectoryRecorder};
 
 /// How the server keeps time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,6 +52,8 @@ pub struct ServerConfig {
     pub announce: bool,
     /// Registrations handled per step at most; the rest wait (bounds sockets under a flood).
     pub max_registrations_per_step: usize,
+    /// Keep every robot's true pose of every running step ([`SimHandle::trajectories`]).
+    pub record_trajectories: bool,
 }
 
 impl Default for ServerConfig {
@@ -62,6 +65,7 @@ impl Default for ServerConfig {
             autostart: None,
             announce: false,
             max_registrations_per_step: 64,
+            record_trajectories: false,
         }
     }
 }
@@ -110,6 +114,7 @@ pub struct SimHandle {
     snapshot: watch::Receiver<Snapshot>,
     counters: Arc<ServerCounters>,
     task: JoinHandle<Result<(), ServerError>>,
+    recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
 }
 
 impl SimHandle {
@@ -130,6 +135,15 @@ impl SimHandle {
 
     pub fn counters(&self) -> &ServerCounters {
         &self.counters
+    }
+
+    /// Every robot's true trajectory so far, by robot id (empty unless
+    /// `ServerConfig::record_trajectories`).
+    pub fn trajectories(&self) -> Vec<(u32, Vec<TrajectoryPoint>)> {
+        self.recorder
+            .as_ref()
+            .and_then(|r| r.lock().ok().map(|r| r.tracks().to_vec()))
+            .unwrap_or_default()
     }
 
     /// A token that stops the server when cancelled.
@@ -159,13 +173,17 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
     let shutdown = CancellationToken::new();
     let (snapshot_tx, snapshot) = watch::channel(Snapshot::default());
     let counters = Arc::new(ServerCounters::default());
-    let task = tokio::spawn(run(
+    let recorder = config
+        .record_trajectories
+        .then(|| Arc::new(Mutex::new(TrajectoryRecorder::default())));
+    let task = tokio::spawn(run_recording(
         sim,
         reception,
         config,
         shutdown.clone(),
         snapshot_tx,
         counters.clone(),
+        recorder.clone(),
     ));
     Ok(SimHandle {
         addr,
@@ -173,6 +191,7 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
         snapshot,
         counters,
         task,
+        recorder,
     })
 }
 
@@ -276,6 +295,7 @@ struct Server {
     pending_registrations: usize,
     replies: Vec<(ClientToken, RegistrationOutcome)>,
     viewers: Vec<ClientToken>,
+    recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
 }
 
 /// Run the server on an already bound reception socket until `shutdown` is cancelled.
@@ -286,6 +306,19 @@ pub async fn run(
     shutdown: CancellationToken,
     snapshot: watch::Sender<Snapshot>,
     counters: Arc<ServerCounters>,
+) -> Result<(), ServerError> {
+    run_recording(sim, reception, config, shutdown, snapshot, counters, None).await
+}
+
+/// [`run`], keeping the robots' trajectories in `recorder` after every running step.
+pub async fn run_recording(
+    sim: Simulator,
+    reception: UdpSocket,
+    config: ServerConfig,
+    shutdown: CancellationToken,
+    snapshot: watch::Sender<Snapshot>,
+    counters: Arc<ServerCounters>,
+    recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
 ) -> Result<(), ServerError> {
     let (tx, mut rx) = mpsc::channel(INBOUND_QUEUE);
     let reception = Arc::new(reception);
@@ -303,6 +336,7 @@ pub async fn run(
         pending_registrations: 0,
         replies: Vec::new(),
         viewers: Vec::new(),
+        recorder,
     };
     let mut ticker = tokio::time::interval(server.config.cycle);
     ticker.set_missed_tick_behavior(MissedTickBehavior::Skip);
@@ -548,6 +582,11 @@ impl Server {
         let time = self.sim.time();
         let state = self.sim.state();
         let sim = &self.sim;
+        if state == SimState::Running
+            && let Some(mut recorder) = self.recorder.as_ref().and_then(|r| r.lock().ok())
+        {
+            recorder.record(time, sim.robots());
+        }
         snapshot.send_modify(|s| {
             s.time = time;
             s.state = Some(state);

@@ -4,9 +4,9 @@
 //! prompt client of the reference.
 
 use crate::agent::{Agent, AgentConfig};
-use crate::protocol::{IrPlacement, Registration, RobotRegistration, RobotState};
+use crate::protocol::{IrPlacement, Lab, Registration, RobotRegistration, RobotState};
 use crate::sensors::SensorCache;
-use crate::sim::{RegistrationOutcome, SimConfig, SimError, SimState, Simulator};
+use crate::sim::{RegistrationOutcome, RobotSnapshot, SimConfig, SimError, SimState, Simulator};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -70,11 +70,58 @@ struct Player {
     result: EpisodeRobot,
 }
 
-fn inside_a_target(sim: &Simulator, x: f64, y: f64) -> bool {
-    sim.lab().targets.iter().any(|t| {
+/// Whether a robot's disc (radius 0.5) centred at (x, y) is fully inside one of the lab's targets.
+pub fn inside_a_target(lab: &Lab, x: f64, y: f64) -> bool {
+    lab.targets.iter().any(|t| {
         let d = ((x - t.x).powi(2) + (y - t.y).powi(2)).sqrt();
         d <= t.radius - 0.5
     })
+}
+
+/// The first cycle of a trajectory at which the disc is fully inside a target.
+pub fn first_arrival(lab: &Lab, trajectory: &[TrajectoryPoint]) -> Option<u32> {
+    trajectory
+        .iter()
+        .find(|p| inside_a_target(lab, p.x, p.y))
+        .map(|p| p.time)
+}
+
+/// The true poses of every robot, one point per running step, in order of first appearance.
+/// The embedded UDP server keeps one when asked (`ServerConfig::record_trajectories`).
+#[derive(Debug, Clone, Default)]
+pub struct TrajectoryRecorder {
+    tracks: Vec<(u32, Vec<TrajectoryPoint>)>,
+}
+
+impl TrajectoryRecorder {
+    /// Add the poses of cycle `time` (a repeated time is ignored).
+    pub fn record(&mut self, time: u32, robots: impl Iterator<Item = RobotSnapshot>) {
+        for robot in robots {
+            let index = match self.tracks.iter().position(|(id, _)| *id == robot.id) {
+                Some(index) => index,
+                None => {
+                    self.tracks.push((robot.id, Vec::new()));
+                    self.tracks.len() - 1
+                }
+            };
+            let Some((_, track)) = self.tracks.get_mut(index) else {
+                continue;
+            };
+            if track.last().is_none_or(|p| p.time < time) {
+                track.push(TrajectoryPoint {
+                    time,
+                    x: robot.x,
+                    y: robot.y,
+                    collision: robot.collision_wall || robot.collision_robot,
+                });
+            }
+        }
+    }
+
+    /// Every robot's trajectory, by robot id.
+    pub fn tracks(&self) -> &[(u32, Vec<TrajectoryPoint>)] {
+        &self.tracks
+    }
 }
 
 /// Run one episode to SimTime (or until every robot reached its target, if asked).
@@ -155,7 +202,8 @@ pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
             r.collisions = robot.score.collisions;
             r.score = robot.score.score;
             r.finished = robot.state == RobotState::Finished;
-            if r.reached_cycle.is_none() && time > 0 && inside_a_target(&sim, robot.x, robot.y) {
+            if r.reached_cycle.is_none() && time > 0 && inside_a_target(sim.lab(), robot.x, robot.y)
+            {
                 r.reached_cycle = Some(time);
             }
             if episode.record_trajectories

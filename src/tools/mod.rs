@@ -1,3 +1,6 @@
 //! Tools on top of the team and the simulator: stress, eval, SVG.
 
 pub mod episode;
+pub mod eval;
+pub mod lower_bound;
+pub mod svg;

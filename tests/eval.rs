@@ -1,0 +1,349 @@
+//! `ciberrato eval`: the lower bound on hand-made labs with known answers, the statistics, the
+//! lab loading, and the reproducibility of the whole report for the same seeds.
+
+mod common;
+
+use ciberrato::agent::default_behaviours;
+use ciberrato::protocol::{Grid, GridPosition, Lab, Target, Wall};
+use ciberrato::sim::geometry::Point;
+use ciberrato::tools::episode::TrajectoryPoint;
+use ciberrato::tools::eval::{
+    EvalConfig, Outcome, RobotRun, barely_moved, eval_parameters, load_cases, median, percentile,
+    run_eval, run_seed, summarise,
+};
+use ciberrato::tools::lower_bound::{LowerBound, TOP_SPEED};
+use common::shared_dir;
+
+fn lab(walls: Vec<Wall>, target: Target) -> Lab {
+    Lab {
+        name: "hand".into(),
+        width: 20.0,
+        height: 10.0,
+        beacons: vec![],
+        targets: vec![target],
+        walls,
+    }
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-6
+}
+
+#[test]
+fn open_field_bound_is_the_straight_distance_to_the_goal_disc() {
+    // Target radius 1.5: the disc is fully inside once its centre is within 1.0 of (15, 5).
+    let search = LowerBound::new(&lab(
+        vec![],
+        Target {
+            x: 15.0,
+            y: 5.0,
+            radius: 1.5,
+        },
+    ));
+    let d = search.distance_from(Point::new(3.0, 5.0));
+    assert!(d.is_some_and(|d| close(d, 11.0)), "{d:?}");
+    // A diagonal: from (11, 2) the centre is 5 away (3-4-5), the goal disc 4.
+    let d = search.distance_from(Point::new(11.0, 2.0));
+    assert!(d.is_some_and(|d| close(d, 4.0)), "{d:?}");
+    let c = search.cycles_from(Point::new(3.0, 5.0));
+    assert!(c.is_some_and(|c| close(c, 11.0 / TOP_SPEED)), "{c:?}");
+    assert!(close(11.0 / TOP_SPEED, 73.333_333_333));
+}
+
+#[test]
+fn start_inside_the_goal_region_is_zero() {
+    let search = LowerBound::new(&lab(
+        vec![],
+        Target {
+            x: 15.0,
+            y: 5.0,
+            radius: 1.5,
+        },
+    ));
+    assert_eq!(search.distance_from(Point::new(15.5, 5.5)), Some(0.0));
+}
+
+/// A thin wall x ∈ [9.9, 10.1], y ∈ [0, 6] between (8, 2) and a point target at (12, 2): the disc
+/// goes over the top, along a tangent to the radius-0.5 circle round corner (9.9, 6), an arc up to
+/// (9.9, 6.5), 0.2 straight to (10.1, 6.5), and the mirror image down.
+#[test]
+fn a_wall_in_the_way_gives_the_hand_computed_detour() {
+    let search = LowerBound::new(&lab(
+        vec![Wall {
+            height: 2.0,
+            corners: vec![(9.9, 0.0), (10.1, 0.0), (10.1, 6.0), (9.9, 6.0)],
+        }],
+        // Radius 0.5: the goal region is the single point (12, 2).
+        Target {
+            x: 12.0,
+            y: 2.0,
+            radius: 0.5,
+        },
+    ));
+    // Corner A = (9.9, 6), start S = (8, 2): |SA| = √(1.9² + 4²).
+    let sa = (1.9f64 * 1.9 + 16.0).sqrt();
+    let tangent = (sa * sa - 0.25).sqrt();
+    // Angle of S seen from A, in (π, 3π/2); the upper-left tangent point is acos(0.5/|SA|) short
+    // of it, and the arc runs from there back to straight up (π/2).
+    let phi = (-4.0f64).atan2(-1.9) + std::f64::consts::TAU;
+    let touch = phi - (0.5 / sa).acos();
+    let arc = 0.5 * (touch - std::f64::consts::FRAC_PI_2);
+    let expected = 2.0 * (tangent + arc) + 0.2;
+    assert!((expected - 10.2405).abs() < 1e-4, "hand value {expected}");
+    let d = search.distance_from(Point::new(8.0, 2.0));
+    assert!(d.is_some_and(|d| close(d, expected)), "{d:?} vs {expected}");
+}
+
+#[test]
+fn a_wall_across_the_lab_makes_the_target_unreachable() {
+    let search = LowerBound::new(&lab(
+        vec![Wall {
+            height: 1.0,
+            corners: vec![(9.5, 0.0), (10.5, 0.0), (10.5, 10.0), (9.5, 10.0)],
+        }],
+        Target {
+            x: 15.0,
+            y: 5.0,
+            radius: 1.0,
+        },
+    ));
+    assert_eq!(search.distance_from(Point::new(3.0, 5.0)), None);
+}
+
+#[test]
+fn a_gap_narrower_than_the_robot_is_closed_and_a_wide_one_is_open() {
+    // A wall across x ∈ [9.5, 10.5] with a gap y ∈ [4, 4.9] (0.9 < 1.0 wide): closed.
+    let with_gap = |top_of_lower: f64| {
+        LowerBound::new(&lab(
+            vec![
+                Wall {
+                    height: 1.0,
+                    corners: vec![(9.5, 0.0), (10.5, 0.0), (10.5, 4.0), (9.5, 4.0)],
+                },
+                Wall {
+                    height: 1.0,
+                    corners: vec![
+                        (9.5, top_of_lower),
+                        (10.5, top_of_lower),
+                        (10.5, 10.0),
+                        (9.5, 10.0),
+                    ],
+                },
+            ],
+            Target {
+                x: 15.0,
+                y: 4.6,
+                radius: 1.0,
+            },
+        ))
+    };
+    assert_eq!(with_gap(4.9).distance_from(Point::new(3.0, 4.6)), None);
+    // Gap y ∈ [4, 5.2]: the centre line y = 4.6 has 0.6 clearance, so the path is straight.
+    let d = with_gap(5.2).distance_from(Point::new(3.0, 4.6));
+    assert!(d.is_some_and(|d| close(d, 11.5)), "{d:?}");
+}
+
+#[test]
+fn median_and_p90_are_exact() {
+    assert_eq!(median(&[]), None);
+    assert_eq!(median(&[3.0]), Some(3.0));
+    assert_eq!(median(&[1.0, 2.0, 10.0, 20.0]), Some(6.0));
+    let ten: Vec<f64> = (1..=10).map(f64::from).collect();
+    assert_eq!(percentile(&ten, 90.0), Some(9.0));
+    assert_eq!(percentile(&[5.0, 7.0], 90.0), Some(7.0));
+    assert_eq!(percentile(&[], 90.0), None);
+}
+
+fn robot_run(outcome: Outcome, reached: Option<u32>, collisions: u32, lb: f64) -> RobotRun {
+    RobotRun {
+        pos: 1,
+        outcome,
+        reached_cycle: reached,
+        collisions,
+        score: 0,
+        lower_bound_cycles: Some(lb),
+        ratio: reached.map(|c| f64::from(c) / lb),
+    }
+}
+
+#[test]
+fn summary_counts_failures_by_cause() {
+    let runs = [
+        robot_run(Outcome::Reached, Some(300), 2, 100.0),
+        robot_run(Outcome::Reached, Some(500), 0, 100.0),
+        robot_run(Outcome::Stuck, None, 5, 200.0),
+        robot_run(Outcome::Timeout, None, 1, 100.0),
+    ];
+    let s = summarise("x", runs.iter());
+    assert_eq!(s.runs, 4);
+    assert_eq!(s.reached, 2);
+    assert_eq!(s.reached_pct, 50.0);
+    assert_eq!(s.median_cycles, Some(400.0));
+    assert_eq!(s.p90_cycles, Some(500.0));
+    assert_eq!(s.collisions_per_run, 2.0);
+    assert_eq!((s.failures.timeout, s.failures.stuck), (1, 1));
+    assert_eq!((s.failures.refused, s.failures.error), (0, 0));
+    assert_eq!(s.lower_bound_cycles, Some(100.0));
+    assert_eq!(s.ratio, Some(4.0));
+}
+
+fn track(f: impl Fn(u32) -> (f64, f64), cycles: u32) -> Vec<TrajectoryPoint> {
+    (1..=cycles)
+        .map(|time| {
+            let (x, y) = f(time);
+            TrajectoryPoint {
+                time,
+                x,
+                y,
+                collision: false,
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn stuck_means_barely_moved_over_the_last_window() {
+    // Moving 0.1 per cycle for 300 cycles, then wobbling within 0.2 for 400 cycles.
+    let stuck = track(
+        |t| {
+            if t <= 300 {
+                (f64::from(t) * 0.1, 0.0)
+            } else {
+                (30.0 + 0.2 * f64::from(t % 2), 0.0)
+            }
+        },
+        700,
+    );
+    assert!(barely_moved(&stuck));
+    let moving = track(|t| (f64::from(t) * 0.01, 0.0), 700);
+    assert!(!barely_moved(&moving));
+    // Too short to judge.
+    assert!(!barely_moved(&track(|_| (1.0, 1.0), 100)));
+}
+
+#[test]
+fn run_seeds_depend_on_every_coordinate() {
+    let base = run_seed(1, 7, 0, 1, 0);
+    assert_eq!(base, run_seed(1, 7, 0, 1, 0));
+    for other in [
+        run_seed(2, 7, 0, 1, 0),
+        run_seed(1, 8, 0, 1, 0),
+        run_seed(1, 7, 1, 1, 0),
+        run_seed(1, 7, 0, 2, 0),
+        run_seed(1, 7, 0, 1, 1),
+    ] {
+        assert_ne!(base, other);
+    }
+}
+
+#[test]
+fn the_index_and_a_directory_load_the_competition_labs() {
+    let labs = shared_dir().join("labs");
+    let all = load_cases(&labs.join("INDEX.tsv"), None).expect("index");
+    assert_eq!(all.len(), 23);
+    assert_eq!(all[0].name, "CiberRato2001/Ciber2001Final.xml");
+    let final2005 = all
+        .iter()
+        .find(|c| c.name == "CiberRato2005/Ciber2005_FinalLab.xml")
+        .expect("2005 final");
+    assert_eq!(final2005.grid.positions.len(), 3);
+    assert_eq!(final2005.grid.positions[0].x, 2.0);
+    // A directory without an index: the labs, each with its sibling grid.
+    let dir = load_cases(&labs.join("CiberRato2005"), None).expect("dir");
+    let names: Vec<&str> = dir.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "Ciber2005_FinalLab.xml",
+            "Ciber2005_Manga1Lab.xml",
+            "Ciber2005_Manga2Lab.xml",
+            "Ciber2005_Manga3Lab.xml"
+        ]
+    );
+    assert_eq!(dir[0].grid, final2005.grid);
+    // A missing file is an error, not a panic.
+    assert!(load_cases(&labs.join("nope.xml"), None).is_err());
+}
+
+fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {
+    let lab = Lab {
+        name: "tiny".into(),
+        width: 10.0,
+        height: 6.0,
+        beacons: vec![ciberrato::protocol::Beacon {
+            x: 8.0,
+            y: 3.0,
+            height: 2.0,
+        }],
+        targets: vec![Target {
+            x: 8.0,
+            y: 3.0,
+            radius: 1.0,
+        }],
+        walls: vec![Wall {
+            height: 1.0,
+            corners: vec![(4.5, 2.0), (5.0, 2.0), (5.0, 4.0), (4.5, 4.0)],
+        }],
+    };
+    let grid = Grid {
+        positions: vec![
+            GridPosition {
+                x: 1.5,
+                y: 3.0,
+                dir_deg: 0.0,
+            },
+            GridPosition {
+                x: 1.5,
+                y: 1.0,
+                dir_deg: 30.0,
+            },
+        ],
+    };
+    EvalConfig {
+        labs: vec![ciberrato::tools::eval::LabCase {
+            name: "tiny.xml".into(),
+            lab,
+            grid,
+        }],
+        params: eval_parameters(None, Some(300)).expect("params"),
+        seeds: 2,
+        robots: 1,
+        behaviours: default_behaviours(),
+        base_seed,
+        jobs,
+        svg_dir: None,
+    }
+}
+
+#[test]
+fn the_same_seeds_give_the_same_json_whatever_the_threads() {
+    let one = run_eval(&tiny_config(1, 5), &|_, _| {}).expect("eval");
+    let two = run_eval(&tiny_config(2, 5), &|_, _| {}).expect("eval");
+    assert_eq!(one.to_json(), two.to_json());
+    assert_eq!(one.runs.len(), 4);
+    assert_eq!(one.total.runs, 4);
+    let positions: Vec<(u32, u32)> = one
+        .runs
+        .iter()
+        .map(|r| (r.robots[0].pos, r.seed_index))
+        .collect();
+    assert_eq!(positions, [(1, 0), (1, 1), (2, 0), (2, 1)]);
+    // The wall hides the goal disc from start 1: longer than the straight 6 units (40 cycles),
+    // shorter than going round with a unit to spare on each side.
+    let lb = one.runs[0].robots[0].lower_bound_cycles.expect("bound");
+    assert!(lb > 40.0 && lb < 60.0, "{lb}");
+    // Another base seed changes the seeds of every run.
+    let other = run_eval(&tiny_config(1, 6), &|_, _| {}).expect("eval");
+    assert_ne!(one.runs[0].agent_seed, other.runs[0].agent_seed);
+    assert_ne!(one.runs[0].sim_seed, other.runs[0].sim_seed);
+    let json: serde_json::Value = serde_json::from_str(&one.to_json()).expect("json");
+    assert_eq!(json["total"]["runs"], 4);
+    assert_eq!(json["config"]["sim_time"], 300);
+    assert_eq!(json["config"]["beacon_sensor"], true);
+    assert!(
+        one.table()
+            .lines()
+            .last()
+            .is_some_and(|l| l.starts_with("total"))
+    );
+}
