@@ -263,31 +263,24 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
                 default_map()
             };
             let sim_config = world_spec(&world, args.seed).load()?;
-            let cycle = Duration::from_millis(u64::from(sim_config.params.cycle_time.max(1)));
             let pictured = (sim_config.lab.clone(), sim_config.grid.clone());
-            let sim = Simulator::new(sim_config)?;
-            let handle = server::spawn(
-                sim,
-                ServerConfig {
-                    bind: SocketAddr::from(([127, 0, 0, 1], 0)),
-                    mode: if args.realtime {
-                        StepMode::RealTime
-                    } else {
-                        StepMode::Lockstep
-                    },
-                    cycle,
-                    autostart: Some(config.positions.len()),
-                    record_trajectories: args.svg.is_some(),
-                    ..ServerConfig::default()
-                },
+            let mode = if args.realtime {
+                StepMode::RealTime
+            } else {
+                StepMode::Lockstep
+            };
+            let (report, trajectories) = team::run_embedded_recorded(
+                sim_config,
+                mode,
+                config,
+                shutdown,
+                progress_tx,
+                args.svg.is_some(),
             )
             .await?;
-            let scores = ScoreSource::Embedded(handle.watch());
-            let report = team::run_team(handle.addr(), config, scores, shutdown, progress_tx).await;
             if let Some(path) = &args.svg {
-                write_run_svg(path, &pictured.0, &pictured.1, &handle.trajectories())?;
+                write_run_svg(path, &pictured.0, &pictured.1, &trajectories)?;
             }
-            handle.shutdown().await?;
             report
         }
     };
