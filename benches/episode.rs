@@ -1,0 +1,69 @@
+//! In-process lockstep throughput, the unit of `ciberrato eval`: one robot, agent and engine
+//! together, 300 cycles on the Ciber2005 final lab (default noise, beacon sensor on), plus the
+//! lower-bound path search of that lab's three starts.
+
+use std::path::PathBuf;
+
+use ciberrato::agent::AgentConfig;
+use ciberrato::protocol::Parameters;
+use ciberrato::protocol::files::{load_grid, load_lab};
+use ciberrato::sim::SimConfig;
+use ciberrato::sim::geometry::Point;
+use ciberrato::tools::episode::{Episode, run_episode};
+use ciberrato::tools::lower_bound::LowerBound;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+
+const CYCLES: u32 = 300;
+
+fn shared_dir() -> PathBuf {
+    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
+        return PathBuf::from(dir);
+    }
+    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
+    if beside.is_dir() {
+        return beside;
+    }
+    PathBuf::from("/work/shared")
+}
+
+fn episode(c: &mut Criterion) {
+    let labs = shared_dir().join("labs/CiberRato2005");
+    let lab = load_lab(&labs.join("Ciber2005_FinalLab.xml")).expect("lab");
+    let grid = load_grid(&labs.join("Ciber2005_FinalGrid.xml")).expect("grid");
+    let episode = Episode {
+        sim: SimConfig {
+            lab: lab.clone(),
+            grid: grid.clone(),
+            params: Parameters {
+                beacon_sensor: true,
+                sim_time: CYCLES,
+                ..Parameters::default()
+            },
+            seed: 1,
+            scoring: 0,
+        },
+        positions: vec![1],
+        agent: AgentConfig::default(),
+        record_trajectories: true,
+        stop_when_all_reached: false,
+    };
+    let mut group = c.benchmark_group("episode");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(u64::from(CYCLES)));
+    group.bench_function("1 robot, 300 cycles, Ciber2005 final", |b| {
+        b.iter(|| run_episode(&episode).map(|r| r.cycles))
+    });
+    group.finish();
+    c.bench_function("lower bound, Ciber2005 final, 3 starts", |b| {
+        b.iter(|| {
+            let search = LowerBound::new(&lab);
+            grid.positions
+                .iter()
+                .map(|p| search.cycles_from(Point::new(p.x, p.y)))
+                .collect::<Vec<_>>()
+        })
+    });
+}
+
+criterion_group!(benches, episode);
+criterion_main!(benches);
