@@ -8,8 +8,8 @@ use ciberrato::protocol::{Grid, GridPosition, Lab, Target, Wall};
 use ciberrato::sim::geometry::Point;
 use ciberrato::tools::episode::TrajectoryPoint;
 use ciberrato::tools::eval::{
-    EvalConfig, Outcome, RobotRun, barely_moved, eval_parameters, load_cases, median, percentile,
-    run_eval, run_seed, summarise,
+    EvalConfig, EvalError, Outcome, RobotRun, barely_moved, eval_parameters, load_cases, median,
+    percentile, run_eval, run_seed, summarise,
 };
 use ciberrato::tools::lower_bound::{LowerBound, TOP_SPEED};
 use common::shared_dir;
@@ -261,8 +261,19 @@ fn the_index_and_a_directory_load_the_competition_labs() {
         ]
     );
     assert_eq!(dir[0].grid, final2005.grid);
-    // A missing file is an error, not a panic.
-    assert!(load_cases(&labs.join("nope.xml"), None).is_err());
+    // One lab file, with its sibling grid.
+    let single = load_cases(&labs.join("CiberRato2005/Ciber2005_FinalLab.xml"), None).expect("one");
+    assert_eq!(single.len(), 1);
+    assert_eq!(single[0].grid, final2005.grid);
+    // A missing file or a grid given as a lab is an error, not a panic.
+    assert!(matches!(
+        load_cases(&labs.join("nope.xml"), None),
+        Err(EvalError::File(_))
+    ));
+    assert!(matches!(
+        load_cases(&labs.join("CiberRato2005/Ciber2005_FinalGrid.xml"), None),
+        Err(EvalError::File(_))
+    ));
 }
 
 fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {

@@ -186,6 +186,7 @@ fn sibling_grid(lab: &Path) -> Option<PathBuf> {
 }
 
 fn load_single(lab: &Path, name: String, grid: Option<&Path>) -> Result<LabCase, EvalError> {
+    let lab_file = load_lab(lab)?;
     let grid_path = match grid {
         Some(g) => g.to_path_buf(),
         None => sibling_grid(lab).ok_or_else(|| EvalError::NoGrid {
@@ -194,7 +195,7 @@ fn load_single(lab: &Path, name: String, grid: Option<&Path>) -> Result<LabCase,
     };
     Ok(LabCase {
         name,
-        lab: load_lab(lab)?,
+        lab: lab_file,
         grid: load_grid(&grid_path)?,
     })
 }
