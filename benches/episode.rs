@@ -54,7 +54,10 @@ fn episode(c: &mut Criterion) {
         b.iter(|| run_episode(&episode).map(|r| r.cycles))
     });
     group.finish();
-    c.bench_function("lower bound, Ciber2005 final, 3 starts", |b| {
+    // About a second per iteration: few samples.
+    let mut group = c.benchmark_group("lower_bound");
+    group.sample_size(10);
+    group.bench_function("Ciber2005 final, 3 starts", |b| {
         b.iter(|| {
             let search = LowerBound::new(&lab);
             grid.positions
@@ -63,6 +66,7 @@ fn episode(c: &mut Criterion) {
                 .collect::<Vec<_>>()
         })
     });
+    group.finish();
 }
 
 criterion_group!(benches, episode);
