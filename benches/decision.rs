@@ -1,95 +1,59 @@
-//! The agent's decision step (`Agent::decide`) over Measures recorded from a real run: one robot
-//! driven by the agent for 300 cycles on the Ciber2005 final lab, default noise, beacon sensor on.
+//! Cost of one agent decision (target ≤ 5 µs): a new cycle with four IR readings, compass,
+//! ground, a visible beacon and a heard message, folded into the cache and decided on.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 
 use ciberrato::agent::{Agent, AgentConfig};
-use ciberrato::protocol::files::{load_grid, load_lab};
-use ciberrato::protocol::{IrPlacement, Measures, Parameters, Registration, RobotRegistration};
+use ciberrato::protocol::{
+    BeaconMeasure, BeaconReading, Buttons, HeardMessage, Leds, Measures, Parameters,
+};
 use ciberrato::sensors::SensorCache;
-use ciberrato::sim::{SimConfig, Simulator};
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group, criterion_main};
 
-const CYCLES: usize = 300;
-
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
+fn measures(time: u32) -> Measures {
+    // A wall slowly approaching on the left and a beacon swinging around.
+    let phase = f64::from(time % 200) / 200.0;
+    Measures {
+        time,
+        collision: Some(false),
+        compass: Some((phase * 360.0 - 180.0).round()),
+        ground: Some(-1),
+        ir: [Some(0.4), Some(0.8 + phase), Some(0.2), Some(0.1)],
+        beacons: vec![BeaconMeasure {
+            id: 0,
+            reading: BeaconReading::Visible((phase * 120.0 - 60.0).round()),
+        }],
+        messages: vec![HeardMessage {
+            from: 2,
+            text: "hello".into(),
+        }],
+        leds: Some(Leds::default()),
+        buttons: Some(Buttons {
+            start: true,
+            stop: false,
+        }),
+        ..Measures::default()
     }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
 }
 
-/// The Measures one agent-driven robot receives over `CYCLES` cycles.
-fn recorded_measures() -> (Parameters, Vec<Measures>) {
-    let labs = shared_dir().join("labs/CiberRato2005");
+fn decision(c: &mut Criterion) {
     let params = Parameters {
         beacon_sensor: true,
         ..Parameters::default()
     };
-    let mut sim = Simulator::new(SimConfig {
-        lab: load_lab(&labs.join("Ciber2005_FinalLab.xml")).expect("lab"),
-        grid: load_grid(&labs.join("Ciber2005_FinalGrid.xml")).expect("grid"),
-        params: params.clone(),
-        seed: 1,
-        scoring: 0,
-    })
-    .expect("simulator");
-    let mut agent = Agent::new(AgentConfig::default(), sim.params());
-    let ir_sensors = agent
-        .ir_angles_deg()
-        .iter()
-        .enumerate()
-        .map(|(id, &angle_deg)| IrPlacement {
-            id: id as u8,
-            angle_deg,
-        })
-        .collect();
-    sim.queue_registration(
-        1,
-        Registration::Robot(RobotRegistration {
-            name: "bench".into(),
-            id: 1,
-            ir_sensors,
-        }),
-    );
-    sim.step();
-    sim.start();
-    let mut cache = SensorCache::new();
-    let mut recorded = Vec::with_capacity(CYCLES);
-    while recorded.len() < CYCLES {
-        let measures: Vec<Measures> = sim.step().measures.iter().map(|(_, m)| m.clone()).collect();
-        for m in measures {
-            let freshness = cache.update(&m);
-            let actions = agent.decide(&cache, freshness);
-            sim.queue_actions(1, actions);
-            recorded.push(m);
-        }
-    }
-    (params, recorded)
-}
-
-fn decision(c: &mut Criterion) {
-    let (params, measures) = recorded_measures();
-    let mut group = c.benchmark_group("decide");
-    group.throughput(Throughput::Elements(measures.len() as u64));
-    group.bench_function("300 recorded cycles, Ciber2005 final", |b| {
+    let script: Vec<Measures> = (0..1000).map(measures).collect();
+    c.bench_function("decide (new cycle)", |b| {
+        let mut agent = Agent::new(AgentConfig::default(), &params);
+        let mut cache = SensorCache::new();
+        let mut time = 0u32;
         b.iter(|| {
-            let mut agent = Agent::new(AgentConfig::default(), &params);
-            let mut cache = SensorCache::new();
-            let mut last = None;
-            for m in &measures {
-                let freshness = cache.update(m);
-                last = Some(agent.decide(&cache, black_box(freshness)));
-            }
-            last
-        })
+            time += 1;
+            let mut m = script[time as usize % script.len()].clone();
+            m.time = time;
+            let freshness = cache.update(&m);
+            black_box(agent.decide(black_box(&cache), freshness))
+        });
     });
-    group.finish();
 }
 
 criterion_group!(benches, decision);

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Runs the criterion benches (codec, simulator step, decision step, in-process episode) and the
+# Runs the criterion benches (codec, simulator step, decision step, in-process episode, recorded
+# decisions) and the
 # throughput measurements: lockstep over UDP (`ciberrato stress --lockstep`) and the acceptance
 # eval (every shared lab x start x 3 seeds, 1 robot, in-process).
 #
@@ -34,7 +35,7 @@ cargo build --release --quiet
 bin=target/release/ciberrato
 
 echo "== lockstep throughput over UDP (ciberrato stress --lockstep)"
-if ! "$bin" stress --lockstep --robots 5; then
+if ! "$bin" stress --lockstep --robots 5 --cycles 2000 --agent full; then
     echo "(ciberrato stress --lockstep is not available in this build)"
 fi
 

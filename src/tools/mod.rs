@@ -3,4 +3,5 @@
 pub mod episode;
 pub mod eval;
 pub mod lower_bound;
+pub mod stress;
 pub mod svg;
