@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Runs the criterion benches (codec, simulator step, decision step, in-process episode, recorded
-# decisions) and the
-# throughput measurements: lockstep over UDP (`ciberrato stress --lockstep`) and the acceptance
-# eval (every shared lab x start x 3 seeds, 1 robot, in-process).
+# decisions) and the throughput measurements: lockstep over UDP (`ciberrato stress --lockstep`)
+# and the acceptance eval (every shared lab x start x 3 seeds, 1 robot, in-process).
 #
 #   scripts/bench.sh            all of it
 #   QUICK=1 scripts/bench.sh    shorter criterion runs (1 s warm-up, 3 s measurement)
