@@ -21,8 +21,8 @@
 use std::collections::HashMap;
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll};
 use std::time::Duration;
 
@@ -40,6 +40,7 @@ use crate::protocol::{
     decode_actions, decode_registration, decode_view_command, encode_measures, encode_sim,
     encode_view_robot,
 };
+use crate::tools::episode::{TrajectoryPoint, TrajectoryRecorder};
 
 /// How the server keeps time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,6 +65,8 @@ pub struct ServerConfig {
     pub max_registrations_per_step: usize,
     /// Write the reference's log file (spec §8.7) here; it is created when the server spawns.
     pub log: Option<PathBuf>,
+    /// Keep every robot's true pose of every running step ([`SimHandle::trajectories`]).
+    pub record_trajectories: bool,
 }
 
 impl Default for ServerConfig {
@@ -76,6 +79,7 @@ impl Default for ServerConfig {
             announce: false,
             max_registrations_per_step: 64,
             log: None,
+            record_trajectories: false,
         }
     }
 }
@@ -149,6 +153,7 @@ pub struct SimHandle {
     snapshot: watch::Receiver<Snapshot>,
     counters: Arc<ServerCounters>,
     task: JoinHandle<Result<(), ServerError>>,
+    recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
 }
 
 impl SimHandle {
@@ -169,6 +174,15 @@ impl SimHandle {
 
     pub fn counters(&self) -> &ServerCounters {
         &self.counters
+    }
+
+    /// Every robot's true trajectory so far, by robot id (empty unless
+    /// `ServerConfig::record_trajectories`).
+    pub fn trajectories(&self) -> Vec<(u32, Vec<TrajectoryPoint>)> {
+        self.recorder
+            .as_ref()
+            .and_then(|r| r.lock().ok().map(|r| r.tracks().to_vec()))
+            .unwrap_or_default()
     }
 
     /// A token that stops the server when cancelled.
@@ -207,11 +221,17 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
     let shutdown = CancellationToken::new();
     let (snapshot_tx, snapshot) = watch::channel(Snapshot::default());
     let counters = Arc::new(ServerCounters::default());
+    let recorder = config
+        .record_trajectories
+        .then(|| Arc::new(Mutex::new(TrajectoryRecorder::default())));
     let task = tokio::spawn(run_with_log(
         sim,
         reception,
         config,
-        log,
+        Records {
+            log,
+            recorder: recorder.clone(),
+        },
         shutdown.clone(),
         snapshot_tx,
         counters.clone(),
@@ -222,6 +242,7 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
         snapshot,
         counters,
         task,
+        recorder,
     })
 }
 
@@ -278,6 +299,7 @@ struct Server {
     viewers: Vec<ClientToken>,
     poll_order: Vec<ClientToken>,
     log: Option<SimLog>,
+    recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
     answers: HashMap<u32, AnswerCount>,
 }
 
@@ -299,7 +321,14 @@ pub async fn run(
         )?),
         None => None,
     };
-    run_with_log(sim, reception, config, log, shutdown, snapshot, counters).await
+    let records = Records {
+        log,
+        recorder: None,
+    };
+    run_with_log(
+        sim, reception, config, records, shutdown, snapshot, counters,
+    )
+    .await
 }
 
 enum Event {
@@ -308,11 +337,17 @@ enum Event {
     Tick,
 }
 
+/// What a run writes down besides its datagrams.
+struct Records {
+    log: Option<SimLog>,
+    recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
+}
+
 async fn run_with_log(
     sim: Simulator,
     reception: UdpSocket,
     config: ServerConfig,
-    log: Option<SimLog>,
+    Records { log, recorder }: Records,
     shutdown: CancellationToken,
     snapshot: watch::Sender<Snapshot>,
     counters: Arc<ServerCounters>,
@@ -335,6 +370,7 @@ async fn run_with_log(
         viewers: Vec::new(),
         poll_order: Vec::new(),
         log,
+        recorder,
         answers: HashMap::new(),
     };
     let mut ticker = tokio::time::interval(cycle);
@@ -621,6 +657,11 @@ impl Server {
         let time = self.sim.time();
         let state = self.sim.state();
         let sim = &self.sim;
+        if state == SimState::Running
+            && let Some(mut recorder) = self.recorder.as_ref().and_then(|r| r.lock().ok())
+        {
+            recorder.record(time, sim.robots());
+        }
         snapshot.send_modify(|s| {
             s.time = time;
             s.state = Some(state);

@@ -21,6 +21,7 @@ use crate::protocol::{
 use crate::sensors::{Freshness, SensorCache};
 use crate::sim::server::{self, ServerConfig, ServerError, Snapshot, StepMode};
 use crate::sim::{SimConfig, SimError, Simulator};
+use crate::tools::episode::TrajectoryPoint;
 
 pub use report::{EndReason, RobotReport, RobotStatus, TeamReport};
 
@@ -206,6 +207,21 @@ pub async fn run_embedded(
     shutdown: CancellationToken,
     progress: Option<mpsc::UnboundedSender<RobotProgress>>,
 ) -> Result<TeamReport, EmbeddedError> {
+    run_embedded_recorded(sim, mode, config, shutdown, progress, false)
+        .await
+        .map(|(report, _)| report)
+}
+
+/// [`run_embedded`], also returning every robot's true trajectory when `record` is set
+/// (for `run --svg`).
+pub async fn run_embedded_recorded(
+    sim: SimConfig,
+    mode: StepMode,
+    config: TeamConfig,
+    shutdown: CancellationToken,
+    progress: Option<mpsc::UnboundedSender<RobotProgress>>,
+    record: bool,
+) -> Result<(TeamReport, Vec<(u32, Vec<TrajectoryPoint>)>), EmbeddedError> {
     let cycle = match mode {
         StepMode::RealTime => Duration::from_millis(u64::from(sim.params.cycle_time.max(1))),
         StepMode::Lockstep => config.timeout / 2,
@@ -219,6 +235,7 @@ pub async fn run_embedded(
             mode,
             cycle,
             autostart: None,
+            record_trajectories: record,
             ..ServerConfig::default()
         },
     )
@@ -231,8 +248,9 @@ pub async fn run_embedded(
     };
     let scores = ScoreSource::Embedded(handle.watch());
     let report = run_team(handle.addr(), config, scores, shutdown, progress).await;
+    let trajectories = handle.trajectories();
     handle.shutdown().await?;
-    Ok(report)
+    Ok((report, trajectories))
 }
 
 /// Why the embedded simulator of a run could not start.
