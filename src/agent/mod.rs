@@ -49,10 +49,12 @@ pub enum BehaviourKind {
     EscapeLoop,
     /// Goes round robots parked on the target.
     GiveWay,
+    /// Escapes when the robot has not moved for a while.
+    Unstick,
 }
 
 impl BehaviourKind {
-    pub const ALL: [BehaviourKind; 9] = [
+    pub const ALL: [BehaviourKind; 10] = [
         BehaviourKind::Avoid,
         BehaviourKind::Finish,
         BehaviourKind::Beacon,
@@ -62,6 +64,7 @@ impl BehaviourKind {
         BehaviourKind::WallBug,
         BehaviourKind::EscapeLoop,
         BehaviourKind::GiveWay,
+        BehaviourKind::Unstick,
     ];
 
     /// The name used in lists (`parse_behaviours`) and reports.
@@ -76,6 +79,7 @@ impl BehaviourKind {
             BehaviourKind::WallBug => "wall-bug",
             BehaviourKind::EscapeLoop => "escape-loop",
             BehaviourKind::GiveWay => "give-way",
+            BehaviourKind::Unstick => "unstick",
         }
     }
 
@@ -91,6 +95,7 @@ impl BehaviourKind {
             BehaviourKind::WallBug => Box::new(wall_bug::WallBug::new()),
             BehaviourKind::EscapeLoop => Box::new(escape_loop::EscapeLoop::new()),
             BehaviourKind::GiveWay => Box::new(give_way::GiveWay::new()),
+            BehaviourKind::Unstick => Box::new(unstick::Unstick::new()),
         }
     }
 }
@@ -129,6 +134,7 @@ pub fn parse_behaviours(list: &str) -> Result<Vec<BehaviourKind>, AgentError> {
 pub fn default_behaviours() -> Vec<BehaviourKind> {
     vec![
         BehaviourKind::Finish,
+        BehaviourKind::Unstick,
         BehaviourKind::Avoid,
         BehaviourKind::GiveWay,
         BehaviourKind::EscapeLoop,

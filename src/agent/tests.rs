@@ -43,7 +43,7 @@ fn parse_behaviours_accepts_names_and_lists_valid_ones_on_error() {
     assert_eq!(
         err.to_string(),
         "unknown behaviour `fly`; valid behaviours: avoid, finish, beacon, approx-beacon, \
-         follow-wall, wander, wall-bug, escape-loop, give-way"
+         follow-wall, wander, wall-bug, escape-loop, give-way, unstick"
     );
     assert!(matches!(
         parse_behaviours(" , "),

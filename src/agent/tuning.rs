@@ -97,6 +97,21 @@ pub struct Tuning {
     /// WallBug: gives up after this many cycles (and flips its side for the next wall).
     pub bug_max_cycles: u32,
 
+    /// Unstick: the robot counts as stuck when its pose stayed within this radius (units)...
+    pub stuck_radius: f64,
+    /// Unstick: ...for this many cycles.
+    pub stuck_cycles: u32,
+    /// Unstick: it rotates at least this many cycles before looking for a free front.
+    pub unstick_min_turn_cycles: u32,
+    /// Unstick: it stops rotating once the front reads farther than this.
+    pub unstick_clear_distance: f64,
+    /// Unstick: longest rotation before driving out anyway.
+    pub unstick_max_turn_cycles: u32,
+    /// Unstick: cycles of driving out at `careful_speed`.
+    pub unstick_drive_cycles: u32,
+    /// Unstick: cycles the beacon seekers stand down after an escape.
+    pub unstick_explore_cycles: u32,
+
     /// Visited grid: cell size (units).
     pub visited_cell: f64,
     /// EscapeLoop: a cell entered this many times (and every multiple) reveals a loop.
@@ -172,6 +187,13 @@ impl Default for Tuning {
             bug_min_cycles: 30,
             bug_leave_turn: 0.8,
             bug_max_cycles: 600,
+            stuck_radius: 0.4,
+            stuck_cycles: 40,
+            unstick_min_turn_cycles: 4,
+            unstick_clear_distance: 1.0,
+            unstick_max_turn_cycles: 25,
+            unstick_drive_cycles: 25,
+            unstick_explore_cycles: 120,
             visited_cell: 2.0,
             loop_entries: 4,
             loop_explore_cycles: 150,

@@ -1,0 +1,308 @@
+//! Measures the default agent on the embedded simulator: one robot per run from each start
+//! position of every lab of `INDEX.tsv` (or of our own maps, or full teams), several seeds,
+//! default noise, lockstep. Prints one table row per lab: runs, beacon reached %, median cycles.
+//!
+//! `cargo run --release --example measure_agent` — environment knobs:
+//! `SET=labs|maps|team` (default labs), `BEACON=0` (beacon sensor off), `SEEDS=n` (default 3),
+//! `ONLY=substring` (labs to run), `DETAIL=1` (one line per run), `THREADS=n` (default 2),
+//! `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared).
+
+use ciberrato::agent::AgentConfig;
+use ciberrato::sim::setup::WorldSpec;
+use ciberrato::tools::episode::{Episode, EpisodeRobot, run_episode};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+struct World {
+    name: String,
+    lab: PathBuf,
+    grid: PathBuf,
+    param: Option<PathBuf>,
+}
+
+struct Job {
+    world: usize,
+    positions: Vec<u32>,
+    seed: u64,
+}
+
+fn env_or<T: std::str::FromStr>(key: &str, default: T) -> T {
+    std::env::var(key)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn worlds(set: &str, shared: &Path) -> anyhow::Result<Vec<World>> {
+    if set == "labs" {
+        let labs = shared.join("labs");
+        let index = std::fs::read_to_string(labs.join("INDEX.tsv"))?;
+        Ok(index
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .filter_map(|l| {
+                let mut cols = l.split('\t');
+                let (lab, grid) = (cols.next()?, cols.next()?);
+                Some(World {
+                    name: lab.to_string(),
+                    lab: labs.join(lab),
+                    grid: labs.join(grid),
+                    param: None,
+                })
+            })
+            .collect())
+    } else {
+        let names: &[&str] = if set == "team" {
+            &["default"]
+        } else {
+            &["default", "open", "maze"]
+        };
+        Ok(names
+            .iter()
+            .map(|n| {
+                let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                    .join("maps")
+                    .join(n);
+                World {
+                    name: format!("maps/{n}"),
+                    lab: dir.join("lab.xml"),
+                    grid: dir.join("grid.xml"),
+                    param: Some(dir.join("params.xml")),
+                }
+            })
+            .collect())
+    }
+}
+
+/// Point-in-polygon (even-odd), for the ASCII dump.
+fn inside(corners: &[(f64, f64)], x: f64, y: f64) -> bool {
+    let mut c = false;
+    let n = corners.len();
+    for i in 0..n {
+        let (xi, yi) = corners[i];
+        let (xj, yj) = corners[(i + n - 1) % n];
+        if (yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi {
+            c = !c;
+        }
+    }
+    c
+}
+
+/// `TRACE=lab:pos:seed`: one run with its trajectory drawn over the lab (4 chars per unit).
+fn trace(spec: &str, worlds: &[World], beacon: bool) -> anyhow::Result<()> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    let (name, pos, seed) = (parts[0], parts[1].parse::<u32>()?, parts[2].parse::<u64>()?);
+    let w = worlds
+        .iter()
+        .find(|w| w.name.contains(name))
+        .ok_or(anyhow::anyhow!("no lab"))?;
+    let mut sim = WorldSpec {
+        lab: Some(w.lab.clone()),
+        grid: Some(w.grid.clone()),
+        param: w.param.clone(),
+        gps: false,
+        beacon,
+        compass: false,
+        sim_time: None,
+        cycle_ms: None,
+        seed,
+        scoring: 0,
+    }
+    .load()?;
+    sim.params.beacon_sensor = beacon;
+    let lab = sim.lab.clone();
+    let r = run_episode(&Episode {
+        sim,
+        positions: vec![pos],
+        agent: AgentConfig {
+            seed: seed * 1000,
+            ..AgentConfig::default()
+        },
+        record_trajectories: true,
+        stop_when_all_reached: true,
+    })?;
+    let robot = &r.robots[0];
+    let scale = 3.0;
+    let (cols, rows) = (
+        (lab.width * scale) as usize + 1,
+        (lab.height * scale / 2.0) as usize + 1,
+    );
+    let mut canvas = vec![vec![' '; cols]; rows];
+    for (row, line) in canvas.iter_mut().enumerate() {
+        for (col, ch) in line.iter_mut().enumerate() {
+            let x = (col as f64 + 0.5) / scale;
+            let y = lab.height - (row as f64 + 0.5) * 2.0 / scale;
+            if lab.walls.iter().any(|wall| inside(&wall.corners, x, y)) {
+                *ch = '#';
+            }
+            if lab
+                .targets
+                .iter()
+                .any(|t| (t.x - x).hypot(t.y - y) < t.radius)
+            {
+                *ch = 'T';
+            }
+        }
+    }
+    for (i, p) in robot.trajectory.iter().enumerate() {
+        let col = (p.x * scale) as usize;
+        let row = ((lab.height - p.y) * scale / 2.0) as usize;
+        if let Some(ch) = canvas.get_mut(row).and_then(|l| l.get_mut(col)) {
+            let digit = (i * 10 / robot.trajectory.len().max(1)) as u8;
+            *ch = (b'0' + digit) as char;
+        }
+    }
+    for line in canvas {
+        println!("{}", line.into_iter().collect::<String>());
+    }
+    for p in robot.trajectory.iter().step_by(50) {
+        print!("{}:({:.1},{:.1}) ", p.time, p.x, p.y);
+    }
+    println!();
+    println!("reached {:?} {:?}", robot.reached_cycle, robot.behaviours);
+    Ok(())
+}
+
+fn main() -> anyhow::Result<()> {
+    let set = std::env::var("SET").unwrap_or_else(|_| "labs".into());
+    let beacon = std::env::var("BEACON").map_or(true, |v| v != "0");
+    let seeds: u64 = env_or("SEEDS", 3);
+    let threads: usize = env_or("THREADS", 2);
+    let detail = std::env::var("DETAIL").is_ok();
+    let only = std::env::var("ONLY").ok();
+    let sim_time: Option<u32> = std::env::var("SIM_TIME").ok().and_then(|v| v.parse().ok());
+    let shared = PathBuf::from(std::env::var("SHARED").unwrap_or_else(|_| "/work/shared".into()));
+    let worlds: Vec<World> = worlds(&set, &shared)?
+        .into_iter()
+        .filter(|w| only.as_ref().is_none_or(|o| w.name.contains(o.as_str())))
+        .collect();
+    if let Ok(spec) = std::env::var("TRACE") {
+        return trace(&spec, &worlds, beacon);
+    }
+
+    let mut jobs = Vec::new();
+    for (wi, w) in worlds.iter().enumerate() {
+        let spec = WorldSpec {
+            lab: Some(w.lab.clone()),
+            grid: Some(w.grid.clone()),
+            param: w.param.clone(),
+            gps: false,
+            beacon: false,
+            compass: false,
+            sim_time,
+            cycle_ms: None,
+            seed: 0,
+            scoring: 0,
+        };
+        let n = spec.load()?.grid.positions.len().min(5) as u32;
+        for seed in 0..seeds {
+            if set == "team" {
+                jobs.push(Job {
+                    world: wi,
+                    positions: (1..=n).collect(),
+                    seed,
+                });
+            } else {
+                for pos in 1..=n {
+                    jobs.push(Job {
+                        world: wi,
+                        positions: vec![pos],
+                        seed,
+                    });
+                }
+            }
+        }
+    }
+
+    let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
+    let results: Mutex<Vec<(usize, usize, u64, EpisodeRobot)>> = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| {
+                loop {
+                    let Some((_, job)) = queue.lock().ok().and_then(|mut q| q.pop()) else {
+                        break;
+                    };
+                    let w = &worlds[job.world];
+                    let spec = WorldSpec {
+                        lab: Some(w.lab.clone()),
+                        grid: Some(w.grid.clone()),
+                        param: w.param.clone(),
+                        gps: false,
+                        beacon,
+                        compass: false,
+                        sim_time,
+                        cycle_ms: None,
+                        seed: job.seed,
+                        scoring: 0,
+                    };
+                    let Ok(mut sim) = spec.load() else { continue };
+                    sim.params.beacon_sensor = beacon;
+                    let episode = Episode {
+                        sim,
+                        positions: job.positions.clone(),
+                        agent: AgentConfig {
+                            seed: job.seed * 1000,
+                            ..AgentConfig::default()
+                        },
+                        record_trajectories: false,
+                        stop_when_all_reached: set != "team",
+                    };
+                    let Ok(r) = run_episode(&episode) else {
+                        continue;
+                    };
+                    let n = r.robots.len();
+                    if let Ok(mut out) = results.lock() {
+                        for robot in r.robots {
+                            out.push((job.world, n, job.seed, robot));
+                        }
+                    }
+                }
+            });
+        }
+    });
+
+    let mut results = results.into_inner()?;
+    results.sort_by_key(|(w, _, seed, r)| (*w, *seed, r.pos));
+    println!(
+        "set={set} beacon={beacon} seeds={seeds} sim_time={}",
+        sim_time.map_or("lab".into(), |t| t.to_string())
+    );
+    println!("| lab | runs | beacon reached % | median cycles to reach |");
+    println!("|---|---|---|---|");
+    let (mut all_runs, mut all_reached, mut all_cycles) = (0usize, 0usize, Vec::new());
+    for (wi, w) in worlds.iter().enumerate() {
+        let rows: Vec<_> = results.iter().filter(|(x, ..)| *x == wi).collect();
+        if detail {
+            for (_, _, seed, r) in &rows {
+                let top: Vec<_> = r.behaviours.iter().filter(|(_, c)| *c > 0).collect();
+                println!(
+                    "  {} pos {} seed {seed}: reached {:?} finished {} collisions {} {:?}",
+                    w.name, r.pos, r.reached_cycle, r.finished, r.collisions, top
+                );
+            }
+        }
+        let mut cycles: Vec<u32> = rows.iter().filter_map(|(.., r)| r.reached_cycle).collect();
+        cycles.sort_unstable();
+        let median = cycles
+            .get(cycles.len() / 2)
+            .map_or("-".into(), |c| c.to_string());
+        println!(
+            "| {} | {} | {:.0} | {} |",
+            w.name,
+            rows.len(),
+            100.0 * cycles.len() as f64 / rows.len().max(1) as f64,
+            median
+        );
+        all_runs += rows.len();
+        all_reached += cycles.len();
+        all_cycles.extend(cycles);
+    }
+    all_cycles.sort_unstable();
+    println!(
+        "| TOTAL | {all_runs} | {:.1} | {} |",
+        100.0 * all_reached as f64 / all_runs.max(1) as f64,
+        all_cycles.get(all_cycles.len() / 2).map_or(0, |c| *c)
+    );
+    Ok(())
+}
