@@ -219,10 +219,7 @@ fn main() -> anyhow::Result<()> {
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
-                loop {
-                    let Some((_, job)) = queue.lock().ok().and_then(|mut q| q.pop()) else {
-                        break;
-                    };
+                while let Some((_, job)) = queue.lock().ok().and_then(|mut q| q.pop()) {
                     let w = &worlds[job.world];
                     let spec = WorldSpec {
                         lab: Some(w.lab.clone()),

@@ -53,7 +53,9 @@ impl Behaviour for Unstick {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let t = &m.tuning;
-        if m.finish != FinishPhase::Idle || m.finished_robot_nearby() {
+        // Once a teammate announced it finished, standing still may be waiting for the way onto
+        // the target (GiveWay): driving off would lose the place in the queue.
+        if m.finish != FinishPhase::Idle || m.finished_heard_at.is_some() {
             self.rearm(m);
             return false;
         }
@@ -74,7 +76,7 @@ impl Behaviour for Unstick {
                     Side::Right
                 };
                 // Alternate the side on repeated escapes so a symmetric trap cannot hold it.
-                let side = if self.escapes % 2 == 0 {
+                let side = if self.escapes.is_multiple_of(2) {
                     freer.flipped()
                 } else {
                     freer
