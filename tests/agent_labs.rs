@@ -3,22 +3,12 @@
 //! enforcing the 90 % beacon-reached floor of the acceptance. The full measurement is
 //! `cargo run --release --example measure_agent`.
 
-use std::path::PathBuf;
+mod common;
+use common::shared_dir;
 
 use ciberrato::agent::AgentConfig;
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::tools::episode::{Episode, run_episode};
-
-fn shared_dir() -> PathBuf {
-    if let Some(dir) = std::env::var_os("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
 
 /// (lab, grid, start position, seed, SimTime): labs where the beacon is reached in a few hundred
 /// cycles, so a shortened SimTime keeps the debug run short.

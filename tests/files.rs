@@ -1,24 +1,14 @@
 //! Lab, Grid and Parameters files: every shared lab and grid loads with the asserted values;
 //! Row patterns, CCW re-ordering, errors with line:column, and the LabReq/GridReq layouts.
 
-use std::path::PathBuf;
+mod common;
+use common::shared_dir;
 
 use ciberrato::protocol::files::{
     FileError, apply_parameters, decode_grid, decode_lab, encode_grid, encode_lab,
     encode_parameters, expand_row, line_col, load_grid, load_lab, load_parameters,
 };
 use ciberrato::protocol::{DecodeError, Parameters, Wall};
-
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
 
 type Xyz = (f64, f64, f64);
 

@@ -2,23 +2,15 @@
 //! representable domain: `%g` keeps 6 significant digits, so numbers are generated already
 //! rounded), and no input, random or mutated from a real datagram, makes a decoder panic.
 
+mod common;
+use common::shared_dir;
+
 use std::path::PathBuf;
 
 use ciberrato::protocol::*;
 use proptest::collection::vec;
 use proptest::option;
 use proptest::prelude::*;
-
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
 
 /// A decimal with at most 6 significant digits, as the f64 nearest to it (what `%g` writes and
 /// what reading it back gives).

@@ -1,22 +1,13 @@
 //! `ciberrato sim` as a drop-in for the reference simulator's command line: the stdout lines of
 //! registration and refusal, and a clear error for a missing file.
 
+mod common;
+use common::shared_dir;
+
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
 use ciberrato::protocol::{Reply, SimMessage, decode_sim};
-
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.exists() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
 
 fn free_udp_port() -> u16 {
     let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();

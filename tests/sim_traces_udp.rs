@@ -3,10 +3,12 @@
 //! Start, every Measures answered at once with the scripted Actions in the README's text form),
 //! and compare with the trace. Also: determinism of a noisy lockstep run over UDP.
 
+mod common;
+use common::shared_dir;
+
 mod udp_common;
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use ciberrato::protocol::{Actions, SimMessage, ViewRobot};
 use ciberrato::sim::SimConfig;
@@ -18,17 +20,6 @@ use ciberrato::sim::trace::{
 use serde_json::{Value, json};
 use std::sync::atomic::Ordering;
 use udp_common::{Peer, drain, lockstep, serve_seeded};
-
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.exists() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
 
 /// The recorder's text for an answer (traces README, "Script schema").
 fn actions_text(actions: &Actions) -> String {

@@ -2,20 +2,10 @@
 //! asserted values and re-encodes byte for byte; every `tx` file decodes to the asserted values
 //! and our encoding of it decodes to the same value; the deliberately bad ones fail as they must.
 
-use std::path::PathBuf;
+mod common;
+use common::shared_dir;
 
 use ciberrato::protocol::*;
-
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
-}
 
 /// Every `.bin` file of the wire directory whose name contains `kind`, sorted.
 fn wire_files(kind: &str) -> Vec<(String, Vec<u8>)> {
