@@ -624,22 +624,29 @@ fn say_is_heard_strictly_within_eight_units_including_the_speaker() {
 }
 
 #[test]
-fn bad_actions_stop_the_queue_for_this_step() {
+fn bad_actions_are_counted_and_the_rest_of_the_queue_is_read() {
     let mut s = sim(lab(24.0, 12.0), grid(&[(4.0, 6.0, 0.0)]), quiet());
     started(&mut s, &[("a", 1)]);
-    s.queue_actions(1, motors(0.1, 0.1));
-    s.queue_bad_actions(1);
     s.queue_actions(1, motors(0.0, 0.0));
+    s.queue_bad_actions(1);
+    s.queue_actions(1, motors(0.1, 0.1));
     let out = s.step();
     assert_eq!(out.bad_actions, 1);
-    assert!(s.pending_actions(1));
+    assert!(!s.pending_actions(1), "the whole queue was read");
+    // The action after the bad one applied in this step: 0.1 input gives 0.05 output.
     assert!((pose(&s, 1).0 - 4.05).abs() < 1e-12);
-    s.step();
-    assert!(!s.pending_actions(1));
+    let out = s.step();
+    assert_eq!(out.bad_actions, 0);
     assert!(
-        (pose(&s, 1).0 - 4.075).abs() < 1e-12,
-        "zero input halves: 0.025"
+        (pose(&s, 1).0 - 4.125).abs() < 1e-12,
+        "the input stays 0.1: output 0.075"
     );
+    // A queue of nothing but bad datagrams changes nothing and is counted whole.
+    s.queue_bad_actions(1);
+    s.queue_bad_actions(1);
+    let out = s.step();
+    assert_eq!(out.bad_actions, 2);
+    assert!((pose(&s, 1).0 - (4.125 + 0.0875)).abs() < 1e-12);
 }
 
 #[test]

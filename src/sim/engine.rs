@@ -421,6 +421,9 @@ impl Simulator {
         }
     }
 
+    /// Note an action datagram of this robot that did not decode: it is counted in
+    /// [`StepOutput::bad_actions`] of the step that reads it, and the rest of the queue is
+    /// still read in that step.
     pub fn queue_bad_actions(&mut self, robot_id: u32) {
         if let Some(robot) = self.robot_mut(robot_id) {
             robot.queue.push_back(QueuedAction::Bad);
@@ -548,9 +551,10 @@ impl Simulator {
             r.beacons.resize(n_beacons, false);
             while let Some(action) = robot.queue.pop_front() {
                 let actions = match action {
+                    // The reference stops reading the queue for the step here; we only count.
                     QueuedAction::Bad => {
                         bad += 1;
-                        break;
+                        continue;
                     }
                     QueuedAction::Good(actions) => actions,
                 };

@@ -29,6 +29,10 @@
 //! - Unknown robot ids in actions and view commands, and commands from unknown viewers, are
 //!   ignored.
 //! - Latency FIFOs are capped at 65 536 slots.
+//! - An action datagram that fails to parse (malformed XML, an unknown element, or more than
+//!   1023 bytes, which the reference truncates) is dropped and counted, and the rest of that
+//!   robot's queue is still read in the same step (the reference stops reading the queue for the
+//!   step at the first parse error, so the later, valid actions wait a step).
 //! - Registrations stay open while STOPPED and FINISHED and are refused while RUNNING (the
 //!   reference's GUI closes them on the first Start; in practice the same).
 //! - Once the simulator is FINISHED robot states are frozen (only removal still applies).
