@@ -118,11 +118,11 @@ fn corpus() -> Vec<Vec<u8>> {
     let mut paths = Vec::new();
     files_under(&shared.join("wire"), &mut paths);
     files_under(&shared.join("labs"), &mut paths);
-    files_under(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps"), &mut paths);
-    let mut corpus: Vec<Vec<u8>> = paths
-        .iter()
-        .filter_map(|p| std::fs::read(p).ok())
-        .collect();
+    files_under(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps"),
+        &mut paths,
+    );
+    let mut corpus: Vec<Vec<u8>> = paths.iter().filter_map(|p| std::fs::read(p).ok()).collect();
     assert!(
         corpus.len() >= 30,
         "the shared wire captures and labs are missing ({} files under {})",
@@ -308,7 +308,10 @@ fn pick<'a, T>(rng: &mut ChaCha8Rng, items: &'a [T]) -> &'a T {
 fn random_value(rng: &mut ChaCha8Rng) -> String {
     match rng.random_range(0..4) {
         0 => format!("{}", rng.random_range(-1000i64..1000)),
-        1 => format!("{:e}", rng.random::<f64>() * 10f64.powi(rng.random_range(-40..40))),
+        1 => format!(
+            "{:e}",
+            rng.random::<f64>() * 10f64.powi(rng.random_range(-40..40))
+        ),
         2 => "x".repeat(rng.random_range(0..300)),
         _ => (*pick(rng, VALUES)).to_string(),
     }
@@ -328,11 +331,7 @@ fn xml_element(rng: &mut ChaCha8Rng, depth: u32, out: &mut String) {
         out.push_str(&random_value(rng));
         out.push(quote);
     }
-    let children = if depth < 4 {
-        rng.random_range(0..5)
-    } else {
-        0
-    };
+    let children = if depth < 4 { rng.random_range(0..5) } else { 0 };
     if children == 0 && rng.random_bool(0.5) {
         out.push_str("/>");
         return;
@@ -345,12 +344,9 @@ fn xml_element(rng: &mut ChaCha8Rng, depth: u32, out: &mut String) {
         xml_element(rng, depth + 1, out);
     }
     if rng.random_bool(0.97) {
+        let other = *pick(rng, ELEMENTS);
         out.push_str("</");
-        out.push_str(if rng.random_bool(0.97) {
-            name
-        } else {
-            *pick(rng, ELEMENTS)
-        });
+        out.push_str(if rng.random_bool(0.97) { name } else { other });
         out.push('>');
     }
 }
@@ -510,7 +506,10 @@ fn run_campaign(seed: u64, inputs: u64, max_time: Duration) -> Campaign {
         let Ok((decoded, peak)) = outcome else {
             let dump = std::env::temp_dir().join(format!("ciberrato-fuzz-{seed}-{n}.bin"));
             let _ = std::fs::write(&dump, &input);
-            panic!("input {n} (seed {seed}) made a decoder panic; saved to {}", dump.display());
+            panic!(
+                "input {n} (seed {seed}) made a decoder panic; saved to {}",
+                dump.display()
+            );
         };
         assert!(
             elapsed <= max_time,
@@ -551,7 +550,10 @@ fn an_oversized_datagram_is_refused_without_a_large_allocation() {
     big.extend(std::iter::repeat_n(b' ', 1 << 20));
     big.extend_from_slice(b"</Actions>");
     let (result, peak) = allocation_peak(|| decode_actions(&big));
-    assert!(matches!(result, Err(DecodeError::TooLarge { .. })), "{result:?}");
+    assert!(
+        matches!(result, Err(DecodeError::TooLarge { .. })),
+        "{result:?}"
+    );
     assert!(peak < 4096, "peak {peak}");
 }
 

@@ -93,6 +93,12 @@ pub struct ServerCounters {
     pub overflow_dropped: AtomicU64,
     /// Lockstep steps that ran on the CycleTime deadline because an answer was missing.
     pub lockstep_timeouts: AtomicU64,
+    /// Repeated registrations of an accepted robot (same address, name and position) answered
+    /// with its Reply again.
+    pub repeated_registrations: AtomicU64,
+    /// Clients the server holds after the latest step (robots, viewers); bounded by the grid
+    /// and the viewers, whatever a registration flood sends.
+    pub clients: AtomicU64,
 }
 
 /// What the server knows after each step.
@@ -195,6 +201,8 @@ struct Client {
     name: String,
     role: Role,
     reader: Option<JoinHandle<()>>,
+    /// The encoded Reply this robot was accepted with, sent again if its registration repeats.
+    reply: Option<Vec<u8>>,
 }
 
 impl Drop for Client {
@@ -364,6 +372,9 @@ impl Server {
                         return;
                     }
                 };
+                if self.repeat_reply(&registration, from).await {
+                    return;
+                }
                 let bind = SocketAddr::new(self.config.bind.ip(), 0);
                 let socket = match UdpSocket::bind(bind).await {
                     Ok(s) => Arc::new(s),
@@ -388,6 +399,7 @@ impl Server {
                         name,
                         role: Role::Pending,
                         reader: None,
+                        reply: None,
                     },
                 );
                 if self.config.announce {
@@ -459,6 +471,9 @@ impl Server {
                         println!("{} has been registered", client.name);
                     }
                     self.send_to(token, &SimMessage::Reply(reply)).await;
+                    if let Some(client) = self.clients.get_mut(&token) {
+                        client.reply = Some(self.out.clone());
+                    }
                 }
                 RegistrationOutcome::AcceptedView { reply } => {
                     // Panels get the Reply and nothing else (spec §1.3).
@@ -545,6 +560,9 @@ impl Server {
             self.sim.start();
         }
 
+        self.counters
+            .clients
+            .store(self.client_count() as u64, Ordering::Relaxed);
         let time = self.sim.time();
         let state = self.sim.state();
         let sim = &self.sim;
@@ -554,6 +572,34 @@ impl Server {
             s.robots.clear();
             s.robots.extend(sim.robots());
         });
+    }
+
+    /// A robot whose Reply was lost registers again from the same address with the same name
+    /// and position: it gets the same Reply again, from its socket (the reference refuses it as
+    /// a duplicate, which loses the robot). Returns whether the registration was such a repeat.
+    async fn repeat_reply(&mut self, registration: &Registration, from: SocketAddr) -> bool {
+        let Registration::Robot(robot) = registration else {
+            return false;
+        };
+        let Some(client) = self.clients.values().find(|c| {
+            c.addr == from
+                && c.name == robot.name
+                && matches!(c.role, Role::Robot(id) if robot.id == 0 || robot.id == id)
+        }) else {
+            return false;
+        };
+        if let Some(reply) = &client.reply {
+            self.counters
+                .repeated_registrations
+                .fetch_add(1, Ordering::Relaxed);
+            let _ = client.socket.send_to(reply, client.addr).await;
+        }
+        true
+    }
+
+    /// Clients (robots, viewers, registrations waiting for their step) the server holds.
+    fn client_count(&self) -> usize {
+        self.clients.len()
     }
 
     fn enrol(&mut self, token: ClientToken, role: Role) {
