@@ -214,7 +214,10 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
             team::run_team(addr, config, ScoreSource::Robots, shutdown, progress_tx).await
         }
         None => {
-            let world = if args.world.lab.is_some() || args.world.param.is_some() {
+            let world = if args.world.lab.is_some()
+                || args.world.grid.is_some()
+                || args.world.param.is_some()
+            {
                 args.world.clone()
             } else {
                 default_map()
@@ -241,8 +244,42 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
     Ok(if report.completed() {
         ExitCode::SUCCESS
     } else {
+        eprintln!("ciberrato: {}", failure_line(&report));
         ExitCode::from(1)
     })
+}
+
+/// Why a run did not complete, in one line for stderr (the table, when shown, has the details).
+fn failure_line(report: &team::TeamReport) -> String {
+    let first_error = report
+        .robots
+        .iter()
+        .find_map(|r| r.error.as_deref())
+        .unwrap_or("no error recorded");
+    let failed = report
+        .robots
+        .iter()
+        .filter(|r| {
+            matches!(
+                r.status,
+                team::RobotStatus::Lost | team::RobotStatus::Refused
+            )
+        })
+        .count();
+    match report.end_reason {
+        team::EndReason::SimulatorVanished if report.cycles == 0 => {
+            format!("the simulator never answered: {first_error}")
+        }
+        team::EndReason::SimulatorVanished => format!(
+            "the simulator vanished: every robot lost after cycle {} ({first_error})",
+            report.cycles
+        ),
+        team::EndReason::NoRobot => format!("no robot was accepted ({first_error})"),
+        _ => format!(
+            "{failed} of {} robots lost or refused ({first_error})",
+            report.robots.len()
+        ),
+    }
 }
 
 async fn show_progress(mut rx: tokio::sync::mpsc::UnboundedReceiver<team::RobotProgress>) {
@@ -322,6 +359,23 @@ fn not_yet(name: &str) -> Result<ExitCode> {
     bail!("ciberrato {name}: not yet implemented")
 }
 
+/// The error and its causes on one line, each cause once: a message that already quotes its
+/// cause (as `FileError` does) is not followed by it again.
+fn one_line(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line.replace(['\n', '\r'], " ")
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     tracing_subscriber::fmt()
@@ -349,7 +403,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("ciberrato: {e:#}");
+            eprintln!("ciberrato: {}", one_line(&e));
             ExitCode::from(2)
         }
     }
