@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use tokio_util::sync::CancellationToken;
 
@@ -35,9 +35,9 @@ enum Command {
     /// Run the embedded simulator as a drop-in for the reference simulator.
     Sim(SimArgs),
     /// Stress-test a simulator's timing with a full team.
-    Stress,
+    Stress(StressArgs),
     /// Evaluate the agent over labs, start positions and seeds.
-    Eval,
+    Eval(EvalArgs),
 }
 
 /// Lab, grid and parameter files, as the reference simulator takes them.
@@ -94,6 +94,49 @@ struct RunArgs {
     /// No live progress line and no table.
     #[arg(long)]
     quiet: bool,
+    /// Write an SVG of the lab and every robot's true trajectory (embedded simulator only).
+    #[arg(long, conflicts_with = "host")]
+    svg: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct EvalArgs {
+    /// An index (INDEX.tsv: lab<TAB>grid lines), a directory of labs, or one lab file.
+    #[arg(long)]
+    labs: PathBuf,
+    /// Start grid for every lab (overrides the index).
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Parameter file (over the reference defaults with the beacon sensor on).
+    #[arg(long)]
+    param: Option<PathBuf>,
+    /// Runs per lab and start position.
+    #[arg(long, default_value_t = 3)]
+    seeds: u32,
+    /// Base seed every run's seeds derive from.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// 1: one robot per run from each start position; N > 1: positions 1..N together.
+    #[arg(long, default_value_t = 1)]
+    robots: u32,
+    /// Override SimTime (cycles); 1800 unless the parameter file says otherwise.
+    #[arg(long)]
+    sim_time: Option<u32>,
+    /// Behaviour priority list, highest first.
+    #[arg(long)]
+    behaviours: Option<String>,
+    /// Worker threads (default: the available parallelism).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write one SVG per run into this directory.
+    #[arg(long)]
+    svg_dir: Option<PathBuf>,
+    /// No progress bar and no table.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args, Debug)]
@@ -142,6 +185,48 @@ struct SimArgs {
     /// Override CycleTime (ms).
     #[arg(long)]
     cycle_ms: Option<u32>,
+}
+
+#[derive(Args, Debug)]
+struct StressArgs {
+    /// Simulator host (`H` or `H:P`); without it the embedded simulator runs in-process.
+    #[arg(long)]
+    host: Option<String>,
+    /// Simulator reception port.
+    #[arg(long, default_value_t = 6000)]
+    port: u16,
+    /// Field N robots at positions 1..N.
+    #[arg(long, default_value_t = 5)]
+    robots: u32,
+    /// Cycles to record per robot.
+    #[arg(long, default_value_t = 500)]
+    cycles: u32,
+    /// CycleTime of the embedded simulator (ms); a remote simulator's comes in its Reply.
+    #[arg(long)]
+    cycle_ms: Option<u32>,
+    /// What answers: `trivial` (fixed zero motors) or `full` (the real agent).
+    #[arg(long, default_value = "trivial")]
+    agent: ciberrato::tools::stress::AgentKind,
+    /// Send every answer this many microseconds after its Measures arrived.
+    #[arg(long, default_value_t = 0)]
+    reply_delay_us: u64,
+    /// Register as a View too and send Start (to drive a simulator nobody starts).
+    #[arg(long)]
+    start: bool,
+    /// Embedded simulator in lockstep: report its throughput instead of a period.
+    #[arg(long, conflicts_with = "host")]
+    lockstep: bool,
+    #[command(flatten)]
+    world: WorldArgs,
+    /// Seed of the full agents and of the embedded simulator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// A robot silent this long (ms) stops with an error.
+    #[arg(long, default_value_t = 2000)]
+    timeout_ms: u64,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 /// The default map of the main job, relative to the crate (or the working directory).
@@ -223,12 +308,25 @@ async fn run(args: RunArgs) -> Result<ExitCode> {
                 default_map()
             };
             let sim_config = world_spec(&world, args.seed).load()?;
+            let pictured = (sim_config.lab.clone(), sim_config.grid.clone());
             let mode = if args.realtime {
                 StepMode::RealTime
             } else {
                 StepMode::Lockstep
             };
-            team::run_embedded(sim_config, mode, config, shutdown, progress_tx).await?
+            let (report, trajectories) = team::run_embedded_recorded(
+                sim_config,
+                mode,
+                config,
+                shutdown,
+                progress_tx,
+                args.svg.is_some(),
+            )
+            .await?;
+            if let Some(path) = &args.svg {
+                write_run_svg(path, &pictured.0, &pictured.1, &trajectories)?;
+            }
+            report
         }
     };
     if let Some(display) = display {
@@ -282,6 +380,74 @@ fn failure_line(report: &team::TeamReport) -> String {
     }
 }
 
+fn write_run_svg(
+    path: &std::path::Path,
+    lab: &ciberrato::protocol::Lab,
+    grid: &ciberrato::protocol::Grid,
+    trajectories: &[(u32, Vec<ciberrato::tools::episode::TrajectoryPoint>)],
+) -> Result<()> {
+    use ciberrato::tools::{episode::first_arrival, svg};
+    let tracks: Vec<svg::RobotTrack> = trajectories
+        .iter()
+        .map(|(id, points)| svg::RobotTrack {
+            label: format!("pos {id}"),
+            arrival_cycle: first_arrival(lab, points),
+            points: points.clone(),
+        })
+        .collect();
+    std::fs::write(path, svg::render(lab, grid, &tracks, &lab.name))
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn eval(args: EvalArgs) -> Result<ExitCode> {
+    use ciberrato::tools::eval::{EvalConfig, eval_parameters, load_cases, run_count, run_eval};
+    let behaviours = match &args.behaviours {
+        Some(list) => parse_behaviours(list)?,
+        None => ciberrato::agent::default_behaviours(),
+    };
+    let config = EvalConfig {
+        labs: load_cases(&args.labs, args.grid.as_deref())?,
+        params: eval_parameters(args.param.as_deref(), args.sim_time)?,
+        seeds: args.seeds,
+        robots: args.robots,
+        behaviours,
+        base_seed: args.seed,
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        svg_dir: args.svg_dir.clone(),
+    };
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(run_count(&config) as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs  {elapsed} (eta {eta})",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let started = std::time::Instant::now();
+    let report = run_eval(&config, &|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let elapsed = started.elapsed();
+    if let Some(path) = &args.json {
+        std::fs::write(path, report.to_json())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if !args.quiet {
+        print!("{}", report.table());
+        println!(
+            "{} runs in {:.1} s on {} thread(s)",
+            report.runs.len(),
+            elapsed.as_secs_f64(),
+            config.jobs
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 async fn show_progress(mut rx: tokio::sync::mpsc::UnboundedReceiver<team::RobotProgress>) {
     use std::collections::BTreeMap;
     use std::io::Write;
@@ -323,16 +489,10 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
         seed: args.seed,
         scoring: args.scoring,
     };
-    if args.log.is_some() {
-        tracing::warn!("--log is accepted but not written yet");
-    }
     let config = spec.load()?;
     let cycle = Duration::from_millis(u64::from(config.params.cycle_time.max(1)));
-    let sim = Simulator::new(config)?;
-    println!(
-        " CiberRato embedded simulator (ciberrato {})",
-        env!("CARGO_PKG_VERSION")
-    );
+    let mut sim = Simulator::new(config)?;
+    sim.prepare_path_distances();
     let handle = server::spawn(
         sim,
         ServerConfig {
@@ -345,18 +505,72 @@ async fn sim(args: SimArgs) -> Result<ExitCode> {
             cycle,
             autostart: args.autostart,
             announce: true,
+            log: args.log.clone(),
             ..ServerConfig::default()
         },
     )
     .await?;
+    // Printed once the reception socket is bound, so a script may wait for it.
+    println!(
+        " CiberRato embedded simulator (ciberrato {})",
+        env!("CARGO_PKG_VERSION")
+    );
     let stop = ctrl_c_token();
     stop.cancelled().await;
     handle.shutdown().await?;
     Ok(ExitCode::SUCCESS)
 }
 
-fn not_yet(name: &str) -> Result<ExitCode> {
-    bail!("ciberrato {name}: not yet implemented")
+async fn stress(args: StressArgs) -> Result<ExitCode> {
+    use ciberrato::tools::stress::{self as st, StressConfig};
+    let config = StressConfig {
+        positions: (1..=args.robots).collect(),
+        cycles: args.cycles,
+        agent: args.agent,
+        reply_delay: Duration::from_micros(args.reply_delay_us),
+        send_start: args.start,
+        seed: args.seed,
+        silence: Duration::from_millis(args.timeout_ms),
+        ..StressConfig::default()
+    };
+    let stop = ctrl_c_token();
+    let report = match &args.host {
+        Some(host) => {
+            if args.cycle_ms.is_some() {
+                tracing::warn!("--cycle-ms is ignored: a remote simulator's CycleTime is its own");
+            }
+            let addr = resolve(host, args.port).await?;
+            st::run_remote(addr, &config, stop).await?
+        }
+        None => {
+            let world = if args.world.lab.is_some()
+                || args.world.grid.is_some()
+                || args.world.param.is_some()
+            {
+                args.world.clone()
+            } else {
+                default_map()
+            };
+            let mut spec = world_spec(&world, args.seed);
+            spec.cycle_ms = args.cycle_ms;
+            let mode = if args.lockstep {
+                StepMode::Lockstep
+            } else {
+                StepMode::RealTime
+            };
+            st::run_embedded(spec.load()?, mode, &config, stop).await?
+        }
+    };
+    if let Some(path) = &args.json {
+        std::fs::write(path, report.to_json())
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    print!("{}", report.table());
+    Ok(if report.robots.iter().any(|r| r.error.is_some()) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// The error and its causes on one line, each cause once: a message that already quotes its
@@ -396,8 +610,9 @@ fn main() -> ExitCode {
         match cli.command {
             Command::Run(args) => run(args).await,
             Command::Sim(args) => sim(args).await,
-            Command::Stress => not_yet("stress"),
-            Command::Eval => not_yet("eval"),
+            Command::Stress(args) => stress(args).await,
+            // CPU-bound on its own threads; blocking the main future is harmless here.
+            Command::Eval(args) => eval(args),
         }
     });
     match result {

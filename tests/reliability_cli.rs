@@ -283,8 +283,23 @@ fn bad_cases(files: &BadFiles) -> Vec<(&'static str, PathBuf, String)> {
 
 fn assert_one_error_line(subcommand: &str, switch: &str, path: &Path, expected: &str) {
     let port = free_port().to_string();
-    let child = binary()
-        .args([subcommand, "--port", &port, switch])
+    let mut command = binary();
+    if subcommand == "eval" {
+        // eval takes its labs with --labs, and a good lab beside a bad grid or parameter file.
+        let switch = if switch == "--lab" { "--labs" } else { switch };
+        if switch != "--labs" {
+            command
+                .arg("eval")
+                .arg("--labs")
+                .arg(maps().join("lab.xml"));
+        } else {
+            command.arg("eval");
+        }
+        command.args(["--quiet", "--seeds", "1", switch]);
+    } else {
+        command.args([subcommand, "--port", &port, switch]);
+    }
+    let child = command
         .arg(path)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -318,5 +333,21 @@ fn bad_files_for_sim_are_one_error_line_and_exit_2() {
     let files = BadFiles::new("sim");
     for (switch, path, expected) in bad_cases(&files) {
         assert_one_error_line("sim", switch, &path, &expected);
+    }
+}
+
+#[test]
+fn bad_files_for_eval_are_one_error_line_and_exit_2() {
+    let files = BadFiles::new("eval");
+    for (switch, path, expected) in bad_cases(&files) {
+        assert_one_error_line("eval", switch, &path, &expected);
+    }
+}
+
+#[test]
+fn bad_files_for_stress_are_one_error_line_and_exit_2() {
+    let files = BadFiles::new("stress");
+    for (switch, path, expected) in bad_cases(&files) {
+        assert_one_error_line("stress", switch, &path, &expected);
     }
 }

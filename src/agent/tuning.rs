@@ -33,6 +33,8 @@ pub struct Tuning {
     pub avoid_side_distance: f64,
     /// Avoid: rotation rate in place (rad/cycle).
     pub avoid_turn_rate: f64,
+    /// Avoid: cycles it keeps rotating after a collision (the IR cones can miss a wall corner).
+    pub avoid_collision_cycles: u32,
 
     /// Beacon: the sensor looking towards the beacon must read farther than this for the way to
     /// count as clear.
@@ -71,6 +73,10 @@ pub struct Tuning {
     pub follow_opening_turn: f64,
     /// FollowWall: cycles it keeps looking for a lost wall before letting go.
     pub follow_lost_cycles: u32,
+    /// FollowWall: longest stretch of following one wall; then it lets go (to explore the open).
+    pub follow_max_cycles: u32,
+    /// FollowWall: after letting go it does not engage again for this many cycles.
+    pub follow_cooldown_cycles: u32,
 
     /// Wander: fraction of cycles driving straight.
     pub wander_straight_fraction: f64,
@@ -98,7 +104,7 @@ pub struct Tuning {
     /// EscapeLoop: cycles the beacon seekers stand down after a loop was detected.
     pub loop_explore_cycles: u32,
 
-    /// Finish: creep further into the target before parking, leaving its near side free.
+    /// Finish: creep across the target and park at its far edge (measured no better; off).
     pub park_deep: bool,
     /// Finish: creep speed while looking for the far edge of the target.
     pub park_speed: f64,
@@ -106,6 +112,14 @@ pub struct Tuning {
     pub park_max_cycles: u32,
     /// Finish: cycles to wait for the VisitingLed echo before sending EndLed anyway.
     pub visit_wait_cycles: u32,
+    /// Finish: after the visit, switch ReturningLed on (a later step, still on the target), back
+    /// out of the target for `vacate_cycles` and only then send EndLed, leaving the target free
+    /// for the team (a FINISHED robot never moves again). Measured on the 23 real labs with the
+    /// embedded simulator (3 robots, 2 seeds, beacon on) it changed nothing (65/138 reached
+    /// either way: the robots that fail are stuck elsewhere), so it is off.
+    pub vacate_target: bool,
+    /// Finish: cycles of backing out at `careful_speed` before EndLed.
+    pub vacate_cycles: u32,
 
     /// GiveWay: a "finished" message heard within this many cycles makes robots near the beacon
     /// obstacles to go around.
@@ -130,6 +144,7 @@ impl Default for Tuning {
             avoid_front_distance: 0.25,
             avoid_side_distance: 0.12,
             avoid_turn_rate: 0.25,
+            avoid_collision_cycles: 6,
             clear_distance: 0.7,
             beacon_turn_gain: 0.35,
             beacon_rotate_bearing: 1.2,
@@ -147,9 +162,11 @@ impl Default for Tuning {
             follow_corner_distance: 0.5,
             follow_opening_turn: 0.12,
             follow_lost_cycles: 25,
+            follow_max_cycles: 120,
+            follow_cooldown_cycles: 60,
             wander_straight_fraction: 0.25,
             wander_flip_probability: 0.05,
-            wander_turn_rate: 0.1,
+            wander_turn_rate: 0.06,
             bug_blocked_distance: 0.6,
             bug_leave_margin: 0.5,
             bug_min_cycles: 30,
@@ -158,10 +175,12 @@ impl Default for Tuning {
             visited_cell: 2.0,
             loop_entries: 4,
             loop_explore_cycles: 150,
-            park_deep: true,
+            park_deep: false,
             park_speed: 0.03,
             park_max_cycles: 80,
             visit_wait_cycles: 3,
+            vacate_target: false,
+            vacate_cycles: 30,
             give_way_memory: 40,
             give_way_distance: 0.8,
             give_way_max_cycles: 300,
