@@ -115,6 +115,12 @@ pub struct ServerCounters {
     pub send_errors: AtomicU64,
     /// Lockstep steps that ran on the CycleTime deadline because an answer was missing.
     pub lockstep_timeouts: AtomicU64,
+    /// Repeated registrations of an accepted robot (same address, name and position) answered
+    /// with its Reply again.
+    pub repeated_registrations: AtomicU64,
+    /// Clients the server holds after the latest step (robots, viewers); bounded by the grid
+    /// and the viewers, whatever a registration flood sends.
+    pub clients: AtomicU64,
     /// Actions that arrived after the step they were meant for, by robot id (see
     /// [`ServerCounters::late_actions_of`]).
     pub late_actions: std::sync::Mutex<HashMap<u32, u64>>,
@@ -262,6 +268,8 @@ struct Client {
     addr: SocketAddr,
     name: String,
     role: Role,
+    /// The encoded Reply this robot was accepted with, sent again if its registration repeats.
+    reply: Option<Vec<u8>>,
 }
 
 /// Datagrams taken from one socket in one poll at most, so a flood cannot starve the others.
@@ -482,6 +490,9 @@ impl Server {
                 return;
             }
         };
+        if self.repeat_reply(&registration, from) {
+            return;
+        }
         let (socket, sender) = match self.client_socket() {
             Ok(pair) => pair,
             Err(e) => {
@@ -505,6 +516,7 @@ impl Server {
                 addr: from,
                 name,
                 role: Role::Pending,
+                reply: None,
             },
         );
         if self.config.announce {
@@ -654,6 +666,9 @@ impl Server {
             self.close_log();
         }
 
+        self.counters
+            .clients
+            .store(self.clients.len() as u64, Ordering::Relaxed);
         let time = self.sim.time();
         let state = self.sim.state();
         let sim = &self.sim;
@@ -670,6 +685,29 @@ impl Server {
         });
     }
 
+    /// A robot whose Reply was lost registers again from the same address with the same name
+    /// and position: it gets the same Reply again, from its socket (the reference refuses it as
+    /// a duplicate, which loses the robot). Returns whether the registration was such a repeat.
+    fn repeat_reply(&self, registration: &Registration, from: SocketAddr) -> bool {
+        let Registration::Robot(robot) = registration else {
+            return false;
+        };
+        let Some(client) = self.clients.values().find(|c| {
+            c.addr == from
+                && c.name == robot.name
+                && matches!(c.role, Role::Robot(id) if robot.id == 0 || robot.id == id)
+        }) else {
+            return false;
+        };
+        if let Some(reply) = &client.reply {
+            bump(&self.counters.repeated_registrations);
+            if client.sender.send_to(reply, client.addr).is_err() {
+                bump(&self.counters.send_errors);
+            }
+        }
+        true
+    }
+
     fn answer_registration(&mut self, token: ClientToken, outcome: RegistrationOutcome) {
         match outcome {
             RegistrationOutcome::Accepted { robot_id, reply } => {
@@ -682,6 +720,9 @@ impl Server {
                     println!("{} has been registered", client.name);
                 }
                 self.send_message(token, &SimMessage::Reply(reply));
+                if let Some(client) = self.clients.get_mut(&token) {
+                    client.reply = Some(self.out.clone());
+                }
             }
             RegistrationOutcome::AcceptedView { reply } => {
                 // Panels get the Reply and nothing else (spec §1.3).

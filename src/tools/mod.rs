@@ -2,6 +2,7 @@
 
 pub mod episode;
 pub mod eval;
+pub mod lossy;
 pub mod lower_bound;
 pub mod stress;
 pub mod svg;
