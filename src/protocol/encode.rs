@@ -9,36 +9,34 @@ use super::files::{encode_grid, encode_lab, write_escaped};
 use super::number::{write_f6, write_g, write_i64, write_shortest, write_u64};
 use super::types::*;
 
-fn attr_g(out: &mut Vec<u8>, name: &str, value: f64) {
-    out.push(b' ');
+/// Append `LEAD NAME="VALUE"`, `value` writing VALUE (`lead` is the separator before the name).
+pub fn write_attribute(
+    out: &mut Vec<u8>,
+    lead: &[u8],
+    name: &str,
+    value: impl FnOnce(&mut Vec<u8>),
+) {
+    out.extend_from_slice(lead);
     out.extend_from_slice(name.as_bytes());
     out.extend_from_slice(b"=\"");
-    write_g(out, value);
+    value(out);
     out.push(b'"');
+}
+
+fn attr_g(out: &mut Vec<u8>, name: &str, value: f64) {
+    write_attribute(out, b" ", name, |out| write_g(out, value));
 }
 
 fn attr_u(out: &mut Vec<u8>, name: &str, value: u32) {
-    out.push(b' ');
-    out.extend_from_slice(name.as_bytes());
-    out.extend_from_slice(b"=\"");
-    write_u64(out, u64::from(value));
-    out.push(b'"');
+    write_attribute(out, b" ", name, |out| write_u64(out, u64::from(value)));
 }
 
 fn attr_str(out: &mut Vec<u8>, name: &str, value: &str) {
-    out.push(b' ');
-    out.extend_from_slice(name.as_bytes());
-    out.extend_from_slice(b"=\"");
-    write_escaped(out, value);
-    out.push(b'"');
+    write_attribute(out, b" ", name, |out| write_escaped(out, value));
 }
 
 fn attr_shortest(out: &mut Vec<u8>, name: &str, value: f64) {
-    out.push(b' ');
-    out.extend_from_slice(name.as_bytes());
-    out.extend_from_slice(b"=\"");
-    write_shortest(out, value);
-    out.push(b'"');
+    write_attribute(out, b" ", name, |out| write_shortest(out, value));
 }
 
 fn on_off(value: bool) -> &'static str {
@@ -101,7 +99,15 @@ pub fn encode_reply(reply: &Reply, out: &mut Vec<u8>) {
         }
         Reply::Ok(p) => p,
     };
-    out.extend_from_slice(b"<Reply Status=\"Ok\">\n\t<Parameters");
+    out.extend_from_slice(b"<Reply Status=\"Ok\">\n\t");
+    encode_parameters_element(p, out);
+    out.extend_from_slice(b"\n</Reply>\n\0");
+}
+
+/// The `<Parameters .../>` element exactly as the reference's Reply lays it out (also the
+/// log file's copy).
+pub fn encode_parameters_element(p: &Parameters, out: &mut Vec<u8>) {
+    out.extend_from_slice(b"<Parameters");
     attr_u(out, "SimTime", p.sim_time);
     attr_u(out, "CycleTime", p.cycle_time);
     out.extend_from_slice(b"\n\t\t");
@@ -167,14 +173,10 @@ pub fn encode_reply(reply: &Reply, out: &mut Vec<u8>) {
     attr_g(out, "HomeReward", p.home_reward);
     for (name, path) in [("Lab", &p.lab), ("Grid", &p.grid)] {
         if let Some(path) = path {
-            out.extend_from_slice(b"\n\t\t");
-            out.extend_from_slice(name.as_bytes());
-            out.extend_from_slice(b"=\"");
-            write_escaped(out, path);
-            out.push(b'"');
+            write_attribute(out, b"\n\t\t", name, |out| write_escaped(out, path));
         }
     }
-    out.extend_from_slice(b"\n/>\n</Reply>\n\0");
+    out.extend_from_slice(b"\n/>");
 }
 
 /// One Measures (spec §2.1, element order of §2.2), plus NUL.

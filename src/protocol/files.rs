@@ -604,19 +604,12 @@ pub fn encode_grid(grid: &Grid, out: &mut Vec<u8>) {
 /// Append a parameter file that [`apply_parameters`] reads back to the same values (every field
 /// that files can set; numbers in shortest round-trip form).
 pub fn encode_parameters(p: &Parameters, out: &mut Vec<u8>) {
+    use super::encode::write_attribute;
     fn num(out: &mut Vec<u8>, name: &str, value: f64) {
-        out.extend_from_slice(b"\n\t");
-        out.extend_from_slice(name.as_bytes());
-        out.extend_from_slice(b"=\"");
-        write_shortest(out, value);
-        out.push(b'"');
+        write_attribute(out, b"\n\t", name, |out| write_shortest(out, value));
     }
     fn int(out: &mut Vec<u8>, name: &str, value: u32) {
-        out.extend_from_slice(b"\n\t");
-        out.extend_from_slice(name.as_bytes());
-        out.extend_from_slice(b"=\"");
-        write_u64(out, u64::from(value));
-        out.push(b'"');
+        write_attribute(out, b"\n\t", name, |out| write_u64(out, u64::from(value)));
     }
     fn switch(out: &mut Vec<u8>, name: &str, value: bool) {
         out.extend_from_slice(b"\n\t");

@@ -14,8 +14,9 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use super::engine::RobotSnapshot;
 use super::trace::state_name;
+use crate::protocol::encode::{encode_parameters_element, write_attribute};
 use crate::protocol::number::{write_g, write_i64, write_u64};
-use crate::protocol::{Grid, Lab, Measures, Parameters, Reply, encode_lab, encode_measures};
+use crate::protocol::{Grid, Lab, Measures, Parameters, encode_lab, encode_measures};
 
 /// Why the log could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -61,29 +62,17 @@ pub fn utc_timestamp(unix_seconds: u64) -> String {
 }
 
 fn attr_g(out: &mut Vec<u8>, name: &str, v: f64) {
-    out.push(b' ');
-    out.extend_from_slice(name.as_bytes());
-    out.extend_from_slice(b"=\"");
-    write_g(out, v);
-    out.push(b'"');
+    write_attribute(out, b" ", name, |out| write_g(out, v));
 }
 
 fn attr_u(out: &mut Vec<u8>, name: &str, v: u64) {
-    out.push(b' ');
-    out.extend_from_slice(name.as_bytes());
-    out.extend_from_slice(b"=\"");
-    write_u64(out, v);
-    out.push(b'"');
+    write_attribute(out, b" ", name, |out| write_u64(out, v));
 }
 
 /// The `<Parameters .../>` element exactly as the Reply carries it.
 fn parameters_xml(params: &Parameters, out: &mut Vec<u8>) {
-    let mut reply = Vec::new();
-    crate::protocol::encode_reply(&Reply::Ok(Box::new(params.clone())), &mut reply);
-    let text = String::from_utf8_lossy(&reply);
-    let start = text.find("<Parameters").unwrap_or(0);
-    let end = text.find("</Reply>").unwrap_or(text.len());
-    out.extend_from_slice(text[start..end].as_bytes());
+    encode_parameters_element(params, out);
+    out.push(b'\n');
 }
 
 impl SimLog {
