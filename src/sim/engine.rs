@@ -341,6 +341,7 @@ pub struct Simulator {
     params: Parameters,
     world: World,
     rng: SimRng,
+    seed: u64,
     gps_offset: Point,
     time: u32,
     state: SimState,
@@ -354,6 +355,9 @@ pub struct Simulator {
     positions_scratch: Vec<Option<(Point, bool)>>,
     output: StepOutput,
 }
+
+/// Added to the seed for the noise stream of the running steps.
+const RUN_SEED_OFFSET: u64 = 0x9E37_79B9_7F4A_7C15;
 
 fn draw_gps_offset(rng: &mut SimRng) -> Point {
     let x = rng.uniform(0.0, 1000.0);
@@ -396,6 +400,7 @@ impl Simulator {
             grid: config.grid,
             params,
             rng,
+            seed: config.seed,
             gps_offset,
             time: 0,
             state: SimState::Init,
@@ -520,6 +525,11 @@ impl Simulator {
         self.check_in();
         self.run_view_commands();
         if self.state == SimState::Running {
+            if self.time == 0 {
+                // The steps before Start depend on when clients registered (wall-clock timing);
+                // restarting the noise stream here makes a run depend only on the seed.
+                self.rng = SimRng::new(self.seed.wrapping_add(RUN_SEED_OFFSET));
+            }
             self.time = self.time.saturating_add(1);
             self.move_robots();
             self.update_sensors();

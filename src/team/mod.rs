@@ -20,7 +20,7 @@ use crate::protocol::{
 };
 use crate::sensors::{Freshness, SensorCache};
 use crate::sim::server::{self, ServerConfig, ServerError, Snapshot, StepMode};
-use crate::sim::{SimConfig, SimError, Simulator};
+use crate::sim::{SimConfig, SimError, SimState, Simulator};
 use crate::tools::episode::TrajectoryPoint;
 
 pub use report::{EndReason, RobotReport, RobotStatus, TeamReport};
@@ -176,25 +176,30 @@ pub async fn run_team(
     }
 
     robots.sort_by_key(|r| r.pos);
-    let snapshot = match &scores {
-        ScoreSource::Embedded(watch) => Some(watch.borrow().clone()),
-        ScoreSource::Robots => None,
-    };
     for robot in &mut robots {
-        if let Some(snapshot) = &snapshot
-            && let Some(sim_robot) = snapshot.robots.iter().find(|r| r.id == robot.pos)
-        {
-            robot.score = Some(sim_robot.score.score);
-            robot.collisions = sim_robot.score.collisions;
-            if robot.status == RobotStatus::Finished || sim_robot.state == RobotState::Finished {
-                robot.status = RobotStatus::Finished;
-            }
-        } else if let Some(view) = view_scores.get(&robot.pos) {
+        if let Some(view) = view_scores.get(&robot.pos) {
             robot.score = Some(view.score.score);
             robot.collisions = view.score.collisions;
         }
     }
+    if let ScoreSource::Embedded(watch) = &scores {
+        let snapshot = watch.borrow().clone();
+        apply_snapshot(&mut robots, &snapshot);
+    }
     report::assemble(robots, interrupted, view_error)
+}
+
+/// Take scores, collisions and the finished state from the simulator itself.
+fn apply_snapshot(robots: &mut [RobotReport], snapshot: &Snapshot) {
+    for robot in robots {
+        if let Some(sim_robot) = snapshot.robots.iter().find(|r| r.id == robot.pos) {
+            robot.score = Some(sim_robot.score.score);
+            robot.collisions = sim_robot.score.collisions;
+            if sim_robot.state == RobotState::Finished {
+                robot.status = RobotStatus::Finished;
+            }
+        }
+    }
 }
 
 /// Start the embedded simulator in-process on loopback (port 0) and run the team on it over
@@ -247,7 +252,24 @@ pub async fn run_embedded_recorded(
         ..config
     };
     let scores = ScoreSource::Embedded(handle.watch());
-    let report = run_team(handle.addr(), config, scores, shutdown, progress).await;
+    let mut report = run_team(handle.addr(), config, scores, shutdown, progress).await;
+    // The robots' last Actions (answers to the last Measures they saw) are applied in the next
+    // step; score from that step, so the report does not depend on when the team stopped.
+    let mut watch = handle.watch();
+    let settled = |s: &Snapshot| {
+        s.time > report.cycles
+            || s.state == Some(SimState::Finished)
+            || (report.sim_time > 0 && s.time >= report.sim_time)
+    };
+    let _ = tokio::time::timeout(cycle, async {
+        while !settled(&watch.borrow_and_update()) {
+            if watch.changed().await.is_err() {
+                break;
+            }
+        }
+    })
+    .await;
+    apply_snapshot(&mut report.robots, &handle.snapshot());
     let trajectories = handle.trajectories();
     handle.shutdown().await?;
     Ok((report, trajectories))
