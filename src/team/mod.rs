@@ -75,10 +75,6 @@ pub enum ScoreSource {
     Embedded(watch::Receiver<Snapshot>),
 }
 
-struct RobotOutcome {
-    report: RobotReport,
-}
-
 /// Field the team against the simulator whose reception socket is `simulator`.
 /// `progress` receives updates for a live display; the final report is returned.
 pub async fn run_team(
@@ -147,7 +143,7 @@ pub async fn run_team(
         tokio::select! {
             joined = tasks.join_next() => {
                 match joined {
-                    Some(Ok(outcome)) => robots.push(outcome.report),
+                    Some(Ok(report)) => robots.push(report),
                     Some(Err(e)) => tracing::error!(error = %e, "robot task failed"),
                     None => break,
                 }
@@ -307,7 +303,7 @@ impl RobotTask {
         }
     }
 
-    async fn run(self, simulator: SocketAddr) -> RobotOutcome {
+    async fn run(self, simulator: SocketAddr) -> RobotReport {
         let mut report = RobotReport::new(self.pos, &self.name);
         // The IR placement is the agent's; it only needs the Reply's Parameters to run.
         let placement = Agent::new(self.agent_config.clone(), &Default::default()).ir_angles_deg();
@@ -329,7 +325,7 @@ impl RobotTask {
                 report.status = RobotStatus::Lost;
                 report.error = Some("cancelled before registration".into());
                 let _ = self.events.send((self.pos, report.status));
-                return RobotOutcome { report };
+                return report;
             }
         };
         let mut link = match registering {
@@ -342,7 +338,7 @@ impl RobotTask {
                 report.error = Some(e.to_string());
                 let _ = self.events.send((self.pos, report.status));
                 self.tell(0, None, report.status);
-                return RobotOutcome { report };
+                return report;
             }
         };
         let _ = self.events.send((self.pos, RobotStatus::Running));
@@ -422,6 +418,6 @@ impl RobotTask {
         if report.collisions == 0 {
             report.collisions = report.collisions_seen;
         }
-        RobotOutcome { report }
+        report
     }
 }
