@@ -49,6 +49,7 @@ pub mod path;
 pub mod rng;
 pub mod server;
 pub mod setup;
+pub mod spatial;
 pub mod trace;
 
 pub use engine::{
