@@ -189,6 +189,10 @@ struct Robot {
     collision_fifo: Fifo<bool>,
     gps: Gps,
     line: [bool; 7],
+    /// The noise of running steps: this robot's stream, restarted at the first running step.
+    noise: SimRng,
+    /// The noise of steps that are not running (see the module docs).
+    idle_noise: SimRng,
 }
 
 impl Robot {
@@ -598,8 +602,19 @@ pub struct Simulator {
     output: StepOutput,
 }
 
-/// Added to the seed for the noise stream of the running steps.
+/// Added to the seed for the noise streams of the running steps.
 const RUN_SEED_OFFSET: u64 = 0x9E37_79B9_7F4A_7C15;
+/// Added to the seed for the noise streams of the steps that are not running.
+const IDLE_SEED_OFFSET: u64 = 0xD1B5_4A32_D192_ED03;
+
+/// Slot `slot`'s noise stream of the running steps (stream 0 is the world's own).
+fn run_noise(seed: u64, slot: usize) -> SimRng {
+    SimRng::stream(seed.wrapping_add(RUN_SEED_OFFSET), slot as u64 + 1)
+}
+
+fn idle_noise(seed: u64, slot: usize) -> SimRng {
+    SimRng::stream(seed.wrapping_add(IDLE_SEED_OFFSET), slot as u64 + 1)
+}
 
 fn draw_gps_offset(rng: &mut SimRng) -> Point {
     let x = rng.uniform(0.0, 1000.0);
@@ -769,15 +784,28 @@ impl Simulator {
         if self.state == SimState::Running {
             if self.time == 0 {
                 // The steps before Start depend on when clients registered (wall-clock timing);
-                // restarting the noise stream here makes a run depend only on the seed.
-                self.rng = SimRng::new(self.seed.wrapping_add(RUN_SEED_OFFSET));
+                // restarting every robot's stream here makes a run depend only on the seed.
+                for (slot, robot) in self.slots.iter_mut().enumerate() {
+                    if let Some(robot) = robot {
+                        robot.noise = run_noise(self.seed, slot);
+                    }
+                }
             }
             self.time = self.time.saturating_add(1);
             self.move_robots();
-            self.update_sensors();
+            self.update_sensors(true);
             self.update_scores();
         } else {
-            self.update_sensors();
+            if self.time == 0 {
+                // Before the first running step every step draws the same noise, however many
+                // of them there are.
+                for (slot, robot) in self.slots.iter_mut().enumerate() {
+                    if let Some(robot) = robot {
+                        robot.idle_noise = idle_noise(self.seed, slot);
+                    }
+                }
+            }
+            self.update_sensors(false);
         }
         self.send_sensors();
         self.update_views();
@@ -990,6 +1018,8 @@ impl Simulator {
                 dir: None,
             },
             line: [false; 7],
+            noise: run_noise(self.seed, index),
+            idle_noise: idle_noise(self.seed, index),
         };
         robot.refresh_mask();
         self.slots[index] = Some(robot);
@@ -1054,8 +1084,8 @@ impl Simulator {
             if robot.state == RobotState::Removed {
                 continue;
             }
-            let gain_left = 1.0 + self.rng.gaussian(motor_std);
-            let gain_right = 1.0 + self.rng.gaussian(motor_std);
+            let gain_left = 1.0 + robot.noise.gaussian(motor_std);
+            let gain_right = 1.0 + robot.noise.gaussian(motor_std);
             robot.out_left = (robot.in_left + robot.out_left) / 2.0 * gain_left;
             robot.out_right = (robot.in_right + robot.out_right) / 2.0 * gain_right;
             let v = (robot.out_left + robot.out_right) / 2.0;
@@ -1106,10 +1136,9 @@ impl Simulator {
         }
     }
 
-    fn update_sensors(&mut self) {
+    fn update_sensors(&mut self, running: bool) {
         let params = &self.params;
         let world = &self.world;
-        let rng = &mut self.rng;
         self.positions_scratch.clear();
         self.positions_scratch.extend(
             self.slots
@@ -1127,6 +1156,11 @@ impl Simulator {
             }
             let c = robot.pos;
             let theta = robot.dir;
+            let rng = if running {
+                &mut robot.noise
+            } else {
+                &mut robot.idle_noise
+            };
             for k in 0..IR_SENSOR_COUNT {
                 let psi = theta + robot.ir_angles[k];
                 let p = c.plus(Point::polar(psi).scale(ROBOT_RADIUS));
@@ -1163,7 +1197,8 @@ impl Simulator {
                 .and_then(|i| i32::try_from(i).ok())
                 .unwrap_or(-1);
             robot.ground_fifo.push(ground);
-            robot.collision_fifo.push(robot.collided());
+            let collided = robot.collision_wall || robot.collision_robot;
+            robot.collision_fifo.push(collided);
             if params.gps {
                 let x = round_tenth(c.x + rng.gaussian(params.gps_lin_noise) + self.gps_offset.x);
                 let y = round_tenth(c.y + rng.gaussian(params.gps_lin_noise) + self.gps_offset.y);

@@ -6,10 +6,20 @@
 //! [`SimError::UnsupportedScoring`].
 //!
 //! # Randomness and the seed
-//! One ChaCha8 generator seeded with [`SimConfig::seed`] produces everything random: first the
-//! GPS offset (x then y, uniform in [0, 1000)), then, step by step, the motor gains, IR, beacon,
-//! compass, GPS and line-sensor noise in slot order. A noise parameter of 0 draws nothing. Reset
-//! draws a new GPS offset from the same stream. Same seed and same inputs ⇒ bit-identical output.
+//! Everything random comes from ChaCha8 streams of [`SimConfig::seed`], so that the same seed and
+//! the same inputs give bit-identical output, and a closed-loop run does not depend on when the
+//! clients registered:
+//! - the world's stream (stream 0 of the seed) draws the GPS offset (x then y, uniform in
+//!   [0, 1000)) at construction and again at every Reset;
+//! - every robot has a stream of its own for the running steps (stream slot + 1 of the seed +
+//!   a fixed offset), restarted at the first running step; it draws, step by step, the motor
+//!   gains, then IR, beacon, compass, GPS and line-sensor noise. A robot's noise therefore does
+//!   not depend on the other robots, nor on how many steps ran before Start;
+//! - the steps that are not running draw from a second stream of the robot's, restarted at every
+//!   such step before the first running step (so each of them draws the same noise, however
+//!   many there are) and running on freely after it (Stop, and the frozen steps after SimTime).
+//!
+//! A noise parameter of 0 draws nothing.
 //!
 //! # Observed behaviour reproduced beyond the spec
 //! - An IR sensor lying inside another robot's disc reads 100 whatever its direction (reference

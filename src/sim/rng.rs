@@ -1,6 +1,7 @@
-//! The simulator's single seeded random source (ChaCha8): Gaussian noise, uniform draws and
-//! Bernoulli flips. A zero standard deviation draws nothing, so noise-free runs do not consume the
-//! stream for that sensor.
+//! The simulator's seeded random sources (ChaCha8): Gaussian noise, uniform draws and Bernoulli
+//! flips. A zero standard deviation draws nothing, so noise-free runs do not consume the stream
+//! for that sensor. A source is one ChaCha8 stream of a seed: [`SimRng::stream`] gives each
+//! robot streams of its own, independent of the other robots.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -16,6 +17,13 @@ impl SimRng {
         SimRng {
             rng: ChaCha8Rng::seed_from_u64(seed),
         }
+    }
+
+    /// Stream `stream` of the ChaCha8 generator of `seed` (stream 0 is [`SimRng::new`]'s).
+    pub fn stream(seed: u64, stream: u64) -> SimRng {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(stream);
+        SimRng { rng }
     }
 
     /// N(0, std); exactly 0 (and no draw) when `std` is 0 or not finite.

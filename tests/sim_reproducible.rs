@@ -1,0 +1,202 @@
+//! Closed-loop runs of a whole team on the embedded lockstep simulator over real UDP are
+//! reproducible bit for bit: same seed ⇒ same trajectories and report, another seed ⇒ another run
+//! (the default noise is on, so every robot's own noise stream is exercised).
+
+use std::time::Duration;
+
+use ciberrato::sim::SimConfig;
+use ciberrato::sim::server::StepMode;
+use ciberrato::sim::setup::WorldSpec;
+use ciberrato::team::{self, TeamConfig};
+use ciberrato::tools::episode::TrajectoryPoint;
+use tokio_util::sync::CancellationToken;
+
+fn default_map(seed: u64, sim_time: u32) -> SimConfig {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps/default");
+    WorldSpec {
+        lab: Some(dir.join("lab.xml")),
+        grid: Some(dir.join("grid.xml")),
+        param: Some(dir.join("params.xml")),
+        sim_time: Some(sim_time),
+        seed,
+        ..WorldSpec::default()
+    }
+    .load()
+    .expect("maps/default loads")
+}
+
+type Tracks = Vec<(u32, Vec<TrajectoryPoint>)>;
+
+async fn run(seed: u64) -> (String, Tracks) {
+    let config = TeamConfig {
+        positions: (1..=5).collect(),
+        seed: 11,
+        // Generous: a lockstep step that times out would make the run depend on the machine.
+        timeout: Duration::from_secs(20),
+        ..TeamConfig::default()
+    };
+    let (report, tracks) = team::run_embedded_recorded(
+        default_map(seed, 250),
+        StepMode::Lockstep,
+        config,
+        CancellationToken::new(),
+        None,
+        true,
+    )
+    .await
+    .expect("run");
+    assert!(report.completed(), "{}", report.table());
+    (report.to_json(), tracks)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn same_seed_same_run_other_seed_other_run() {
+    let (report_a, tracks_a) = run(5).await;
+    let (report_b, tracks_b) = run(5).await;
+    assert_eq!(tracks_a.len(), 5);
+    for (id, track) in &tracks_a {
+        // Every running step of the 250 is recorded.
+        assert_eq!(track.len(), 250, "robot {id}");
+    }
+    assert_eq!(tracks_a, tracks_b, "same seed, different trajectories");
+    assert_eq!(report_a, report_b);
+
+    let (_, tracks_c) = run(6).await;
+    assert_eq!(tracks_c.len(), 5);
+    let differing = tracks_a
+        .iter()
+        .zip(&tracks_c)
+        .filter(|((_, a), (_, c))| a != c)
+        .count();
+    assert_eq!(differing, 5, "another seed must change every robot's run");
+}
+
+mod engine {
+    use ciberrato::protocol::{
+        Actions, Grid, GridPosition, Lab, Parameters, Registration, RobotRegistration,
+        encode_measures,
+    };
+    use ciberrato::sim::{SimConfig, Simulator};
+
+    fn simulator(seed: u64) -> Simulator {
+        let grid = Grid {
+            positions: [(3.0, 3.0, 0.0), (3.0, 17.0, 0.0), (17.0, 10.0, 180.0)]
+                .iter()
+                .map(|&(x, y, dir_deg)| GridPosition { x, y, dir_deg })
+                .collect(),
+        };
+        Simulator::new(SimConfig {
+            lab: Lab {
+                name: "open".into(),
+                width: 20.0,
+                height: 20.0,
+                beacons: vec![],
+                targets: vec![],
+                walls: vec![],
+            },
+            grid,
+            // The default noise on every sensor and the motors, GPS on.
+            params: Parameters {
+                gps: true,
+                ..Parameters::default()
+            },
+            seed,
+            scoring: 0,
+        })
+        .expect("simulator")
+    }
+
+    fn drive(sim: &mut Simulator, robots: &[u32]) {
+        for &id in robots {
+            sim.queue_actions(
+                id,
+                Actions {
+                    left_motor: Some(0.1),
+                    right_motor: Some(0.12),
+                    ..Actions::default()
+                },
+            );
+        }
+    }
+
+    /// Every robot's Measures (encoded) and pose from the step that shows Start on, after
+    /// `idle` steps before Start.
+    fn run(seed: u64, robots: &[u32], idle: usize) -> Vec<(u32, String, (u64, u64, u64))> {
+        let mut sim = simulator(seed);
+        for &id in robots {
+            sim.queue_registration(
+                u64::from(id),
+                Registration::Robot(RobotRegistration {
+                    name: format!("R{id}"),
+                    id,
+                    ir_sensors: vec![],
+                }),
+            );
+        }
+        sim.step();
+        for _ in 0..idle {
+            drive(&mut sim, robots);
+            sim.step();
+        }
+        sim.start();
+        let mut seen = Vec::new();
+        for _ in 0..40 {
+            drive(&mut sim, robots);
+            let measures: Vec<(u32, String)> = sim
+                .step()
+                .measures
+                .iter()
+                .map(|(id, m)| {
+                    let mut out = Vec::new();
+                    encode_measures(m, &mut out);
+                    (*id, String::from_utf8_lossy(&out).into_owned())
+                })
+                .collect();
+            for (id, text) in measures {
+                let pose = sim
+                    .robots()
+                    .find(|r| r.id == id)
+                    .map(|r| (r.x.to_bits(), r.y.to_bits(), r.dir.to_bits()))
+                    .expect("robot");
+                seen.push((id, text, pose));
+            }
+        }
+        seen
+    }
+
+    #[test]
+    fn the_steps_before_start_do_not_change_the_run() {
+        let one = run(9, &[1, 2, 3], 1);
+        assert_eq!(one.len(), 3 * 40);
+        assert!(one[0].1.contains("Start=\"On\""), "{}", one[0].1);
+        assert_eq!(one, run(9, &[1, 2, 3], 6));
+        assert_ne!(one, run(10, &[1, 2, 3], 1));
+    }
+
+    /// A robot's noise is its own: robot 1 moves and measures its heading and position the same
+    /// whether or not robot 2 is there.
+    #[test]
+    fn a_robot_noise_does_not_depend_on_the_others() {
+        let field = |text: &str, name: &str| -> String {
+            let at = text.find(name).expect(name);
+            let rest = &text[at + name.len()..];
+            rest[..rest.find('"').expect("closing quote")].to_string()
+        };
+        let robot_one = |seen: Vec<(u32, String, (u64, u64, u64))>| -> Vec<_> {
+            seen.into_iter()
+                .filter(|(id, _, _)| *id == 1)
+                .map(|(_, text, pose)| {
+                    (
+                        pose,
+                        field(&text, "Compass=\""),
+                        field(&text, "<GPS X=\""),
+                        field(&text, "\" Y=\""),
+                    )
+                })
+                .collect()
+        };
+        let alone = robot_one(run(4, &[1, 3], 2));
+        assert_eq!(alone.len(), 40);
+        assert_eq!(alone, robot_one(run(4, &[1, 2, 3], 5)));
+    }
+}
