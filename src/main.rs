@@ -155,7 +155,7 @@ struct SimArgs {
     /// Force the compass on.
     #[arg(long)]
     compass: bool,
-    /// Scoring mode (0 = competitive).
+    /// Scoring mode 0–7 (0 = competitive; see the `sim` module docs for the others).
     #[arg(long, default_value_t = 0)]
     scoring: u32,
     /// Log file.

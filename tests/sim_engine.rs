@@ -707,16 +707,19 @@ fn custom_ir_angles_are_used_and_bad_ids_ignored() {
 }
 
 #[test]
-fn unsupported_scoring_is_refused() {
-    let err = Simulator::new(SimConfig {
+fn unknown_scoring_is_refused() {
+    let config = |scoring| SimConfig {
         lab: lab(6.0, 6.0),
         grid: grid(&[(1.0, 1.0, 0.0)]),
         params: quiet(),
         seed: 0,
-        scoring: 1,
-    })
-    .unwrap_err();
-    assert_eq!(err, ciberrato::sim::SimError::UnsupportedScoring(1));
+        scoring,
+    };
+    let err = Simulator::new(config(8)).unwrap_err();
+    assert_eq!(err, ciberrato::sim::SimError::UnsupportedScoring(8));
+    for mode in 0..=7 {
+        assert!(Simulator::new(config(mode)).is_ok(), "mode {mode}");
+    }
 }
 
 fn noisy_run(seed: u64) -> Vec<(f64, f64, f64, Measures)> {

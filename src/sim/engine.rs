@@ -5,6 +5,7 @@ use super::SimError;
 use super::geometry::{Point, WorldGeometry, angle_diff_abs, normalize, wrap_once};
 use super::path::{PathField, PathGraph};
 use super::rng::SimRng;
+use super::scoring::{self, ScoringMode};
 use super::spatial::SpatialGrid;
 use crate::protocol::{
     Actions, BeaconMeasure, BeaconReading, Buttons, Gps, Grid, HeardMessage, IR_SENSOR_COUNT, Lab,
@@ -32,7 +33,7 @@ pub struct SimConfig {
     pub params: Parameters,
     /// Seeds the only random source (noise and the GPS offset).
     pub seed: u64,
-    /// `--scoring N`; only 0 (competitive) is supported.
+    /// `--scoring N`, 0 to 7 (spec §7.3; see [`ScoringMode`]).
     pub scoring: u32,
 }
 
@@ -77,6 +78,9 @@ pub struct StepOutput {
     pub late_requests_dropped: u32,
     /// Action datagrams that failed to parse, consumed this step.
     pub bad_actions: u32,
+    /// The ground-truth map file (name, content) of a MAPPING or PLANNING mode, in the first
+    /// running step only; the server writes it.
+    pub map_file: Option<(&'static str, String)>,
 }
 
 /// A robot as seen from outside, for servers, tests and tools.
@@ -193,6 +197,10 @@ struct Robot {
     noise: SimRng,
     /// The noise of steps that are not running (see the module docs).
     idle_noise: SimRng,
+    /// CONTROL: loop cells entered in order so far (laps included).
+    loop_entered: usize,
+    /// LINE CONTROL: the path cells entered so far.
+    line_entered: std::collections::HashSet<(i64, i64)>,
 }
 
 impl Robot {
@@ -600,6 +608,12 @@ pub struct Simulator {
     path_fields: Vec<Option<PathField>>,
     positions_scratch: Vec<Option<(Point, bool)>>,
     output: StepOutput,
+    scoring: ScoringMode,
+    /// CONTROL: the loop of every grid position.
+    control_loops: Vec<Vec<(i64, i64)>>,
+    /// LINE CONTROL: the cells of the path.
+    line_path: std::collections::HashSet<(i64, i64)>,
+    map_written: bool,
 }
 
 /// Added to the seed for the noise streams of the running steps.
@@ -632,9 +646,7 @@ fn round_unit(v: f64) -> f64 {
 
 impl Simulator {
     pub fn new(config: SimConfig) -> Result<Simulator, SimError> {
-        if config.scoring != 0 {
-            return Err(SimError::UnsupportedScoring(config.scoring));
-        }
+        let scoring = ScoringMode::from_number(config.scoring)?;
         let lab = config.lab;
         if !(lab.width.is_finite() && lab.height.is_finite() && lab.width > 0.0 && lab.height > 0.0)
         {
@@ -651,8 +663,25 @@ impl Simulator {
         let mut rng = SimRng::new(config.seed);
         let gps_offset = draw_gps_offset(&mut rng);
         let n = config.grid.positions.len();
+        let world = World::new(&lab);
+        let mut control_loops = Vec::new();
+        if scoring == ScoringMode::Control {
+            for (k, start) in config.grid.positions.iter().enumerate() {
+                let start = Point::new(start.x, start.y);
+                match scoring::control_loop(&world.geometry, start) {
+                    Some(cells) => control_loops.push(cells),
+                    None => return Err(SimError::NoControlLoop { position: k + 1 }),
+                }
+            }
+        }
+        let line_path = match scoring {
+            ScoringMode::LineControl { diagonal } => {
+                scoring::line_cells(&world.geometry, if diagonal { 0.5 } else { 1.0 })
+            }
+            _ => Default::default(),
+        };
         Ok(Simulator {
-            world: World::new(&lab),
+            world,
             lab,
             grid: config.grid,
             params,
@@ -670,6 +699,10 @@ impl Simulator {
             path_fields: vec![None; n],
             positions_scratch: Vec::with_capacity(n),
             output: StepOutput::default(),
+            scoring,
+            control_loops,
+            line_path,
+            map_written: false,
         })
     }
 
@@ -777,6 +810,7 @@ impl Simulator {
         out.restarted_viewers.clear();
         out.late_requests_dropped = 0;
         out.bad_actions = 0;
+        out.map_file = None;
 
         self.read_actions();
         self.check_in();
@@ -792,9 +826,27 @@ impl Simulator {
                 }
             }
             self.time = self.time.saturating_add(1);
+            if !self.map_written {
+                self.map_written = true;
+                self.output.map_file = self.scoring.map_file_name().and_then(|name| {
+                    let targets: Vec<Point> = self
+                        .lab
+                        .targets
+                        .iter()
+                        .map(|t| Point::new(t.x, t.y))
+                        .collect();
+                    scoring::ground_truth_map(&self.world.geometry, &targets, self.scoring)
+                        .map(|text| (name, text))
+                });
+            }
             self.move_robots();
             self.update_sensors(true);
-            self.update_scores();
+            match self.scoring {
+                ScoringMode::Competitive | ScoringMode::Mapping | ScoringMode::Planning => {
+                    self.update_scores()
+                }
+                _ => self.update_other_scores(),
+            }
         } else {
             if self.time == 0 {
                 // Before the first running step every step draws the same noise, however many
@@ -996,7 +1048,11 @@ impl Simulator {
             state: RobotState::Stopped,
             resume_state: RobotState::Running,
             remove_requested: false,
-            penalty: 100 + 100 * i64::try_from(n_targets).unwrap_or(0),
+            penalty: if self.scoring.competitive_start() {
+                100 + 100 * i64::try_from(n_targets).unwrap_or(0)
+            } else {
+                0
+            },
             score: 0,
             arrival_time: 0,
             returning_time: 0,
@@ -1020,6 +1076,8 @@ impl Simulator {
             line: [false; 7],
             noise: run_noise(self.seed, index),
             idle_noise: idle_noise(self.seed, index),
+            loop_entered: 0,
+            line_entered: Default::default(),
         };
         robot.refresh_mask();
         self.slots[index] = Some(robot);
@@ -1294,6 +1352,70 @@ impl Simulator {
                 RobotState::Returning => self.score_returning(slot, t, sim_time, on_target),
                 _ => {}
             }
+        }
+    }
+
+    /// The score of modes 1 and 4–7 (spec §7.3; our reading in the module docs).
+    fn update_other_scores(&mut self) {
+        let wall_penalty = self.params.collision_wall_penalty as i64;
+        let robot_penalty = self.params.collision_robot_penalty as i64;
+        let mode = self.scoring;
+        for slot in 0..self.slots.len() {
+            let Some(robot) = self.slots[slot].as_mut() else {
+                continue;
+            };
+            if matches!(robot.state, RobotState::Finished | RobotState::Removed) {
+                continue;
+            }
+            let collided = robot.collided();
+            let rising = collided && !robot.previous_collision;
+            robot.previous_collision = collided;
+            if rising {
+                robot.collisions += 1;
+            }
+            let collision_cost = if rising {
+                wall_penalty * i64::from(robot.collision_wall)
+                    + robot_penalty * i64::from(robot.collision_robot)
+            } else {
+                0
+            };
+            match mode {
+                ScoringMode::Control => {
+                    robot.penalty -= collision_cost;
+                    if let Some(cells) = self.control_loops.get(slot)
+                        && !cells.is_empty()
+                    {
+                        let next = cells.get(robot.loop_entered % cells.len()).copied();
+                        if next == Some(scoring::cell_of(robot.pos, 2.0)) {
+                            robot.loop_entered += 1;
+                            robot.penalty += 10;
+                        }
+                    }
+                }
+                ScoringMode::LineControl { diagonal } => {
+                    let size = if diagonal { 0.5 } else { 1.0 };
+                    let cell = scoring::cell_of(robot.pos, size);
+                    if !self.line_path.contains(&cell) {
+                        robot.penalty -= 10;
+                    } else if robot.line_entered.insert(cell) {
+                        robot.penalty += 10;
+                    }
+                }
+                ScoringMode::LineMapping { .. } => {
+                    robot.penalty -= collision_cost;
+                    let clear = !self
+                        .world
+                        .geometry
+                        .walls
+                        .iter()
+                        .any(|w| w.distance_to(robot.pos) <= ROBOT_RADIUS);
+                    if clear {
+                        robot.penalty += 10;
+                    }
+                }
+                _ => {}
+            }
+            robot.score = robot.penalty;
         }
     }
 

@@ -2,7 +2,7 @@
 //! simulator's step engine (world, physics, sensors, scoring, state machines). It knows no
 //! sockets and no agent: a server feeds it typed messages and sends what [`StepOutput`] holds.
 //!
-//! Only the competitive scoring (mode 0) is supported; other modes are refused with
+//! Every scoring mode of spec §7.3 is implemented (see below); numbers above 7 are refused with
 //! [`SimError::UnsupportedScoring`].
 //!
 //! # Randomness and the seed
@@ -20,6 +20,46 @@
 //!   many there are) and running on freely after it (Stop, and the frozen steps after SimTime).
 //!
 //! A noise parameter of 0 draws nothing.
+//!
+//! # Scoring modes other than 0 (spec §7.3, which is brief: our reading)
+//! Common: P starts at 0 in every mode but 0; EndLed → FINISHED as in mode 0; collisions are
+//! counted on rising edges as in mode 0.
+//! - **2 MAPPING, 3 PLANNING**: the competitive score function of mode 0, P from 0. At the first
+//!   running step [`StepOutput::map_file`] carries the ground-truth map, which the server writes
+//!   to `mapping.out` / `planning.out` in [`server::ServerConfig::map_dir`]. The map is the
+//!   13 × 27 character grid of §11 `ReadMap` generalised to any lab of 2 × 2 cells: for C × R
+//!   cells, 2R − 1 lines of 2C − 1 characters, the top line the highest cells (north up). Cell
+//!   (i, j) is at line 2(R − 1 − j), column 2i: `X` for a cell whose centre is not inside a
+//!   solid wall, else a space. Between two cells side by side (column 2i + 1) `X` if the
+//!   segment between their centres meets no solid wall, else `|`; between two cells one above
+//!   the other (the odd lines, column 2i) `X` if free, else `-`; the odd-odd places are spaces.
+//!   PLANNING writes target k's index digit (k mod 10) on the cell holding its centre, then one
+//!   line with the best closed tour from target 0 through every target and back (indices
+//!   separated by spaces, exhaustive up to 9 targets, nearest neighbour beyond) and one line with
+//!   its length in lab units (cell steps × 2, breadth-first over the free links); `no tour` when
+//!   a target is unreachable. (The spec names "the beacons" for the tour; in the labs of these
+//!   modes the targets sit on the beacons, and the digits are the targets'.)
+//! - **1 CONTROL** (higher is better): the loop is traced for every grid position when the
+//!   simulator is built (the reference traces it when the robot first runs, and exits without
+//!   one; we refuse to build with [`SimError::NoControlLoop`]). From the start cell (⌊x/2⌋,
+//!   ⌊y/2⌋) it goes east, then at each cell straight, right or left (the NEW order), the first
+//!   whose centre-to-centre segment meets no solid wall and stays in the lab, until it is back
+//!   at the start cell; a dead end or a first step east that is blocked means no loop. Each
+//!   running step: P −= the collision penalties of a rising edge; if the robot's cell is the
+//!   next loop cell in order, P += 10 (laps go on round the loop); score = P, so EndLed leaves
+//!   score = P.
+//! - **4 LINE CONTROL 2022 / 7 LINE CONTROL 2023**: the path is the cells of side 1 (mode 4) or
+//!   0.5 (mode 7) whose centre lies on a line (a wall of height ≤ 0). Each running step: off the
+//!   path, P −= 10; on a path cell not entered before, P += 10 ("per next cell": re-entering a
+//!   cell earns nothing, so dithering across a cell border does not pay); score = P. Mode 7's
+//!   45° lines are simply the diagonal cells of the 0.5 grid that the lines cover; collisions
+//!   cost nothing (the spec names no penalty).
+//! - **5 LINE MAPPING / 6 LINE PLANNING 2022**: P −= the collision penalties of a rising edge,
+//!   P += 10 in every running step in which the robot's centre is more than 0.5 from every wall,
+//!   line and border; score = P. The map file (`mapping.out` / `planning.out`) is the grid above
+//!   on cells of side 1 over the lines: `X` for a cell whose centre is on a line, `X` between
+//!   two cells when the midpoint of their centres is on a line, a space otherwise; mode 6 adds
+//!   the target digits and the tour over the line links.
 //!
 //! # Observed behaviour reproduced beyond the spec
 //! - An IR sensor lying inside another robot's disc reads 100 whatever its direction (reference
@@ -57,6 +97,7 @@ pub mod geometry;
 pub mod log;
 pub mod path;
 pub mod rng;
+pub mod scoring;
 pub mod server;
 pub mod setup;
 pub mod spatial;
@@ -69,8 +110,10 @@ pub use engine::{
 /// Why a simulator cannot be built.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]
 pub enum SimError {
-    #[error("scoring mode {0} is not supported (only 0, competitive)")]
+    #[error("scoring mode {0} does not exist (0 to 7)")]
     UnsupportedScoring(u32),
+    #[error("scoring mode 1 (CONTROL): no closed loop of cells from grid position {position}")]
+    NoControlLoop { position: usize },
     #[error("the grid has no start position")]
     EmptyGrid,
     #[error("invalid lab: {0}")]

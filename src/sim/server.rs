@@ -67,6 +67,9 @@ pub struct ServerConfig {
     pub log: Option<PathBuf>,
     /// Keep every robot's true pose of every running step ([`SimHandle::trajectories`]).
     pub record_trajectories: bool,
+    /// Where the MAPPING and PLANNING modes write their map file (`mapping.out`,
+    /// `planning.out`) at the first running step; the working directory, like the reference.
+    pub map_dir: PathBuf,
 }
 
 impl Default for ServerConfig {
@@ -80,6 +83,7 @@ impl Default for ServerConfig {
             max_registrations_per_step: 64,
             log: None,
             record_trajectories: false,
+            map_dir: PathBuf::from("."),
         }
     }
 }
@@ -599,6 +603,12 @@ impl Server {
         self.replies = replies;
 
         let output = self.sim.last_output();
+        if let Some((name, text)) = &output.map_file {
+            let path = self.config.map_dir.join(name);
+            if let Err(e) = std::fs::write(&path, text) {
+                tracing::error!(error = %e, path = %path.display(), "cannot write the map file");
+            }
+        }
         self.awaited.clear();
         for (robot_id, m) in &output.measures {
             let Some(&token) = self.robot_tokens.get(robot_id) else {
