@@ -1,8 +1,10 @@
 //! Lockstep throughput of the embedded simulator over UDP loopback: N trivial robots (default 5)
 //! on the CiberRato 2005 final lab, each answering every Measures at once from its own socket.
 //!
-//! `cargo run --release --example lockstep_throughput -- [STEPS] [ROBOTS] [current|multi]`
-//! (the shared directory is `$CIBERRATO_SHARED`, else `../shared`, else `/work/shared`).
+//! `cargo run --release --example lockstep_throughput -- [STEPS] [ROBOTS] [current|multi|engine]
+//! [MAP_DIR]` (the shared directory is `$CIBERRATO_SHARED`, else `../shared`, else
+//! `/work/shared`; a `MAP_DIR` such as `maps/default` replaces the lab and grid with its
+//! `lab.xml` and `grid.xml`). `engine` steps the simulator without any network.
 
 use std::net::{SocketAddr, UdpSocket};
 use std::path::PathBuf;
@@ -24,7 +26,20 @@ fn shared_dir() -> PathBuf {
     PathBuf::from("/work/shared")
 }
 
-fn world(robots: usize, steps: u32) -> anyhow::Result<SimConfig> {
+fn world(robots: usize, steps: u32, map: Option<&str>) -> anyhow::Result<SimConfig> {
+    if let Some(dir) = map {
+        let dir = PathBuf::from(dir);
+        let mut config = WorldSpec {
+            lab: Some(dir.join("lab.xml")),
+            grid: Some(dir.join("grid.xml")),
+            seed: 1,
+            ..WorldSpec::default()
+        }
+        .load()?;
+        config.params.sim_time = steps + 10;
+        anyhow::ensure!(config.grid.positions.len() >= robots, "grid too small");
+        return Ok(config);
+    }
     let labs = shared_dir().join("labs/CiberRato2005");
     let mut config = WorldSpec {
         lab: Some(labs.join("Ciber2005_FinalLab.xml")),
@@ -116,6 +131,8 @@ fn main() -> anyhow::Result<()> {
         .unwrap_or(20_000);
     let robots: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(5);
     let flavour = args.next().unwrap_or_else(|| "multi".into());
+    let map = args.next();
+    let map = map.as_deref();
     let runtime = match flavour.as_str() {
         "current" => tokio::runtime::Builder::new_current_thread()
             .enable_all()
@@ -125,9 +142,9 @@ fn main() -> anyhow::Result<()> {
             .build()?,
     };
     if flavour == "engine" {
-        return engine_only(robots, steps);
+        return engine_only(robots, steps, map);
     }
-    let mut sim = Simulator::new(world(robots, steps)?)?;
+    let mut sim = Simulator::new(world(robots, steps, map)?)?;
     sim.prepare_path_distances();
     let handle = runtime.block_on(spawn(
         sim,
@@ -160,9 +177,9 @@ fn main() -> anyhow::Result<()> {
 }
 
 /// The same world without any network: the step engine's share of the cost.
-fn engine_only(robots: usize, steps: u32) -> anyhow::Result<()> {
+fn engine_only(robots: usize, steps: u32, map: Option<&str>) -> anyhow::Result<()> {
     use ciberrato::protocol::{Actions, Registration, RobotRegistration, encode_measures};
-    let mut sim = Simulator::new(world(robots, steps)?)?;
+    let mut sim = Simulator::new(world(robots, steps, map)?)?;
     sim.prepare_path_distances();
     for id in 1..=robots {
         sim.queue_registration(

@@ -262,7 +262,13 @@ struct World {
     /// Edges (ids into `solid_edges`), their start corners and `inner_walls` (ids into it) by
     /// cell.
     grid: SpatialGrid,
+    /// Whether queries go through the grid; a lab with few edges is quicker to scan whole.
+    use_grid: bool,
 }
+
+/// Solid edges (border included) from which the grid beats a scan of every edge (measured:
+/// maps/default, 40 edges, scans faster; Ciber2005_FinalLab, 132 edges, twice as fast with it).
+const GRID_FROM_EDGES: usize = 64;
 
 /// What a query of the IR cone needs about the sensor.
 #[derive(Debug, Clone, Copy)]
@@ -437,11 +443,13 @@ impl World {
             .filter_map(|&w| geometry.walls.get(w).map(|w| (w.min, w.max)))
             .collect();
         let grid = SpatialGrid::new(lab.width, lab.height, &edges, &corners, &boxes);
+        let use_grid = solid_edges.len() >= GRID_FROM_EDGES;
         World {
             geometry,
             solid_edges,
             inner_walls,
             grid,
+            use_grid,
         }
     }
 
@@ -451,6 +459,11 @@ impl World {
 
     /// Whether a robot centred at `p` is closer than its radius to a solid wall edge (spec §5.3).
     fn touches_wall(&self, p: Point) -> bool {
+        if !self.use_grid {
+            return self.solid_edges.iter().any(|&(a, b, _)| {
+                super::geometry::point_segment_distance_squared(p, a, b).sqrt() < ROBOT_RADIUS
+            });
+        }
         let reach = Point::new(ROBOT_RADIUS, ROBOT_RADIUS);
         let Some(range) = self.grid.range(p.minus(reach), p.plus(reach)) else {
             return false;
@@ -471,6 +484,9 @@ impl World {
     /// (edge, ray) pairs can hit near the answer, and those are replayed in that order, so
     /// near-ties between edges meeting at a corner resolve as they always did.
     fn cast_three(&self, cone: &Cone) -> Option<f64> {
+        if !self.use_grid {
+            return self.scan_cast_three(cone);
+        }
         let mut hits = HitList::default();
         for (ray, d) in [cone.axis, cone.left, cone.right].into_iter().enumerate() {
             let mut nearest = f64::INFINITY;
@@ -532,6 +548,12 @@ impl World {
                 }
             }
         };
+        if !self.use_grid {
+            for &(corner, _, _) in &self.solid_edges {
+                consider(corner);
+            }
+            return best;
+        }
         let range = if reach.is_finite() {
             let (lo, hi) = cone.bounds(reach);
             self.grid.range(lo, hi)
@@ -559,6 +581,9 @@ impl World {
                 && super::geometry::ray_segment_distance_dir(p, d, a, b)
                     .is_some_and(|t| t < distance)
         };
+        if !self.use_grid {
+            return self.solid_edges.iter().any(hit);
+        }
         let mut blocked = false;
         let walked = self.grid.walk_ray(p, d, |cell, t_exit| {
             blocked = self
@@ -578,6 +603,9 @@ impl World {
     /// Whether `p` lies inside a wall polygon other than the border, of any height (the line
     /// sensor's truth, spec §6.7).
     fn inside_inner_wall(&self, p: Point) -> bool {
+        if !self.use_grid {
+            return self.geometry.inside_any_wall(p);
+        }
         self.grid.walls_at(p).iter().any(|&k| {
             self.inner_walls
                 .get(k as usize)
@@ -1828,7 +1856,11 @@ mod spatial_equivalence {
         let mut compared = 0;
         for path in &files {
             let lab = crate::protocol::files::load_lab(path).expect("lab");
-            let world = World::new(&lab);
+            // The grid even where a scan is the default, so that every lab tests it.
+            let world = World {
+                use_grid: true,
+                ..World::new(&lab)
+            };
             for _ in 0..4000 {
                 let p = Point::new(
                     rng.random_range(-1.0..lab.width + 1.0),

@@ -65,6 +65,12 @@ pub struct SpatialGrid {
     walls: CellLists,
 }
 
+/// ⌊v⌋ without a libm call (exact for |v| < 2⁶³; NaN gives 0, which callers reject first).
+fn floor(v: f64) -> f64 {
+    let t = v as i64 as f64;
+    if t > v { t - 1.0 } else { t }
+}
+
 /// Cells at most per side; a huge lab gets bigger cells instead of more.
 const MAX_CELLS_PER_SIDE: f64 = 512.0;
 
@@ -142,8 +148,9 @@ impl SpatialGrid {
     }
 
     fn coords(&self, p: Point) -> Option<(usize, usize)> {
-        let fx = ((p.x - self.origin.x) / self.cell).floor();
-        let fy = ((p.y - self.origin.y) / self.cell).floor();
+        // Non-negative on the grid, where truncation is the floor.
+        let fx = (p.x - self.origin.x) / self.cell;
+        let fy = (p.y - self.origin.y) / self.cell;
         if fx >= 0.0 && fy >= 0.0 && fx < self.nx as f64 && fy < self.ny as f64 {
             Some((fx as usize, fy as usize))
         } else {
@@ -159,7 +166,11 @@ impl SpatialGrid {
     /// when the box misses the grid (then nothing registered is near it).
     pub fn range(&self, lo: Point, hi: Point) -> Option<CellRange> {
         let clip = |v: f64, origin: f64, n: usize| -> f64 {
-            ((v - origin) / self.cell).floor().clamp(-1.0, n as f64)
+            let cells = (v - origin) / self.cell;
+            if cells.is_nan() {
+                return f64::NAN;
+            }
+            floor(cells.clamp(-1.0, n as f64))
         };
         let i0 = clip(lo.x - self.margin, self.origin.x, self.nx);
         let i1 = clip(hi.x + self.margin, self.origin.x, self.nx);
