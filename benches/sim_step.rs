@@ -1,4 +1,9 @@
-//! `Simulator::step()` alone: the Ciber2005 final lab with 5 robots driving arcs, default noise.
+//! `Simulator::step()` alone, 5 robots driving arcs, default noise: the Ciber2005 final lab
+//! (32 walls, 132 solid edges: the uniform grid of `sim::spatial` answers the queries) and
+//! `maps/default` (8 walls, 36 edges: a scan of every edge is quicker).
+//!
+//! `cargo bench --bench sim_step`, or `SIM_STEP_CPU=20000 cargo bench --bench sim_step` for CPU
+//! time per step (robust on a loaded machine). Figures in the README (Performance).
 
 use ciberrato::protocol::files::load_lab;
 use ciberrato::protocol::{
@@ -21,8 +26,18 @@ fn shared_dir() -> PathBuf {
 
 fn running_simulator() -> Simulator {
     let path = shared_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml");
-    let lab = load_lab(&path).expect("lab file");
-    let grid = Grid {
+    simulator_on(&path, final_lab_grid())
+}
+
+fn default_map_simulator() -> Simulator {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps/default");
+    let grid = ciberrato::protocol::files::load_grid(&dir.join("grid.xml")).expect("grid file");
+    simulator_on(&dir.join("lab.xml"), grid)
+}
+
+/// The final lab's own grid has 3 places; these 5 are free corridor spots.
+fn final_lab_grid() -> Grid {
+    Grid {
         positions: [
             (2.0, 12.5, -15.0),
             (1.75, 1.5, 15.0),
@@ -33,7 +48,11 @@ fn running_simulator() -> Simulator {
         .iter()
         .map(|&(x, y, dir_deg)| GridPosition { x, y, dir_deg })
         .collect(),
-    };
+    }
+}
+
+fn simulator_on(path: &std::path::Path, grid: Grid) -> Simulator {
+    let lab = load_lab(path).expect("lab file");
     let params = Parameters {
         sim_time: 0,
         beacon_sensor: true,
@@ -94,6 +113,14 @@ fn bench_step(c: &mut Criterion) {
             std::hint::black_box(one_step(&mut sim, t))
         })
     });
+    let mut sim = default_map_simulator();
+    let mut t = 0u32;
+    c.bench_function("step_5_robots_maps_default", |b| {
+        b.iter(|| {
+            t = t.wrapping_add(1);
+            std::hint::black_box(one_step(&mut sim, t))
+        })
+    });
 }
 
 /// This thread's CPU time (user + system) in seconds, from /proc (Linux only).
@@ -115,19 +142,23 @@ fn main() {
         .ok()
         .and_then(|v| v.parse::<u32>().ok())
     {
-        let mut sim = running_simulator();
-        let wall = std::time::Instant::now();
-        let cpu0 = thread_cpu_seconds().unwrap_or(0.0);
-        let mut sink = 0;
-        for t in 0..n {
-            sink += one_step(&mut sim, t);
+        for (name, mut sim) in [
+            ("Ciber2005_FinalLab", running_simulator()),
+            ("maps/default", default_map_simulator()),
+        ] {
+            let wall = std::time::Instant::now();
+            let cpu0 = thread_cpu_seconds().unwrap_or(0.0);
+            let mut sink = 0;
+            for t in 0..n {
+                sink += one_step(&mut sim, t);
+            }
+            let cpu = thread_cpu_seconds().unwrap_or(0.0) - cpu0;
+            println!(
+                "{name}: {n} steps ({sink} measures): CPU {:.1} us/step, wall {:.1} us/step",
+                cpu * 1e6 / f64::from(n),
+                wall.elapsed().as_secs_f64() * 1e6 / f64::from(n)
+            );
         }
-        let cpu = thread_cpu_seconds().unwrap_or(0.0) - cpu0;
-        println!(
-            "{n} steps ({sink} measures): CPU {:.1} us/step, wall {:.1} us/step",
-            cpu * 1e6 / f64::from(n),
-            wall.elapsed().as_secs_f64() * 1e6 / f64::from(n)
-        );
         return;
     }
     benches();

@@ -797,6 +797,36 @@ impl Simulator {
         })
     }
 
+    /// How many robots the simulator holds (removed ones included).
+    pub fn robot_count(&self) -> usize {
+        self.slots.iter().flatten().count()
+    }
+
+    /// [`Simulator::robots`] into `out`, reusing its entries (and their strings).
+    pub fn write_robots(&self, out: &mut Vec<RobotSnapshot>) {
+        let mut count = 0;
+        for r in self.slots.iter().flatten() {
+            match out.get_mut(count) {
+                Some(s) => {
+                    s.id = r.id;
+                    s.name.clone_from(&r.name);
+                    s.x = r.pos.x;
+                    s.y = r.pos.y;
+                    s.dir = r.dir;
+                    s.state = r.state;
+                    r.write_score(&mut s.score);
+                    s.collision_wall = r.collision_wall;
+                    s.collision_robot = r.collision_robot;
+                    s.left_out = r.out_left;
+                    s.right_out = r.out_right;
+                }
+                None => out.extend(self.robots().skip(count).take(1)),
+            }
+            count += 1;
+        }
+        out.truncate(count);
+    }
+
     /// Like a viewer `<Start/>`: acts only when STOPPED.
     pub fn start(&mut self) {
         if self.state == SimState::Stopped {

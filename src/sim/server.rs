@@ -650,7 +650,7 @@ impl Server {
         }
 
         // Robots the simulator no longer has (after a Reset) lose their sockets.
-        if self.robot_tokens.len() != self.sim.robots().count() {
+        if self.robot_tokens.len() != self.sim.robot_count() {
             let live: Vec<u32> = self.sim.robots().map(|r| r.id).collect();
             let gone: Vec<u32> = self
                 .robot_tokens
@@ -690,8 +690,7 @@ impl Server {
         snapshot.send_modify(|s| {
             s.time = time;
             s.state = Some(state);
-            s.robots.clear();
-            s.robots.extend(sim.robots());
+            sim.write_robots(&mut s.robots);
         });
     }
 
