@@ -3,7 +3,10 @@
 //! `maps/default` (8 walls, 36 edges: a scan of every edge is quicker).
 //!
 //! `cargo bench --bench sim_step`, or `SIM_STEP_CPU=20000 cargo bench --bench sim_step` for CPU
-//! time per step (robust on a loaded machine). Figures in the README (Performance).
+//! time per step (robust on a loaded machine). Measured on the 2-core machine under a load
+//! average of 3 (README, Performance), before the grid (7e669f3) → after:
+//! CPU per step 67–70 µs → 35 µs (final lab) and 24 µs → 20.5 µs (maps/default); criterion
+//! (wall) 107.7 µs → 53.6 µs and 42.6 µs → 24.7 µs.
 
 use ciberrato::protocol::files::load_lab;
 use ciberrato::protocol::{
