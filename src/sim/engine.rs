@@ -139,7 +139,7 @@ impl<T: Clone> Fifo<T> {
 
 #[derive(Debug, Clone)]
 enum QueuedAction {
-    Good(Box<Actions>),
+    Good(Actions),
     Bad,
 }
 
@@ -740,7 +740,7 @@ impl Simulator {
 
     pub fn queue_actions(&mut self, robot_id: u32, actions: Actions) {
         if let Some(robot) = self.robot_mut(robot_id) {
-            robot.queue.push_back(QueuedAction::Good(Box::new(actions)));
+            robot.queue.push_back(QueuedAction::Good(actions));
         }
     }
 
