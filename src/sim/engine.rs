@@ -443,7 +443,7 @@ impl World {
             .filter_map(|&w| geometry.walls.get(w).map(|w| (w.min, w.max)))
             .collect();
         let grid = SpatialGrid::new(lab.width, lab.height, &edges, &corners, &boxes);
-        let use_grid = solid_edges.len() >= GRID_FROM_EDGES;
+        let use_grid = solid_edges.len() >= GRID_FROM_EDGES && grid.is_sound();
         World {
             geometry,
             solid_edges,

@@ -139,6 +139,12 @@ impl SpatialGrid {
         grid
     }
 
+    /// Whether the grid covers the world with finite cells (walls with absurd coordinates can
+    /// make the extent infinite; then the caller must scan instead).
+    pub fn is_sound(&self) -> bool {
+        self.cell.is_finite() && self.origin.x.is_finite() && self.origin.y.is_finite()
+    }
+
     fn register(&self, lo: Point, hi: Point, id: usize, entries: &mut Vec<(u32, u32)>) {
         if let Some(range) = self.range(lo, hi) {
             for cell in self.cells(range) {
@@ -313,5 +319,14 @@ mod tests {
             None
         );
         assert!(grid.walls_at(Point::new(-30.0, 3.0)).is_empty());
+    }
+
+    #[test]
+    fn absurd_coordinates_make_an_unsound_grid_not_a_panic() {
+        let far = Point::new(-1e308, 1e308);
+        let grid = grid_with_edge(far, Point::new(1e308, -1e308));
+        assert!(!grid.is_sound());
+        assert!(!grid.walk_ray(Point::new(1.0, 1.0), Point::new(1.0, 0.0), |_, _| true));
+        assert!(grid_with_edge(Point::new(1.0, 1.0), Point::new(2.0, 1.0)).is_sound());
     }
 }
