@@ -137,16 +137,6 @@ pub fn line_cells(geometry: &WorldGeometry, size: f64) -> std::collections::Hash
     cells
 }
 
-/// Whether two cells are neighbours of a path: sharing a side, or (`diagonal`) a corner too.
-pub fn adjacent(a: (i64, i64), b: (i64, i64), diagonal: bool) -> bool {
-    let (dx, dy) = ((a.0 - b.0).abs(), (a.1 - b.1).abs());
-    if diagonal {
-        dx <= 1 && dy <= 1 && (dx, dy) != (0, 0)
-    } else {
-        dx + dy == 1
-    }
-}
-
 /// The ground-truth map of a MAPPING or PLANNING mode (see the module docs of [`crate::sim`]
 /// for the format).
 pub fn ground_truth_map(
