@@ -1,6 +1,7 @@
 //! The agent on real competition labs, closed loop on the embedded simulator (lockstep, default
-//! noise, beacon sensor on): one robot per run, a small seeded subset of labs × start positions,
-//! enforcing the 90 % beacon-reached floor of the acceptance. The full measurement is
+//! noise, beacon sensor on, the lab's SimTime): one robot per run, on a sample of (lab, start
+//! position, seed) drawn from every lab of `INDEX.tsv` by a fixed seed — chosen without looking
+//! at results — enforcing the 90 % beacon-reached floor of the acceptance. The full measurement is
 //! `cargo run --release --example measure_agent`.
 
 mod common;
@@ -9,101 +10,54 @@ use common::shared_dir;
 use ciberrato::agent::AgentConfig;
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::tools::episode::{Episode, run_episode};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
-/// (lab, grid, start position, seed, SimTime): labs where the beacon is reached in a few hundred
-/// cycles, so a shortened SimTime keeps the debug run short.
-const SUBSET: &[(&str, &str, u32, u64, u32)] = &[
-    (
-        "CiberRato2004/Ciber2004_Manga1Lab.xml",
-        "CiberRato2004/Ciber2004_Manga1Grid.xml",
-        1,
-        0,
-        1200,
-    ),
-    (
-        "CiberRato2004/Ciber2004_Manga3Lab.xml",
-        "CiberRato2004/Ciber2004_Manga3Grid.xml",
-        2,
-        1,
-        1200,
-    ),
-    (
-        "CiberRato2005/Ciber2005_Manga2Lab.xml",
-        "CiberRato2005/Ciber2005_Manga2Grid.xml",
-        3,
-        0,
-        900,
-    ),
-    (
-        "CiberRTSS2006/CiberRTSS06_Stage2Lab.xml",
-        "CiberRTSS2006/CiberRTSS06_Stage2Grid.xml",
-        1,
-        1,
-        1200,
-    ),
-    (
-        "CiberRTSS2007/CiberRTSS07_Stage1Lab.xml",
-        "CiberRTSS2007/CiberRTSS07_Stage1Grid.xml",
-        2,
-        0,
-        900,
-    ),
-    (
-        "CiberRTSS2006/CiberRTSS06_Stage1Lab.xml",
-        "CiberRTSS2006/CiberRTSS06_Stage1Grid.xml",
-        3,
-        0,
-        900,
-    ),
-    (
-        "CiberRato2001/Ciber2001Final.xml",
-        "CiberRato2001/Ciber2001Grid.xml",
-        2,
-        0,
-        900,
-    ),
-    (
-        "CiberRTSS2007/CiberRTSS07_FinalLab.xml",
-        "CiberRTSS2007/CiberRTSS07_FinalGrid.xml",
-        3,
-        1,
-        1200,
-    ),
-    (
-        "CiberRato2005/Ciber2005_Manga3Lab.xml",
-        "CiberRato2005/Ciber2005_Manga3Grid.xml",
-        1,
-        1,
-        1200,
-    ),
-    (
-        "CiberRato2004/Ciber2004_Manga1Lab.xml",
-        "CiberRato2004/Ciber2004_Manga1Grid.xml",
-        3,
-        1,
-        1200,
-    ),
-];
+/// Runs in the sample.
+const SAMPLE: usize = 10;
+/// Seed of the draw (fixed once; never re-drawn to make the test pass).
+const DRAW_SEED: u64 = 20261214;
+
+fn spec(lab: &str, grid: &str, seed: u64) -> WorldSpec {
+    let labs = shared_dir().join("labs");
+    WorldSpec {
+        lab: Some(labs.join(lab)),
+        grid: Some(labs.join(grid)),
+        param: None,
+        gps: false,
+        beacon: true,
+        compass: false,
+        sim_time: None,
+        cycle_ms: None,
+        seed,
+        scoring: 0,
+    }
+}
 
 #[test]
-fn one_robot_from_each_sampled_start_reaches_the_beacon_in_at_least_90_percent_of_runs() {
-    let labs = shared_dir().join("labs");
+fn one_robot_reaches_the_beacon_in_at_least_90_percent_of_a_seeded_sample_of_lab_runs() {
+    let index = std::fs::read_to_string(shared_dir().join("labs").join("INDEX.tsv"))
+        .unwrap_or_else(|e| panic!("INDEX.tsv: {e}"));
+    let labs: Vec<(&str, &str)> = index
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .filter_map(|l| {
+            let mut cols = l.split('\t');
+            Some((cols.next()?, cols.next()?))
+        })
+        .collect();
+    assert!(labs.len() >= 20, "{} labs in the index", labs.len());
+
+    let mut rng = ChaCha8Rng::seed_from_u64(DRAW_SEED);
     let mut outcomes = Vec::new();
-    for &(lab, grid, position, seed, sim_time) in SUBSET {
-        let sim = WorldSpec {
-            lab: Some(labs.join(lab)),
-            grid: Some(labs.join(grid)),
-            param: None,
-            gps: false,
-            beacon: true,
-            compass: false,
-            sim_time: Some(sim_time),
-            cycle_ms: None,
-            seed,
-            scoring: 0,
-        }
-        .load()
-        .unwrap_or_else(|e| panic!("{lab}: {e}"));
+    for _ in 0..SAMPLE {
+        let (lab, grid) = labs[rng.random_range(0..labs.len())];
+        let seed = rng.random_range(0..3u64);
+        let sim = spec(lab, grid, seed)
+            .load()
+            .unwrap_or_else(|e| panic!("{lab}: {e}"));
+        let positions = sim.grid.positions.len().clamp(1, 5) as u32;
+        let position = rng.random_range(1..=positions);
         let result = run_episode(&Episode {
             sim,
             positions: vec![position],
@@ -121,7 +75,7 @@ fn one_robot_from_each_sampled_start_reaches_the_beacon_in_at_least_90_percent_o
     let reached = outcomes.iter().filter(|o| o.3.is_some()).count();
     assert!(
         reached * 10 >= outcomes.len() * 9,
-        "beacon reached in {reached}/{} runs: {outcomes:?}",
+        "beacon reached in {reached}/{} runs: {outcomes:#?}",
         outcomes.len()
     );
 }

@@ -3,6 +3,7 @@
 
 use crate::protocol::Parameters;
 
+use super::map::OccupancyMap;
 use super::pose::Pose;
 use super::triangulation::Triangulator;
 use super::tuning::Tuning;
@@ -191,6 +192,8 @@ pub struct Memory {
     /// Bearing of the beacon if seen recently, corrected for turning since it was measured.
     pub beacon_bearing: Option<f64>,
     pub visited: VisitedGrid,
+    /// What the IR sensors, the footprint and collisions showed of the lab.
+    pub map: OccupancyMap,
     /// The side wall followers use when nothing else decides; flipped on loops and give-ups.
     pub side_bias: Side,
     /// Incremented every time a loop is detected.
@@ -223,6 +226,7 @@ impl Memory {
                 tuning.triangulation_min_angle,
             ),
             visited: VisitedGrid::new(tuning.visited_cell),
+            map: OccupancyMap::new(tuning.map.clone()),
             tuning,
             params,
             cycle: 0,

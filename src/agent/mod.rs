@@ -7,14 +7,16 @@
 
 pub mod arbiter;
 pub mod behaviours;
+pub mod map;
 pub mod memory;
 pub mod motion;
 pub mod percept;
+pub mod planner;
 pub mod pose;
 pub mod triangulation;
 pub mod tuning;
 
-use crate::protocol::{Actions, IR_SENSOR_COUNT, Leds, Parameters, SensorId};
+use crate::protocol::{Actions, Buttons, IR_SENSOR_COUNT, Leds, Parameters, SensorId};
 use crate::sensors::{Freshness, SensorCache};
 
 use arbiter::{Arbiter, Behaviour};
@@ -51,10 +53,12 @@ pub enum BehaviourKind {
     GiveWay,
     /// Escapes when the robot has not moved for a while.
     Unstick,
+    /// Follows a path planned on the occupancy map.
+    Plan,
 }
 
 impl BehaviourKind {
-    pub const ALL: [BehaviourKind; 10] = [
+    pub const ALL: [BehaviourKind; 11] = [
         BehaviourKind::Avoid,
         BehaviourKind::Finish,
         BehaviourKind::Beacon,
@@ -65,6 +69,7 @@ impl BehaviourKind {
         BehaviourKind::EscapeLoop,
         BehaviourKind::GiveWay,
         BehaviourKind::Unstick,
+        BehaviourKind::Plan,
     ];
 
     /// The name used in lists (`parse_behaviours`) and reports.
@@ -80,6 +85,7 @@ impl BehaviourKind {
             BehaviourKind::EscapeLoop => "escape-loop",
             BehaviourKind::GiveWay => "give-way",
             BehaviourKind::Unstick => "unstick",
+            BehaviourKind::Plan => "plan",
         }
     }
 
@@ -96,6 +102,7 @@ impl BehaviourKind {
             BehaviourKind::EscapeLoop => Box::new(escape_loop::EscapeLoop::new()),
             BehaviourKind::GiveWay => Box::new(give_way::GiveWay::new()),
             BehaviourKind::Unstick => Box::new(unstick::Unstick::new()),
+            BehaviourKind::Plan => Box::new(plan::FollowPlan::new()),
         }
     }
 }
@@ -137,6 +144,7 @@ pub fn default_behaviours() -> Vec<BehaviourKind> {
         BehaviourKind::Unstick,
         BehaviourKind::Avoid,
         BehaviourKind::GiveWay,
+        BehaviourKind::Plan,
         BehaviourKind::EscapeLoop,
         BehaviourKind::WallBug,
         BehaviourKind::Beacon,
@@ -177,6 +185,8 @@ pub struct Agent {
     request_priority: Vec<SensorId>,
     last_actions: Option<Actions>,
     last_inputs: (f64, f64),
+    /// The buttons of the latest decision: a change is news even within one Time.
+    last_buttons: Option<Buttons>,
     leds: Leds,
     run_started: bool,
     active: Option<&'static str>,
@@ -201,6 +211,7 @@ impl Agent {
             pose: PoseEstimator::new(),
             last_actions: None,
             last_inputs: (0.0, 0.0),
+            last_buttons: None,
             leds: Leds::default(),
             run_started: false,
             active: None,
@@ -215,9 +226,14 @@ impl Agent {
     }
 
     /// One cycle: the cache was just updated with `freshness`; returns the Actions to send.
-    /// A repeated or older Time changes nothing and repeats the previous Actions.
+    /// A repeated or older Time changes nothing and repeats the previous Actions, unless the
+    /// buttons changed (Start arrives in a Measures that repeats Time 0).
     pub fn decide(&mut self, cache: &SensorCache, freshness: Freshness) -> Actions {
+        let buttons = cache.buttons.map(|b| b.value);
+        let buttons_changed = buttons != self.last_buttons;
+        self.last_buttons = buttons;
         if freshness != Freshness::NewCycle
+            && !buttons_changed
             && let Some(previous) = &self.last_actions
         {
             return previous.clone();
@@ -342,6 +358,21 @@ impl Agent {
         }
         if self.run_started {
             behaviours::escape_loop::note_visit(m);
+        }
+        for (reading, &angle) in p.obstacle.iter().zip(&p.ir_angles) {
+            if let Some(r) = reading
+                && r.fresh
+            {
+                let then = self.pose.pose_at(r.measured_at);
+                m.map.integrate_ir(then, angle, r.value, p.max_range);
+            }
+        }
+        m.map.integrate_footprint(m.pose);
+        if p.colliding() {
+            let (left, right) = m.wheel_outputs;
+            let backwards = left + right < 0.0;
+            let direction = m.pose.heading + if backwards { std::f64::consts::PI } else { 0.0 };
+            m.map.integrate_collision(m.pose, direction);
         }
     }
 

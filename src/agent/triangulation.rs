@@ -84,18 +84,22 @@ impl Triangulator {
             b += projector * Vector2::new(ray.x, ray.y);
         }
         // The smallest eigenvalue of A measures how well the rays cross; two rays at angle α give
-        // 1 − cos α.
+        // 1 − cos α. Many nearly parallel rays (a corridor towards the beacon) add up to a large
+        // one without crossing any better, so the mean per pair of rays is what is gated.
         let trace = a.trace();
         let det = a.determinant();
         let smallest = (trace - (trace * trace - 4.0 * det).max(0.0).sqrt()) / 2.0;
-        if smallest < 1.0 - self.min_angle.cos() {
+        let pairs = self.rays.len() as f64 / 2.0;
+        if smallest / pairs < 1.0 - self.min_angle.cos() {
             return None;
         }
         let p = a.try_inverse()? * b;
-        // The beacon must lie ahead of the newest ray, not behind it.
-        let newest = self.rays.back()?;
-        let ahead =
-            (p.x - newest.x) * newest.direction.cos() + (p.y - newest.y) * newest.direction.sin();
+        // The beacon must lie ahead of every ray, not behind one.
+        let ahead = self
+            .rays
+            .iter()
+            .map(|r| (p.x - r.x) * r.direction.cos() + (p.y - r.y) * r.direction.sin())
+            .fold(f64::INFINITY, f64::min);
         (ahead > 0.0 && p.x.is_finite() && p.y.is_finite()).then_some((p.x, p.y))
     }
 }

@@ -4,6 +4,9 @@
 //! cycle, turn rates in radians per cycle, angles in radians unless a field name says `_deg`,
 //! durations in cycles.
 
+use super::map::MapTuning;
+use super::planner::PlanTuning;
+
 /// All parameters of the agent and its behaviours. `Tuning::default()` is the hand-set baseline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tuning {
@@ -143,6 +146,26 @@ pub struct Tuning {
     pub give_way_distance: f64,
     /// GiveWay: after this many cycles of going round it waits in place.
     pub give_way_max_cycles: u32,
+
+    /// The occupancy map: cell size, extent, how readings become evidence.
+    pub map: MapTuning,
+    /// The planner's clearance costs and search window.
+    pub plan: PlanTuning,
+    /// FollowPlan: replan at least every this many cycles.
+    pub plan_period: u32,
+    /// FollowPlan: longest straight leg between waypoints.
+    pub plan_max_leg: f64,
+    /// FollowPlan: a waypoint this close counts as reached.
+    pub plan_reach: f64,
+    /// FollowPlan, bearing only: the goal is this far along the beacon bearing.
+    pub plan_bearing_distance: f64,
+    /// FollowPlan: the beacon estimate is the goal only while its bearing is within this of the
+    /// beacon sensor's (radians).
+    pub plan_estimate_agreement: f64,
+    /// FollowPlan, no beacon: frontiers nearer than this are not goals.
+    pub plan_frontier_distance: f64,
+    /// FollowPlan: farther than this from the path, it replans.
+    pub plan_off_path: f64,
 }
 
 impl Default for Tuning {
@@ -166,7 +189,7 @@ impl Default for Tuning {
             beacon_max_age: 3,
             target_beacon: 0,
             triangulation_baseline: 0.5,
-            triangulation_min_angle: 0.05,
+            triangulation_min_angle: 0.2,
             triangulation_window: 24,
             approx_arrive_distance: 0.5,
             follow_engage_distance: 0.8,
@@ -206,6 +229,15 @@ impl Default for Tuning {
             give_way_memory: 40,
             give_way_distance: 0.8,
             give_way_max_cycles: 300,
+            map: MapTuning::default(),
+            plan: PlanTuning::default(),
+            plan_period: 15,
+            plan_max_leg: 3.0,
+            plan_reach: 0.4,
+            plan_bearing_distance: 20.0,
+            plan_estimate_agreement: 0.35,
+            plan_frontier_distance: 1.5,
+            plan_off_path: 1.0,
         }
     }
 }

@@ -1,0 +1,379 @@
+//! A coarse occupancy grid in the agent's odometry frame (origin = the start pose, axes = the
+//! compass's), filled from the IR sensors, the robot's own footprint and collisions.
+//!
+//! Each cell keeps a small clamped evidence count: positive = obstacle, negative = free. An IR
+//! reading d is the nearest obstacle anywhere in the sensor's 60° cone (spec §6.1), so the whole
+//! cone up to d is free and the obstacle lies somewhere on the arc at d. Many overlapping cones
+//! sharpen that: a cell is an obstacle only after several hits outweigh the misses. The clamp
+//! keeps every cell revisable, so another robot that moves away is soon erased again.
+
+use std::f64::consts::PI;
+
+use super::pose::Pose;
+
+/// Half-angle of an IR cone.
+const CONE_HALF: f64 = PI / 6.0;
+
+/// How the map turns readings into evidence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapTuning {
+    /// Cell side (units).
+    pub cell: f64,
+    /// The grid covers ±this around the start, in both axes (units).
+    pub half_extent: f64,
+    /// An IR distance below this (from the sensor) marks an obstacle; farther ones are too noisy.
+    pub ir_trust_range: f64,
+    /// Free space is marked at most this far from the sensor.
+    pub free_range: f64,
+    /// Evidence added to a cell on the arc of a trusted reading.
+    pub hit: i8,
+    /// Evidence removed from a cell inside a cone.
+    pub miss: i8,
+    /// Evidence at or above which a cell is an obstacle.
+    pub occupied_at: i8,
+    /// Evidence clamp (both signs).
+    pub clamp: i8,
+}
+
+impl Default for MapTuning {
+    fn default() -> Self {
+        MapTuning {
+            cell: 0.25,
+            half_extent: 64.0,
+            ir_trust_range: 1.3,
+            free_range: 1.6,
+            hit: 2,
+            miss: 1,
+            occupied_at: 5,
+            clamp: 12,
+        }
+    }
+}
+
+/// A cell, by signed column and row (cell (0, 0) spans [0, cell) × [0, cell)).
+pub type Cell = (i32, i32);
+
+/// The occupancy grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OccupancyMap {
+    tuning: MapTuning,
+    /// Cells per side; the origin sits at the centre.
+    side: i32,
+    evidence: Vec<i8>,
+    observed: Vec<bool>,
+    /// Smallest and largest observed column and row.
+    bounds: Option<(Cell, Cell)>,
+    /// Incremented whenever a cell becomes or stops being an obstacle.
+    version: u64,
+}
+
+impl OccupancyMap {
+    pub fn new(tuning: MapTuning) -> OccupancyMap {
+        let cell = if tuning.cell > 0.01 {
+            tuning.cell
+        } else {
+            0.25
+        };
+        let cells = (2.0 * tuning.half_extent.clamp(1.0, 512.0) / cell).ceil() as i32;
+        let side = cells.max(2);
+        OccupancyMap {
+            tuning: MapTuning { cell, ..tuning },
+            side,
+            evidence: vec![0; (side * side) as usize],
+            observed: vec![false; (side * side) as usize],
+            bounds: None,
+            version: 0,
+        }
+    }
+
+    pub fn tuning(&self) -> &MapTuning {
+        &self.tuning
+    }
+
+    pub fn cell_size(&self) -> f64 {
+        self.tuning.cell
+    }
+
+    /// The cell holding a point (far-off or non-finite points map to a cell off the grid).
+    pub fn cell_of(&self, x: f64, y: f64) -> Cell {
+        let index = |v: f64| {
+            let c = (v / self.tuning.cell).floor();
+            if c.is_finite() {
+                c.clamp(-1e6, 1e6) as i32
+            } else {
+                i32::MIN / 2
+            }
+        };
+        (index(x), index(y))
+    }
+
+    /// Centre of a cell.
+    pub fn centre(&self, (cx, cy): Cell) -> (f64, f64) {
+        (
+            (f64::from(cx) + 0.5) * self.tuning.cell,
+            (f64::from(cy) + 0.5) * self.tuning.cell,
+        )
+    }
+
+    /// The columns and rows the grid covers (inclusive).
+    pub fn limits(&self) -> (Cell, Cell) {
+        let half = self.side / 2;
+        ((-half, -half), (self.side - half - 1, self.side - half - 1))
+    }
+
+    fn slot(&self, (cx, cy): Cell) -> Option<usize> {
+        let half = self.side / 2;
+        let (gx, gy) = (cx.checked_add(half)?, cy.checked_add(half)?);
+        ((0..self.side).contains(&gx) && (0..self.side).contains(&gy))
+            .then(|| (gy * self.side + gx) as usize)
+    }
+
+    /// Evidence of a cell (0 off the grid).
+    pub fn evidence(&self, cell: Cell) -> i8 {
+        self.slot(cell)
+            .and_then(|i| self.evidence.get(i).copied())
+            .unwrap_or(0)
+    }
+
+    /// The cell is an obstacle.
+    pub fn occupied(&self, cell: Cell) -> bool {
+        self.evidence(cell) >= self.tuning.occupied_at
+    }
+
+    /// Some reading has touched the cell.
+    pub fn observed(&self, cell: Cell) -> bool {
+        self.slot(cell)
+            .and_then(|i| self.observed.get(i).copied())
+            .unwrap_or(false)
+    }
+
+    /// Smallest and largest observed cells, if any.
+    pub fn bounds(&self) -> Option<(Cell, Cell)> {
+        self.bounds
+    }
+
+    /// Changes whenever a cell becomes or stops being an obstacle.
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// Add evidence to one cell (clamped); off-grid cells are ignored.
+    pub fn add(&mut self, cell: Cell, delta: i8) {
+        let Some(i) = self.slot(cell) else {
+            return;
+        };
+        let clamp = self.tuning.clamp.max(1);
+        let occupied_at = self.tuning.occupied_at;
+        let Some(value) = self.evidence.get_mut(i) else {
+            return;
+        };
+        let before = *value >= occupied_at;
+        *value = value.saturating_add(delta).clamp(-clamp, clamp);
+        if (*value >= occupied_at) != before {
+            self.version += 1;
+        }
+        if let Some(seen) = self.observed.get_mut(i) {
+            *seen = true;
+        }
+        self.bounds = Some(match self.bounds {
+            None => (cell, cell),
+            Some((lo, hi)) => (
+                (lo.0.min(cell.0), lo.1.min(cell.1)),
+                (hi.0.max(cell.0), hi.1.max(cell.1)),
+            ),
+        });
+    }
+
+    /// One IR reading: `distance` (units from the sensor, as the percept reports it; `max_range`
+    /// means nothing seen) of the sensor at `angle` (radians from the heading) of a robot at
+    /// `pose`. The cone up to the obstacle is free; a trusted obstacle marks the arc at `distance`.
+    pub fn integrate_ir(&mut self, pose: Pose, angle: f64, distance: f64, max_range: f64) {
+        if !(distance.is_finite() && pose.x.is_finite() && pose.y.is_finite()) {
+            return;
+        }
+        let t = &self.tuning;
+        let psi = pose.heading + angle;
+        let sx = pose.x + 0.5 * psi.cos();
+        let sy = pose.y + 0.5 * psi.sin();
+        let hit = distance < t.ir_trust_range;
+        let free_to = if hit {
+            distance - 0.5 * t.cell
+        } else if distance >= max_range {
+            t.free_range
+        } else {
+            // An untrusted obstacle: its distance is uncertain by about a quarter.
+            (0.75 * distance).min(t.free_range)
+        };
+        let (cell, hit_delta, miss_delta) = (t.cell, t.hit, t.miss);
+        // Rays close enough that neighbouring ones pass through neighbouring cells at free_to;
+        // an even count so one ray runs along the axis.
+        let reach = free_to.max(distance.min(t.ir_trust_range));
+        let rays = 2 * ((CONE_HALF * reach / cell).ceil() as i32).clamp(1, 12);
+        let ray = |k: i32| {
+            let a = psi - CONE_HALF + 2.0 * CONE_HALF * f64::from(k) / f64::from(rays);
+            (a.cos(), a.sin())
+        };
+        // Each cell once per reading; a cell on the arc is not also a free one.
+        let mut hits = [(0, 0); 25];
+        let mut hit_count = 0;
+        if hit {
+            for k in 0..=rays {
+                let (dx, dy) = ray(k);
+                let c = self.cell_of(sx + distance * dx, sy + distance * dy);
+                let seen = hits.get(..hit_count).is_some_and(|h| h.contains(&c));
+                if !seen && let Some(slot) = hits.get_mut(hit_count) {
+                    *slot = c;
+                    hit_count += 1;
+                    // A cell some cone already showed free is not where this obstacle is (the
+                    // arc also sweeps free space, e.g. ahead in a corridor).
+                    if self.evidence(c) >= -2 {
+                        self.add(c, hit_delta);
+                    }
+                }
+            }
+        }
+        let hits = hits.get(..hit_count).unwrap_or(&[]);
+        let steps = (free_to / cell).floor().max(0.0) as i32;
+        for k in 0..=rays {
+            let (dx, dy) = ray(k);
+            let mut last_free: Option<Cell> = None;
+            for s in 1..=steps {
+                let r = f64::from(s) * cell;
+                let c = self.cell_of(sx + r * dx, sy + r * dy);
+                if last_free != Some(c) && !hits.contains(&c) {
+                    self.add(c, -miss_delta);
+                }
+                last_free = Some(c);
+            }
+        }
+    }
+
+    /// The robot's own disc is free space.
+    pub fn integrate_footprint(&mut self, pose: Pose) {
+        if !(pose.x.is_finite() && pose.y.is_finite()) {
+            return;
+        }
+        let r = 0.3;
+        let (lo, hi) = (
+            self.cell_of(pose.x - r, pose.y - r),
+            self.cell_of(pose.x + r, pose.y + r),
+        );
+        let miss = self.tuning.miss.saturating_mul(2);
+        for cy in lo.1..=hi.1 {
+            for cx in lo.0..=hi.0 {
+                let (x, y) = self.centre((cx, cy));
+                if pose.distance_to(x, y) <= r {
+                    self.add((cx, cy), -miss);
+                }
+            }
+        }
+    }
+
+    /// A collision while moving in `direction` (radians, agent frame): the obstacle is just
+    /// beyond the robot's edge that way.
+    pub fn integrate_collision(&mut self, pose: Pose, direction: f64) {
+        let hit = self.tuning.hit.saturating_mul(2);
+        for spread in [-0.4, 0.0, 0.4] {
+            let a = direction + spread;
+            let c = self.cell_of(pose.x + 0.6 * a.cos(), pose.y + 0.6 * a.sin());
+            self.add(c, hit);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map() -> OccupancyMap {
+        OccupancyMap::new(MapTuning {
+            half_extent: 8.0,
+            ..MapTuning::default()
+        })
+    }
+
+    #[test]
+    fn cells_and_centres() {
+        let m = map();
+        assert_eq!(m.cell_of(0.1, -0.1), (0, -1));
+        assert_eq!(m.cell_of(1.0, 0.99), (4, 3));
+        assert_eq!(m.centre((4, -1)), (1.125, -0.125));
+        assert_eq!(m.limits(), ((-32, -32), (31, 31)));
+        assert_eq!(m.evidence((1000, 0)), 0, "off the grid");
+        assert!(!m.observed(m.cell_of(f64::NAN, 0.0)));
+    }
+
+    #[test]
+    fn a_wall_ahead_is_marked_at_its_distance_and_the_cone_before_it_is_free() {
+        let mut m = map();
+        let pose = Pose::default();
+        // Front sensor at (0.5, 0): a wall 1.0 ahead of it, i.e. at x = 1.5.
+        for _ in 0..3 {
+            m.integrate_ir(pose, 0.0, 1.0, 4.0);
+        }
+        // The arc at 1.0 from the sensor, each cell hit once per reading: 3 × 2 = 6 ≥ 5.
+        assert!(m.occupied(m.cell_of(1.5, 0.0)));
+        assert_eq!(m.evidence(m.cell_of(1.5, 0.0)), 6);
+        // The arc ends, 30° off the axis: (0.5 + cos 30°, ± sin 30°).
+        assert!(m.occupied(m.cell_of(0.5 + 0.866, 0.49)));
+        assert!(m.occupied(m.cell_of(0.5 + 0.866, -0.49)));
+        // Inside the cone: free, observed, not an obstacle.
+        for x in [0.8, 1.0, 1.2] {
+            let c = m.cell_of(x, 0.05);
+            assert!(m.observed(c) && m.evidence(c) < 0, "{x}");
+        }
+        // Outside the cone (behind the sensor, and beyond the wall): untouched.
+        assert!(!m.observed(m.cell_of(-0.5, 0.0)));
+        assert!(!m.observed(m.cell_of(2.0, 0.0)));
+        assert_eq!(m.bounds(), Some(((2, -2), (6, 1))));
+    }
+
+    #[test]
+    fn far_and_untrusted_readings_only_free_space() {
+        let mut m = map();
+        let pose = Pose {
+            x: 0.0,
+            y: 0.0,
+            heading: PI / 2.0,
+        };
+        let version = m.version();
+        m.integrate_ir(pose, 0.0, 4.0, 4.0);
+        // Facing +y: the sensor at (0, 0.5), free for 1.6 (up to y = 2.1).
+        assert!(m.evidence(m.cell_of(0.0, 2.0)) < 0);
+        assert!(!m.observed(m.cell_of(0.0, 2.3)));
+        m.integrate_ir(pose, 0.0, 2.0, 4.0);
+        // 2.0 is beyond the trusted range: free up to 1.5 from the sensor, no obstacle at 2.5.
+        assert!(!m.observed(m.cell_of(0.0, 2.5)));
+        assert_eq!(m.version(), version, "no cell became an obstacle");
+    }
+
+    #[test]
+    fn misses_erase_an_obstacle_that_moved_away() {
+        let mut m = map();
+        let pose = Pose::default();
+        for _ in 0..3 {
+            m.integrate_ir(pose, 0.0, 0.5, 4.0);
+        }
+        let c = m.cell_of(1.0, 0.0);
+        assert!(m.occupied(c));
+        let marked = m.version();
+        for _ in 0..5 {
+            m.integrate_ir(pose, 0.0, 4.0, 4.0);
+        }
+        assert!(!m.occupied(c));
+        assert!(m.version() > marked);
+    }
+
+    #[test]
+    fn collisions_mark_ahead_and_the_footprint_is_free() {
+        let mut m = map();
+        let pose = Pose::default();
+        m.integrate_collision(pose, 0.0);
+        assert!(m.occupied(m.cell_of(0.6, 0.0)));
+        m.integrate_footprint(pose);
+        assert_eq!(m.evidence(m.cell_of(0.0, 0.0)), -2);
+        assert_eq!(m.evidence(m.cell_of(0.2, 0.0)), -2);
+        assert_eq!(m.evidence(m.cell_of(0.3, 0.0)), 0);
+        assert!(!m.observed(m.cell_of(0.0, 0.6)));
+    }
+}

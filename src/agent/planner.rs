@@ -1,0 +1,563 @@
+//! Path planning on the occupancy map: A* (8-connected) to a point, or Dijkstra to the nearest
+//! frontier (an unobserved cell next to observed free space) for exploring.
+//!
+//! Unknown cells count as free (optimistic), so a path through unexplored space is a straight
+//! line that the map bends as walls appear. Obstacles are inflated by the robot's radius through a
+//! clearance cost: cells too close to an obstacle for the robot's disc are very expensive rather
+//! than forbidden, so a robot that starts or drifts close to a wall can still leave it. The search
+//! runs on a window around the observed part of the map, which keeps its cost bounded by the lab's
+//! size, not the grid's.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::map::{Cell, OccupancyMap};
+
+/// What the search looks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PlanGoal {
+    /// A point (agent frame); reaching within `goal_tolerance` of it is enough.
+    Point { x: f64, y: f64 },
+    /// The nearest frontier cell at least `min_distance` away from the start.
+    Frontier { min_distance: f64 },
+}
+
+/// How paths are costed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanTuning {
+    /// A cell closer than this to an obstacle cell cannot hold the robot's centre (units).
+    pub hard_clearance: f64,
+    /// Cells closer than this to an obstacle cost more, the closer the more.
+    pub soft_clearance: f64,
+    /// Cost factor of a cell at `hard_clearance` from an obstacle (1 = no extra cost).
+    pub soft_weight: f64,
+    /// Cost factor of a cell inside `hard_clearance`.
+    pub hard_weight: f64,
+    /// Obstacle cells with less evidence than this (see `OccupancyMap::evidence`) may be crossed
+    /// at a high cost: a 60° cone that reports a door jamb also paints the doorway beside it,
+    /// and only driving through clears it.
+    pub solid_evidence: i8,
+    /// Cost factor of such a weak obstacle cell (half of it within `hard_clearance` of one).
+    pub weak_weight: f64,
+    /// A point goal counts as reached within this distance.
+    pub goal_tolerance: f64,
+    /// Cells of margin around the observed area, start and goal.
+    pub window_margin: i32,
+}
+
+impl Default for PlanTuning {
+    fn default() -> Self {
+        PlanTuning {
+            hard_clearance: 0.45,
+            soft_clearance: 0.95,
+            soft_weight: 4.0,
+            hard_weight: 40.0,
+            solid_evidence: 9,
+            weak_weight: 30.0,
+            goal_tolerance: 0.5,
+            window_margin: 6,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Open {
+    f: f32,
+    index: u32,
+}
+
+impl Eq for Open {}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // BinaryHeap is a max-heap: the smallest f first, ties broken by index for determinism.
+        other
+            .f
+            .total_cmp(&self.f)
+            .then_with(|| other.index.cmp(&self.index))
+    }
+}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// A planner with reusable scratch space.
+#[derive(Debug, Clone, Default)]
+pub struct Planner {
+    /// Cost factor per window cell.
+    factor: Vec<f32>,
+    g: Vec<f32>,
+    parent: Vec<u32>,
+    closed: Vec<bool>,
+    open: BinaryHeap<Open>,
+    /// The window of the latest search (its cost factors stay valid until the next one).
+    window: Option<Window>,
+    /// Cells expanded by the latest search (for cost reports).
+    pub expanded: usize,
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+/// The rectangle of cells a search runs on.
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    lo: Cell,
+    width: i32,
+    height: i32,
+}
+
+impl Window {
+    fn index(&self, (cx, cy): Cell) -> Option<usize> {
+        let (x, y) = (cx - self.lo.0, cy - self.lo.1);
+        ((0..self.width).contains(&x) && (0..self.height).contains(&y))
+            .then(|| (y * self.width + x) as usize)
+    }
+
+    fn cell(&self, index: usize) -> Cell {
+        let i = index as i32;
+        (self.lo.0 + i % self.width, self.lo.1 + i / self.width)
+    }
+
+    fn len(&self) -> usize {
+        (self.width * self.height) as usize
+    }
+}
+
+impl Planner {
+    pub fn new() -> Planner {
+        Planner::default()
+    }
+
+    /// A path from `start` to the goal as cell centres (start excluded, goal cell last), or
+    /// `None` when no cell of the window satisfies the goal.
+    pub fn plan(
+        &mut self,
+        map: &OccupancyMap,
+        start: (f64, f64),
+        goal: PlanGoal,
+        t: &PlanTuning,
+    ) -> Option<Vec<(f64, f64)>> {
+        self.expanded = 0;
+        let start_cell = map.cell_of(start.0, start.1);
+        let goal_cell = match goal {
+            PlanGoal::Point { x, y } => Some(map.cell_of(x, y)),
+            PlanGoal::Frontier { .. } => None,
+        };
+        let window = window(map, start_cell, goal_cell, t.window_margin)?;
+        self.window = Some(window);
+        let start_index = window.index(start_cell)?;
+        self.prepare(map, &window, t);
+
+        let heuristic = |c: Cell| -> f32 {
+            goal_cell.map_or(0.0, |g| {
+                let (dx, dy) = ((c.0 - g.0).abs() as f32, (c.1 - g.1).abs() as f32);
+                let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
+                hi + (std::f32::consts::SQRT_2 - 1.0) * lo
+            })
+        };
+        let distance = |c: Cell, (x, y): (f64, f64)| {
+            let (cx, cy) = map.centre(c);
+            (cx - x).hypot(cy - y)
+        };
+        let is_goal = |c: Cell| match goal {
+            PlanGoal::Point { x, y } => {
+                Some(c) == goal_cell || distance(c, (x, y)) <= t.goal_tolerance
+            }
+            PlanGoal::Frontier { min_distance } => {
+                !map.observed(c)
+                    && distance(c, start) >= min_distance
+                    && NEIGHBOURS.iter().any(|&(dx, dy, _)| {
+                        let n = (c.0 + dx, c.1 + dy);
+                        map.observed(n) && !map.occupied(n)
+                    })
+            }
+        };
+
+        self.g[start_index] = 0.0;
+        self.open.push(Open {
+            f: heuristic(start_cell),
+            index: start_index as u32,
+        });
+        let mut found = None;
+        while let Some(Open { index, .. }) = self.open.pop() {
+            let i = index as usize;
+            if self.closed[i] {
+                continue;
+            }
+            self.closed[i] = true;
+            self.expanded += 1;
+            let c = window.cell(i);
+            if is_goal(c) {
+                found = Some(i);
+                break;
+            }
+            let g_here = self.g[i];
+            for &(dx, dy, step) in &NEIGHBOURS {
+                let n = (c.0 + dx, c.1 + dy);
+                let Some(j) = window.index(n) else { continue };
+                if self.closed[j] || self.factor[j].is_infinite() {
+                    continue;
+                }
+                // A diagonal step may not cut the corner of a solid obstacle.
+                let solid = |c: Cell| map.evidence(c) >= t.solid_evidence;
+                if dx != 0 && dy != 0 && (solid((c.0 + dx, c.1)) || solid((c.0, c.1 + dy))) {
+                    continue;
+                }
+                let g_new = g_here + step * 0.5 * (self.factor[i] + self.factor[j]);
+                if g_new < self.g[j] {
+                    self.g[j] = g_new;
+                    self.parent[j] = index;
+                    self.open.push(Open {
+                        f: g_new + heuristic(n),
+                        index: j as u32,
+                    });
+                }
+            }
+        }
+        let mut at = found?;
+        let mut path = Vec::new();
+        while at != start_index {
+            path.push(map.centre(window.cell(at)));
+            let parent = self.parent[at];
+            if parent == NO_PARENT {
+                return None;
+            }
+            at = parent as usize;
+        }
+        path.reverse();
+        Some(path)
+    }
+
+    /// Straighten a path of the latest search into a few waypoints: each one is the farthest
+    /// later path point reachable in a straight line (at most `max_leg` long) that passes no
+    /// costlier cell than the stretch of path it replaces.
+    pub fn simplify(
+        &self,
+        map: &OccupancyMap,
+        start: (f64, f64),
+        path: &[(f64, f64)],
+        max_leg: f64,
+    ) -> Vec<(f64, f64)> {
+        let Some(window) = self.window else {
+            return path.to_vec();
+        };
+        let factor_at = |(x, y): (f64, f64)| {
+            window
+                .index(map.cell_of(x, y))
+                .and_then(|i| self.factor.get(i).copied())
+                .unwrap_or(f32::INFINITY)
+        };
+        let straight_is_fine = |a: (f64, f64), b: (f64, f64), worst: f32| {
+            let length = (b.0 - a.0).hypot(b.1 - a.1);
+            if length > max_leg {
+                return false;
+            }
+            let samples = (2.0 * length / map.cell_size()).ceil().max(1.0) as usize;
+            (0..=samples).all(|k| {
+                let f = k as f64 / samples as f64;
+                factor_at((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))) <= worst
+            })
+        };
+        let mut waypoints = Vec::new();
+        let mut anchor = start;
+        let mut i = 0;
+        while i < path.len() {
+            let mut worst = factor_at(anchor).max(1.0);
+            let mut best = i;
+            for (j, &p) in path.iter().enumerate().skip(i) {
+                worst = worst.max(factor_at(p));
+                if straight_is_fine(anchor, p, worst) {
+                    best = j;
+                } else if j > best + 4 {
+                    break;
+                }
+            }
+            let Some(&p) = path.get(best) else { break };
+            waypoints.push(p);
+            anchor = p;
+            i = best + 1;
+        }
+        waypoints
+    }
+
+    /// Reset the scratch arrays to the window and compute each cell's cost factor from its
+    /// clearance (distance to the nearest obstacle cell).
+    fn prepare(&mut self, map: &OccupancyMap, window: &Window, t: &PlanTuning) {
+        let n = window.len();
+        self.open.clear();
+        self.g.clear();
+        self.g.resize(n, f32::INFINITY);
+        self.parent.clear();
+        self.parent.resize(n, NO_PARENT);
+        self.closed.clear();
+        self.closed.resize(n, false);
+        self.factor.clear();
+        self.factor.resize(n, 1.0);
+
+        let cell = map.cell_size();
+        let reach = (t.soft_clearance / cell).ceil() as i32;
+        let soft = t.soft_clearance.max(t.hard_clearance + 1e-6);
+        let soft_span = soft - t.hard_clearance;
+        for i in 0..n {
+            let c = window.cell(i);
+            if !map.occupied(c) {
+                continue;
+            }
+            let solid = map.evidence(c) >= t.solid_evidence;
+            let (own, hard) = if solid {
+                (f32::INFINITY, t.hard_weight)
+            } else {
+                (t.weak_weight as f32, 0.5 * t.weak_weight)
+            };
+            self.factor[i] = self.factor[i].max(own);
+            for dy in -reach..=reach {
+                for dx in -reach..=reach {
+                    let Some(j) = window.index((c.0 + dx, c.1 + dy)) else {
+                        continue;
+                    };
+                    let clearance = (f64::from(dx).hypot(f64::from(dy)) - 0.5).max(0.0) * cell;
+                    let factor = if clearance < t.hard_clearance {
+                        hard
+                    } else if clearance < soft {
+                        1.0 + (t.soft_weight - 1.0) * (soft - clearance) / soft_span
+                    } else {
+                        continue;
+                    } as f32;
+                    if let Some(f) = self.factor.get_mut(j)
+                        && *f < factor
+                    {
+                        *f = factor;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Neighbour offsets with their step lengths (cells).
+const NEIGHBOURS: [(i32, i32, f32); 8] = [
+    (1, 0, 1.0),
+    (-1, 0, 1.0),
+    (0, 1, 1.0),
+    (0, -1, 1.0),
+    (1, 1, std::f32::consts::SQRT_2),
+    (1, -1, std::f32::consts::SQRT_2),
+    (-1, 1, std::f32::consts::SQRT_2),
+    (-1, -1, std::f32::consts::SQRT_2),
+];
+
+/// The observed area, the start and the goal, with a margin, clipped to the grid.
+fn window(map: &OccupancyMap, start: Cell, goal: Option<Cell>, margin: i32) -> Option<Window> {
+    let (grid_lo, grid_hi) = map.limits();
+    let inside =
+        |c: Cell| (grid_lo.0..=grid_hi.0).contains(&c.0) && (grid_lo.1..=grid_hi.1).contains(&c.1);
+    if !inside(start) {
+        return None;
+    }
+    let (mut lo, mut hi) = map.bounds().unwrap_or((start, start));
+    for c in [Some(start), goal.filter(|&g| inside(g))]
+        .into_iter()
+        .flatten()
+    {
+        lo = (lo.0.min(c.0), lo.1.min(c.1));
+        hi = (hi.0.max(c.0), hi.1.max(c.1));
+    }
+    let lo = (
+        (lo.0 - margin).max(grid_lo.0),
+        (lo.1 - margin).max(grid_lo.1),
+    );
+    let hi = (
+        (hi.0 + margin).min(grid_hi.0),
+        (hi.1 + margin).min(grid_hi.1),
+    );
+    Some(Window {
+        lo,
+        width: hi.0 - lo.0 + 1,
+        height: hi.1 - lo.1 + 1,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::map::MapTuning;
+
+    /// A map with 1-unit cells; `rows` top first, `#` obstacle, `.` observed free, ` ` unknown;
+    /// row 0 of the list is the highest y. Cell (col, row-from-bottom).
+    fn grid(rows: &[&str]) -> OccupancyMap {
+        let mut m = OccupancyMap::new(MapTuning {
+            cell: 1.0,
+            half_extent: 16.0,
+            ..MapTuning::default()
+        });
+        let height = rows.len() as i32;
+        for (r, row) in rows.iter().enumerate() {
+            for (c, ch) in row.chars().enumerate() {
+                let cell = (c as i32, height - 1 - r as i32);
+                match ch {
+                    '#' => m.add(cell, 12),
+                    '.' => m.add(cell, -1),
+                    _ => {}
+                }
+            }
+        }
+        m
+    }
+
+    fn cells(m: &OccupancyMap, path: &[(f64, f64)]) -> Vec<Cell> {
+        path.iter().map(|&(x, y)| m.cell_of(x, y)).collect()
+    }
+
+    /// No clearance costs: the bare grid search.
+    fn bare() -> PlanTuning {
+        PlanTuning {
+            hard_clearance: 0.0,
+            soft_clearance: 0.0,
+            goal_tolerance: 0.0,
+            window_margin: 1,
+            ..PlanTuning::default()
+        }
+    }
+
+    #[test]
+    fn goes_round_a_wall_by_the_shortest_way() {
+        // A wall at column 3 from row 0 to row 3; start (1,1), goal (5,1).
+        let m = grid(&[
+            ".......", // row 4
+            "...#...", // row 3
+            "...#...", // row 2
+            "...#...", // row 1
+            "...#...", // row 0
+        ]);
+        let mut p = Planner::new();
+        let t = PlanTuning {
+            window_margin: 0,
+            ..bare()
+        };
+        let path = p
+            .plan(&m, (1.5, 1.5), PlanGoal::Point { x: 5.5, y: 1.5 }, &t)
+            .expect("a path");
+        let cells = cells(&m, &path);
+        assert_eq!(cells.last(), Some(&(5, 1)));
+        assert!(
+            cells.contains(&(3, 4)),
+            "over the top of the wall: {cells:?}"
+        );
+        assert!(cells.iter().all(|&c| !m.occupied(c)));
+        // Up to (2, 4) (a diagonal, two straight), across the top (two), down alike: 6 + 2·√2.
+        let length: f64 = std::iter::once((1.5, 1.5))
+            .chain(path.iter().copied())
+            .collect::<Vec<_>>()
+            .windows(2)
+            .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+            .sum();
+        assert!(
+            (length - (6.0 + 2.0 * 2f64.sqrt())).abs() < 1e-9,
+            "{length}"
+        );
+    }
+
+    #[test]
+    fn unknown_space_is_free_and_a_closed_box_has_no_path() {
+        // Unknown everywhere but a wall segment: the path goes straight through the unknown.
+        let m = grid(&["#", " "]);
+        let mut p = Planner::new();
+        let path = p
+            .plan(&m, (3.5, 0.5), PlanGoal::Point { x: 6.5, y: 0.5 }, &bare())
+            .expect("a path");
+        assert_eq!(cells(&m, &path), vec![(4, 0), (5, 0), (6, 0)]);
+        // The start sealed in a box of obstacles: no path.
+        let boxed = grid(&["###", "#.#", "###"]);
+        let goal = PlanGoal::Point { x: 10.5, y: 1.5 };
+        assert_eq!(p.plan(&boxed, (1.5, 1.5), goal, &bare()), None);
+    }
+
+    #[test]
+    fn clearance_keeps_the_path_off_the_walls_when_there_is_room() {
+        // A corridor of 5 free rows between two walls; the path keeps to the middle row.
+        let m = grid(&[
+            "##########",
+            "..........",
+            "..........",
+            "..........",
+            "..........",
+            "..........",
+            "##########",
+        ]);
+        let t = PlanTuning {
+            hard_clearance: 0.6,
+            soft_clearance: 2.6,
+            goal_tolerance: 0.0,
+            window_margin: 0,
+            ..PlanTuning::default()
+        };
+        let mut p = Planner::new();
+        let path = p
+            .plan(&m, (0.5, 3.5), PlanGoal::Point { x: 9.5, y: 3.5 }, &t)
+            .expect("a path");
+        assert!(cells(&m, &path).iter().all(|c| c.1 == 3), "{path:?}");
+    }
+
+    #[test]
+    fn simplify_keeps_the_corners_and_drops_the_cells_between() {
+        let m = grid(&[
+            ".......", // row 4
+            "...#...", // row 3
+            "...#...", // row 2
+            "...#...", // row 1
+            "...#...", // row 0
+        ]);
+        let t = PlanTuning {
+            window_margin: 0,
+            ..bare()
+        };
+        let mut p = Planner::new();
+        let start = (1.5, 1.5);
+        let path = p
+            .plan(&m, start, PlanGoal::Point { x: 5.5, y: 1.5 }, &t)
+            .expect("a path");
+        let waypoints = p.simplify(&m, start, &path, 10.0);
+        assert!(waypoints.len() < path.len());
+        assert_eq!(waypoints.last(), Some(&(5.5, 1.5)));
+        // Every leg stays off the wall.
+        let mut from = start;
+        for &to in &waypoints {
+            for k in 0..=20 {
+                let f = f64::from(k) / 20.0;
+                let c = m.cell_of(from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1));
+                assert!(!m.occupied(c), "{from:?} → {to:?}");
+            }
+            from = to;
+        }
+        // Open space: one leg, unless it is longer than allowed.
+        let open = grid(&["."]);
+        let path = p
+            .plan(
+                &open,
+                (0.5, 0.5),
+                PlanGoal::Point { x: 6.5, y: 3.5 },
+                &bare(),
+            )
+            .expect("a path");
+        assert_eq!(p.simplify(&open, (0.5, 0.5), &path, 10.0), vec![(6.5, 3.5)]);
+        assert!(p.simplify(&open, (0.5, 0.5), &path, 3.0).len() >= 3);
+    }
+
+    #[test]
+    fn frontier_search_finds_the_nearest_unknown_next_to_free_space() {
+        let m = grid(&[
+            "#####",  // row 3
+            "#...#",  // row 2
+            "#.... ", // row 1: open to the east at column 5
+            "#####",  // row 0
+        ]);
+        let mut p = Planner::new();
+        let goal = PlanGoal::Frontier { min_distance: 1.0 };
+        let path = p.plan(&m, (1.5, 1.5), goal, &bare()).expect("a frontier");
+        assert_eq!(cells(&m, &path).last(), Some(&(5, 1)));
+        assert_eq!(path.len(), 4);
+    }
+}
