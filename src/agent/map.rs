@@ -25,8 +25,10 @@ pub struct MapTuning {
     pub ir_trust_range: f64,
     /// Free space is marked at most this far from the sensor.
     pub free_range: f64,
-    /// Evidence added to a cell on the arc of a trusted reading.
+    /// Evidence added to a known obstacle cell on the arc of a trusted reading.
     pub hit: i8,
+    /// Evidence added to every cell on the arc of a trusted reading with no known obstacle on it.
+    pub spread_hit: i8,
     /// Evidence removed from a cell inside a cone.
     pub miss: i8,
     /// Evidence at or above which a cell is an obstacle.
@@ -43,6 +45,7 @@ impl Default for MapTuning {
             ir_trust_range: 1.3,
             free_range: 1.6,
             hit: 2,
+            spread_hit: 2,
             miss: 1,
             occupied_at: 5,
             clamp: 12,
@@ -204,7 +207,7 @@ impl OccupancyMap {
             // An untrusted obstacle: its distance is uncertain by about a quarter.
             (0.75 * distance).min(t.free_range)
         };
-        let (cell, hit_delta, miss_delta) = (t.cell, t.hit, t.miss);
+        let (cell, hit_delta, miss_delta, t_spread) = (t.cell, t.hit, t.miss, t.spread_hit);
         // Rays close enough that neighbouring ones pass through neighbouring cells at free_to;
         // an even count so one ray runs along the axis.
         let reach = free_to.max(distance.min(t.ir_trust_range));
@@ -224,15 +227,25 @@ impl OccupancyMap {
                 if !seen && let Some(slot) = hits.get_mut(hit_count) {
                     *slot = c;
                     hit_count += 1;
-                    // A cell some cone already showed free is not where this obstacle is (the
-                    // arc also sweeps free space, e.g. ahead in a corridor).
-                    if self.evidence(c) >= -2 {
-                        self.add(c, hit_delta);
-                    }
                 }
             }
         }
-        let hits = hits.get(..hit_count).unwrap_or(&[]);
+        let arc = hits.get(..hit_count).unwrap_or(&[]);
+        // A reading explained by a known obstacle on its arc (a door jamb) reinforces it and
+        // leaves the rest of the arc (the doorway) alone. An unexplained one spreads weak
+        // evidence over the whole arc, except on cells some cone already showed free (the arc
+        // also sweeps free space, e.g. ahead in a corridor).
+        let explained = arc.iter().any(|&c| self.occupied(c));
+        for &c in arc {
+            if explained {
+                if self.occupied(c) {
+                    self.add(c, hit_delta);
+                }
+            } else if self.evidence(c) >= -2 {
+                self.add(c, t_spread);
+            }
+        }
+        let hits = arc;
         let steps = (free_to / cell).floor().max(0.0) as i32;
         for k in 0..=rays {
             let (dx, dy) = ray(k);
@@ -271,12 +284,13 @@ impl OccupancyMap {
 
     /// A collision while moving in `direction` (radians, agent frame): the obstacle is just
     /// beyond the robot's edge that way.
+    /// Straight ahead is certain (the cell becomes fully solid), either side of it less so.
     pub fn integrate_collision(&mut self, pose: Pose, direction: f64) {
         let hit = self.tuning.hit.saturating_mul(2);
-        for spread in [-0.4, 0.0, 0.4] {
+        for (spread, delta) in [(-0.4, hit), (0.0, self.tuning.clamp), (0.4, hit)] {
             let a = direction + spread;
             let c = self.cell_of(pose.x + 0.6 * a.cos(), pose.y + 0.6 * a.sin());
-            self.add(c, hit);
+            self.add(c, delta);
         }
     }
 }
@@ -329,6 +343,18 @@ mod tests {
     }
 
     #[test]
+    fn a_reading_explained_by_a_known_obstacle_leaves_the_rest_of_its_arc_alone() {
+        let mut m = map();
+        let jamb = m.cell_of(1.5, 0.0);
+        m.add(jamb, 6);
+        m.integrate_ir(Pose::default(), 0.0, 1.0, 4.0);
+        assert_eq!(m.evidence(jamb), 8);
+        // The arc's ends (the doorway beside the jamb) get nothing.
+        assert_eq!(m.evidence(m.cell_of(0.5 + 0.866, 0.49)), 0);
+        assert_eq!(m.evidence(m.cell_of(0.5 + 0.866, -0.49)), 0);
+    }
+
+    #[test]
     fn far_and_untrusted_readings_only_free_space() {
         let mut m = map();
         let pose = Pose {
@@ -369,7 +395,11 @@ mod tests {
         let mut m = map();
         let pose = Pose::default();
         m.integrate_collision(pose, 0.0);
-        assert!(m.occupied(m.cell_of(0.6, 0.0)));
+        assert_eq!(m.evidence(m.cell_of(0.6, 0.0)), 12);
+        assert_eq!(
+            m.evidence(m.cell_of(0.6 * 0.4f64.cos(), -0.6 * 0.4f64.sin())),
+            4
+        );
         m.integrate_footprint(pose);
         assert_eq!(m.evidence(m.cell_of(0.0, 0.0)), -2);
         assert_eq!(m.evidence(m.cell_of(0.2, 0.0)), -2);

@@ -41,6 +41,9 @@ pub struct PlanTuning {
     pub weak_weight: f64,
     /// A point goal counts as reached within this distance.
     pub goal_tolerance: f64,
+    /// A frontier cell is a goal only if its cost factor is at most this: far enough from
+    /// obstacles for the robot's centre (not just behind a gap in a half-painted wall).
+    pub frontier_max_factor: f64,
     /// Cells of margin around the observed area, start and goal.
     pub window_margin: i32,
 }
@@ -55,6 +58,7 @@ impl Default for PlanTuning {
             solid_evidence: 9,
             weak_weight: 30.0,
             goal_tolerance: 0.5,
+            frontier_max_factor: 1.5,
             window_margin: 6,
         }
     }
@@ -190,7 +194,11 @@ impl Planner {
             self.closed[i] = true;
             self.expanded += 1;
             let c = window.cell(i);
-            if is_goal(c) {
+            let roomy = match goal {
+                PlanGoal::Point { .. } => true,
+                PlanGoal::Frontier { .. } => f64::from(self.factor[i]) <= t.frontier_max_factor,
+            };
+            if roomy && is_goal(c) {
                 found = Some(i);
                 break;
             }

@@ -164,6 +164,8 @@ pub struct Tuning {
     pub plan_estimate_agreement: f64,
     /// FollowPlan, no beacon: frontiers nearer than this are not goals.
     pub plan_frontier_distance: f64,
+    /// FollowPlan: it slows to `careful_speed` only when the front reads nearer than this.
+    pub plan_slow_distance: f64,
     /// FollowPlan: farther than this from the path, it replans.
     pub plan_off_path: f64,
 }
@@ -238,6 +240,7 @@ impl Default for Tuning {
             plan_estimate_agreement: 0.35,
             plan_frontier_distance: 1.5,
             plan_off_path: 1.0,
+            plan_slow_distance: 0.6,
         }
     }
 }

@@ -201,7 +201,15 @@ impl Behaviour for FollowPlan {
             return Command::idle();
         };
         m.wall_error = None;
-        steer_towards(m.pose.bearing_to(x, y), p.front(), &m.tuning)
+        let t = &m.tuning;
+        let bearing = m.pose.bearing_to(x, y);
+        // The path keeps clear of the walls it knows: full speed unless something is close ahead.
+        let front = if p.front() < t.plan_slow_distance {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        steer_towards(bearing, front, t)
     }
 }
 
