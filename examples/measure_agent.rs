@@ -5,9 +5,11 @@
 //! `cargo run --release --example measure_agent` — environment knobs:
 //! `SET=labs|maps|team` (default labs), `BEACON=0` (beacon sensor off), `SEEDS=n` (default 3),
 //! `ONLY=substring` (labs to run), `DETAIL=1` (one line per run), `THREADS=n` (default 2),
-//! `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared).
+//! `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared),
+//! `BEHAVIOURS=list` (default: the default priority list). The last line is the time per
+//! robot-cycle (simulator step share + decision), for comparing agent costs with `THREADS=1`.
 
-use ciberrato::agent::AgentConfig;
+use ciberrato::agent::{AgentConfig, default_behaviours, parse_behaviours};
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::tools::episode::{Episode, EpisodeRobot, run_episode};
 use std::path::{Path, PathBuf};
@@ -172,6 +174,10 @@ fn main() -> anyhow::Result<()> {
     let only = std::env::var("ONLY").ok();
     let sim_time: Option<u32> = std::env::var("SIM_TIME").ok().and_then(|v| v.parse().ok());
     let shared = PathBuf::from(std::env::var("SHARED").unwrap_or_else(|_| "/work/shared".into()));
+    let behaviours = match std::env::var("BEHAVIOURS") {
+        Ok(list) => parse_behaviours(&list)?,
+        Err(_) => default_behaviours(),
+    };
     let worlds: Vec<World> = worlds(&set, &shared)?
         .into_iter()
         .filter(|w| only.as_ref().is_none_or(|o| w.name.contains(o.as_str())))
@@ -216,6 +222,8 @@ fn main() -> anyhow::Result<()> {
 
     let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
     let results: Mutex<Vec<(usize, usize, u64, EpisodeRobot)>> = Mutex::new(Vec::new());
+    let robot_cycles = std::sync::atomic::AtomicU64::new(0);
+    let clock = std::time::Instant::now();
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
@@ -240,6 +248,7 @@ fn main() -> anyhow::Result<()> {
                         positions: job.positions.clone(),
                         agent: AgentConfig {
                             seed: job.seed * 1000,
+                            behaviours: behaviours.clone(),
                             ..AgentConfig::default()
                         },
                         record_trajectories: false,
@@ -248,6 +257,10 @@ fn main() -> anyhow::Result<()> {
                     let Ok(r) = run_episode(&episode) else {
                         continue;
                     };
+                    robot_cycles.fetch_add(
+                        u64::from(r.cycles) * r.robots.len() as u64,
+                        std::sync::atomic::Ordering::Relaxed,
+                    );
                     let n = r.robots.len();
                     if let Ok(mut out) = results.lock() {
                         for robot in r.robots {
@@ -259,6 +272,8 @@ fn main() -> anyhow::Result<()> {
         }
     });
 
+    let elapsed = clock.elapsed();
+    let robot_cycles = robot_cycles.into_inner();
     let mut results = results.into_inner()?;
     results.sort_by_key(|(w, _, seed, r)| (*w, *seed, r.pos));
     println!(
@@ -300,6 +315,11 @@ fn main() -> anyhow::Result<()> {
         "| TOTAL | {all_runs} | {:.1} | {} |",
         100.0 * all_reached as f64 / all_runs.max(1) as f64,
         all_cycles.get(all_cycles.len() / 2).map_or(0, |c| *c)
+    );
+    println!(
+        "{robot_cycles} robot-cycles in {:.2} s wall on {threads} thread(s): {:.1} µs per robot-cycle",
+        elapsed.as_secs_f64(),
+        elapsed.as_secs_f64() * 1e6 * threads.max(1) as f64 / robot_cycles.max(1) as f64
     );
     Ok(())
 }

@@ -33,6 +33,10 @@ pub struct MapTuning {
     pub miss: i8,
     /// Evidence at or above which a cell is an obstacle.
     pub occupied_at: i8,
+    /// Evidence at or above which an obstacle is solid: the planner never crosses it. Weaker
+    /// ones may be crossed at a high cost: a 60° cone that reports a door jamb also paints the
+    /// doorway beside it, and only driving through clears it.
+    pub solid_at: i8,
     /// Evidence clamp (both signs).
     pub clamp: i8,
 }
@@ -48,8 +52,21 @@ impl Default for MapTuning {
             spread_hit: 2,
             miss: 1,
             occupied_at: 5,
+            solid_at: 9,
             clamp: 12,
         }
+    }
+}
+
+/// Floor of a coordinate in cell units, without calling `floor` (a libm call on baseline x86-64,
+/// and this runs a few hundred times a cycle): shifted positive, truncation is the floor.
+/// Far-off or non-finite values land off any grid.
+fn floor_index(scaled: f64) -> i32 {
+    const SHIFT: f64 = 1_048_576.0;
+    if scaled.is_finite() && scaled.abs() < 1e6 {
+        ((scaled + SHIFT) as i64 - SHIFT as i64) as i32
+    } else {
+        i32::MIN / 2
     }
 }
 
@@ -99,15 +116,11 @@ impl OccupancyMap {
 
     /// The cell holding a point (far-off or non-finite points map to a cell off the grid).
     pub fn cell_of(&self, x: f64, y: f64) -> Cell {
-        let index = |v: f64| {
-            let c = (v / self.tuning.cell).floor();
-            if c.is_finite() {
-                c.clamp(-1e6, 1e6) as i32
-            } else {
-                i32::MIN / 2
-            }
-        };
-        (index(x), index(y))
+        (self.index(x), self.index(y))
+    }
+
+    fn index(&self, v: f64) -> i32 {
+        floor_index(v / self.tuning.cell)
     }
 
     /// Centre of a cell.
@@ -155,34 +168,47 @@ impl OccupancyMap {
         self.bounds
     }
 
-    /// Changes whenever a cell becomes or stops being an obstacle.
+    /// Changes whenever a cell becomes or stops being an obstacle, or a solid one.
     pub fn version(&self) -> u64 {
         self.version
     }
 
     /// Add evidence to one cell (clamped); off-grid cells are ignored.
     pub fn add(&mut self, cell: Cell, delta: i8) {
+        if self.bump(cell, delta) {
+            self.extend_bounds(cell, cell);
+        }
+    }
+
+    /// `add` without the bounds (the caller extends them once for many cells). Returns whether
+    /// the cell is on the grid.
+    fn bump(&mut self, cell: Cell, delta: i8) -> bool {
         let Some(i) = self.slot(cell) else {
-            return;
+            return false;
         };
         let clamp = self.tuning.clamp.max(1);
-        let occupied_at = self.tuning.occupied_at;
+        let (occupied_at, solid_at) = (self.tuning.occupied_at, self.tuning.solid_at);
         let Some(value) = self.evidence.get_mut(i) else {
-            return;
+            return false;
         };
-        let before = *value >= occupied_at;
+        let class = |v: i8| (v >= occupied_at, v >= solid_at);
+        let before = class(*value);
         *value = value.saturating_add(delta).clamp(-clamp, clamp);
-        if (*value >= occupied_at) != before {
+        if class(*value) != before {
             self.version += 1;
         }
         if let Some(seen) = self.observed.get_mut(i) {
             *seen = true;
         }
+        true
+    }
+
+    fn extend_bounds(&mut self, lo: Cell, hi: Cell) {
         self.bounds = Some(match self.bounds {
-            None => (cell, cell),
-            Some((lo, hi)) => (
-                (lo.0.min(cell.0), lo.1.min(cell.1)),
-                (hi.0.max(cell.0), hi.1.max(cell.1)),
+            None => (lo, hi),
+            Some((a, b)) => (
+                (a.0.min(lo.0), a.1.min(lo.1)),
+                (b.0.max(hi.0), b.1.max(hi.1)),
             ),
         });
     }
@@ -212,17 +238,25 @@ impl OccupancyMap {
         // an even count so one ray runs along the axis.
         let reach = free_to.max(distance.min(t.ir_trust_range));
         let rays = 2 * ((CONE_HALF * reach / cell).ceil() as i32).clamp(1, 12);
-        let ray = |k: i32| {
-            let a = psi - CONE_HALF + 2.0 * CONE_HALF * f64::from(k) / f64::from(rays);
-            (a.cos(), a.sin())
-        };
+        // Ray directions by rotating the first one: one sin/cos per reading.
+        let step = 2.0 * CONE_HALF / f64::from(rays);
+        let (first, turn) = ((psi - CONE_HALF).sin_cos(), step.sin_cos());
+        // Work in cell units: no division per cell.
+        let (scx, scy) = (sx / cell, sy / cell);
+        let (dc, reach_c) = (distance / cell, reach / cell);
+        let mut directions = [(0.0, 0.0); 25];
+        let (mut s, mut c) = first;
+        for d in directions.iter_mut().take(rays as usize + 1) {
+            *d = (c, s);
+            (s, c) = (s * turn.1 + c * turn.0, c * turn.1 - s * turn.0);
+        }
+        let directions = directions.get(..=rays as usize).unwrap_or(&[]);
         // Each cell once per reading; a cell on the arc is not also a free one.
         let mut hits = [(0, 0); 25];
         let mut hit_count = 0;
         if hit {
-            for k in 0..=rays {
-                let (dx, dy) = ray(k);
-                let c = self.cell_of(sx + distance * dx, sy + distance * dy);
+            for &(dx, dy) in directions {
+                let c = (floor_index(scx + dc * dx), floor_index(scy + dc * dy));
                 let seen = hits.get(..hit_count).is_some_and(|h| h.contains(&c));
                 if !seen && let Some(slot) = hits.get_mut(hit_count) {
                     *slot = c;
@@ -247,18 +281,23 @@ impl OccupancyMap {
         }
         let hits = arc;
         let steps = (free_to / cell).floor().max(0.0) as i32;
-        for k in 0..=rays {
-            let (dx, dy) = ray(k);
+        for &(dx, dy) in directions {
             let mut last_free: Option<Cell> = None;
             for s in 1..=steps {
-                let r = f64::from(s) * cell;
-                let c = self.cell_of(sx + r * dx, sy + r * dy);
+                let r = f64::from(s);
+                let c = (floor_index(scx + r * dx), floor_index(scy + r * dy));
                 if last_free != Some(c) && !hits.contains(&c) {
-                    self.add(c, -miss_delta);
+                    self.bump(c, -miss_delta);
                 }
                 last_free = Some(c);
             }
         }
+        let span = reach_c.max(dc).ceil() as i32 + 1;
+        let centre = (floor_index(scx), floor_index(scy));
+        self.extend_bounds(
+            (centre.0 - span, centre.1 - span),
+            (centre.0 + span, centre.1 + span),
+        );
     }
 
     /// The robot's own disc is free space.
@@ -339,7 +378,12 @@ mod tests {
         // Outside the cone (behind the sensor, and beyond the wall): untouched.
         assert!(!m.observed(m.cell_of(-0.5, 0.0)));
         assert!(!m.observed(m.cell_of(2.0, 0.0)));
-        assert_eq!(m.bounds(), Some(((2, -2), (6, 1))));
+        // The bounds cover the cone (a square around the sensor, per reading).
+        let (lo, hi) = m.bounds().expect("observed");
+        assert!(
+            lo.0 <= 2 && hi.0 >= 6 && lo.1 <= -2 && hi.1 >= 1,
+            "{lo:?} {hi:?}"
+        );
     }
 
     #[test]

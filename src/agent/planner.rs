@@ -33,11 +33,7 @@ pub struct PlanTuning {
     pub soft_weight: f64,
     /// Cost factor of a cell inside `hard_clearance`.
     pub hard_weight: f64,
-    /// Obstacle cells with less evidence than this (see `OccupancyMap::evidence`) may be crossed
-    /// at a high cost: a 60° cone that reports a door jamb also paints the doorway beside it,
-    /// and only driving through clears it.
-    pub solid_evidence: i8,
-    /// Cost factor of such a weak obstacle cell (half of it within `hard_clearance` of one).
+    /// Cost factor of a weak (not solid, see `MapTuning::solid_at`) obstacle cell (half of it within `hard_clearance` of one).
     pub weak_weight: f64,
     /// A point goal counts as reached within this distance.
     pub goal_tolerance: f64,
@@ -46,6 +42,10 @@ pub struct PlanTuning {
     pub frontier_max_factor: f64,
     /// Cells of margin around the observed area, start and goal.
     pub window_margin: i32,
+    /// The A* heuristic is multiplied by this (1 = shortest paths; more expands fewer cells but
+    /// bends paths: it prefers the steps that shrink the heuristic fastest, all the diagonal
+    /// ones first — measured worse, so 1).
+    pub heuristic_weight: f64,
 }
 
 impl Default for PlanTuning {
@@ -55,11 +55,11 @@ impl Default for PlanTuning {
             soft_clearance: 0.95,
             soft_weight: 4.0,
             hard_weight: 40.0,
-            solid_evidence: 9,
             weak_weight: 30.0,
             goal_tolerance: 0.5,
             frontier_max_factor: 1.5,
             window_margin: 6,
+            heuristic_weight: 1.0,
         }
     }
 }
@@ -97,6 +97,10 @@ pub struct Planner {
     parent: Vec<u32>,
     closed: Vec<bool>,
     open: BinaryHeap<Open>,
+    /// Map version and window the cost factors were computed for.
+    factor_key: Option<(u64, Cell, i32, i32)>,
+    /// Clearance cost offsets (see `prepare`).
+    kernel: Vec<(i32, i32, f32, f32)>,
     /// The window of the latest search (its cost factors stay valid until the next one).
     window: Option<Window>,
     /// Cells expanded by the latest search (for cost reports).
@@ -155,12 +159,25 @@ impl Planner {
         let start_index = window.index(start_cell)?;
         self.prepare(map, &window, t);
 
+        let weight = t.heuristic_weight.max(1.0) as f32;
+        // Ties (many 8-connected paths are equally short) go to cells nearer the straight line
+        // from start to goal, so the path does not run all its diagonal steps first.
+        let line = goal_cell.map(|g| {
+            let (dx, dy) = ((g.0 - start_cell.0) as f32, (g.1 - start_cell.1) as f32);
+            let length = dx.hypot(dy).max(1.0);
+            (dx / length, dy / length)
+        });
         let heuristic = |c: Cell| -> f32 {
-            goal_cell.map_or(0.0, |g| {
-                let (dx, dy) = ((c.0 - g.0).abs() as f32, (c.1 - g.1).abs() as f32);
-                let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
-                hi + (std::f32::consts::SQRT_2 - 1.0) * lo
-            })
+            match (goal_cell, line) {
+                (Some(g), Some((ux, uy))) => {
+                    let (dx, dy) = ((c.0 - g.0).abs() as f32, (c.1 - g.1).abs() as f32);
+                    let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
+                    let (ox, oy) = ((c.0 - start_cell.0) as f32, (c.1 - start_cell.1) as f32);
+                    let off_line = (ox * uy - oy * ux).abs();
+                    weight * (hi + (std::f32::consts::SQRT_2 - 1.0) * lo) + 0.01 * off_line
+                }
+                _ => 0.0,
+            }
         };
         let distance = |c: Cell, (x, y): (f64, f64)| {
             let (cx, cy) = map.centre(c);
@@ -210,7 +227,7 @@ impl Planner {
                     continue;
                 }
                 // A diagonal step may not cut the corner of a solid obstacle.
-                let solid = |c: Cell| map.evidence(c) >= t.solid_evidence;
+                let solid = |c: Cell| map.evidence(c) >= map.tuning().solid_at;
                 if dx != 0 && dy != 0 && (solid((c.0 + dx, c.1)) || solid((c.0, c.1 + dy))) {
                     continue;
                 }
@@ -239,14 +256,17 @@ impl Planner {
         Some(path)
     }
 
-    /// Straighten a path of the latest search into a few waypoints: each one is the farthest
-    /// later path point reachable in a straight line (at most `max_leg` long) that passes no
-    /// costlier cell than the stretch of path it replaces.
+    /// Straighten a path of the latest search into waypoints: from each anchor, the farthest path
+    /// point among the next `max_scan` reachable in a straight line that passes no costlier cell
+    /// than the stretch of path it replaces gives the direction; the waypoint is that point, or
+    /// the point `max_leg` along the line to it when it is farther (short legs follow the path
+    /// closely, the far point keeps them off the 8-connected staircase).
     pub fn simplify(
         &self,
         map: &OccupancyMap,
         start: (f64, f64),
         path: &[(f64, f64)],
+        max_scan: usize,
         max_leg: f64,
     ) -> Vec<(f64, f64)> {
         let Some(window) = self.window else {
@@ -260,22 +280,20 @@ impl Planner {
         };
         let straight_is_fine = |a: (f64, f64), b: (f64, f64), worst: f32| {
             let length = (b.0 - a.0).hypot(b.1 - a.1);
-            if length > max_leg {
-                return false;
-            }
             let samples = (2.0 * length / map.cell_size()).ceil().max(1.0) as usize;
             (0..=samples).all(|k| {
                 let f = k as f64 / samples as f64;
                 factor_at((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))) <= worst
             })
         };
+        let max_leg = max_leg.max(map.cell_size());
         let mut waypoints = Vec::new();
         let mut anchor = start;
         let mut i = 0;
-        while i < path.len() {
+        while i < path.len() && waypoints.len() < 4 * path.len() {
             let mut worst = factor_at(anchor).max(1.0);
             let mut best = i;
-            for (j, &p) in path.iter().enumerate().skip(i) {
+            for (j, &p) in path.iter().enumerate().skip(i).take(max_scan.max(1)) {
                 worst = worst.max(factor_at(p));
                 if straight_is_fine(anchor, p, worst) {
                     best = j;
@@ -284,9 +302,19 @@ impl Planner {
                 }
             }
             let Some(&p) = path.get(best) else { break };
-            waypoints.push(p);
-            anchor = p;
-            i = best + 1;
+            let length = (p.0 - anchor.0).hypot(p.1 - anchor.1);
+            if length > max_leg {
+                let f = max_leg / length;
+                anchor = (
+                    anchor.0 + f * (p.0 - anchor.0),
+                    anchor.1 + f * (p.1 - anchor.1),
+                );
+                waypoints.push(anchor);
+            } else {
+                waypoints.push(p);
+                anchor = p;
+                i = best + 1;
+            }
         }
         waypoints
     }
@@ -302,39 +330,59 @@ impl Planner {
         self.parent.resize(n, NO_PARENT);
         self.closed.clear();
         self.closed.resize(n, false);
+        // The costs depend only on the map's obstacles and the window.
+        let key = (map.version(), window.lo, window.width, window.height);
+        if self.factor_key == Some(key) && self.factor.len() == n {
+            return;
+        }
+        self.factor_key = Some(key);
         self.factor.clear();
         self.factor.resize(n, 1.0);
 
+        // The clearance cost around one obstacle cell, by offset: (dx, dy, solid, weak).
         let cell = map.cell_size();
         let reach = (t.soft_clearance / cell).ceil() as i32;
         let soft = t.soft_clearance.max(t.hard_clearance + 1e-6);
         let soft_span = soft - t.hard_clearance;
-        for i in 0..n {
-            let c = window.cell(i);
-            if !map.occupied(c) {
-                continue;
+        self.kernel.clear();
+        for dy in -reach..=reach {
+            for dx in -reach..=reach {
+                let clearance = (f64::from(dx).hypot(f64::from(dy)) - 0.5).max(0.0) * cell;
+                let (solid, weak) = if clearance < t.hard_clearance {
+                    (t.hard_weight, 0.5 * t.weak_weight)
+                } else if clearance < soft {
+                    let f = 1.0 + (t.soft_weight - 1.0) * (soft - clearance) / soft_span;
+                    (f, f)
+                } else {
+                    continue;
+                };
+                self.kernel.push((dx, dy, solid as f32, weak as f32));
             }
-            let solid = map.evidence(c) >= t.solid_evidence;
-            let (own, hard) = if solid {
-                (f32::INFINITY, t.hard_weight)
-            } else {
-                (t.weak_weight as f32, 0.5 * t.weak_weight)
-            };
-            self.factor[i] = self.factor[i].max(own);
-            for dy in -reach..=reach {
-                for dx in -reach..=reach {
-                    let Some(j) = window.index((c.0 + dx, c.1 + dy)) else {
+        }
+        for y in 0..window.height {
+            for x in 0..window.width {
+                let c = (window.lo.0 + x, window.lo.1 + y);
+                let evidence = map.evidence(c);
+                if evidence < map.tuning().occupied_at {
+                    continue;
+                }
+                let solid = evidence >= map.tuning().solid_at;
+                let i = (y * window.width + x) as usize;
+                let own = if solid {
+                    f32::INFINITY
+                } else {
+                    t.weak_weight as f32
+                };
+                if let Some(f) = self.factor.get_mut(i) {
+                    *f = f.max(own);
+                }
+                for &(dx, dy, solid_factor, weak_factor) in &self.kernel {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if !(0..window.width).contains(&nx) || !(0..window.height).contains(&ny) {
                         continue;
-                    };
-                    let clearance = (f64::from(dx).hypot(f64::from(dy)) - 0.5).max(0.0) * cell;
-                    let factor = if clearance < t.hard_clearance {
-                        hard
-                    } else if clearance < soft {
-                        1.0 + (t.soft_weight - 1.0) * (soft - clearance) / soft_span
-                    } else {
-                        continue;
-                    } as f32;
-                    if let Some(f) = self.factor.get_mut(j)
+                    }
+                    let factor = if solid { solid_factor } else { weak_factor };
+                    if let Some(f) = self.factor.get_mut((ny * window.width + nx) as usize)
                         && *f < factor
                     {
                         *f = factor;
@@ -527,7 +575,7 @@ mod tests {
         let path = p
             .plan(&m, start, PlanGoal::Point { x: 5.5, y: 1.5 }, &t)
             .expect("a path");
-        let waypoints = p.simplify(&m, start, &path, 10.0);
+        let waypoints = p.simplify(&m, start, &path, 80, 100.0);
         assert!(waypoints.len() < path.len());
         assert_eq!(waypoints.last(), Some(&(5.5, 1.5)));
         // Every leg stays off the wall.
@@ -540,7 +588,7 @@ mod tests {
             }
             from = to;
         }
-        // Open space: one leg, unless it is longer than allowed.
+        // Open space: one leg, unless the scan or the legs are shorter than the path.
         let open = grid(&["."]);
         let path = p
             .plan(
@@ -550,8 +598,19 @@ mod tests {
                 &bare(),
             )
             .expect("a path");
-        assert_eq!(p.simplify(&open, (0.5, 0.5), &path, 10.0), vec![(6.5, 3.5)]);
-        assert!(p.simplify(&open, (0.5, 0.5), &path, 3.0).len() >= 3);
+        assert_eq!(
+            p.simplify(&open, (0.5, 0.5), &path, 80, 100.0),
+            vec![(6.5, 3.5)]
+        );
+        assert_eq!(p.simplify(&open, (0.5, 0.5), &path, 2, 100.0).len(), 3);
+        // Legs of at most 2.5 along the same straight line.
+        let legs = p.simplify(&open, (0.5, 0.5), &path, 80, 2.5);
+        assert_eq!(legs.len(), 3);
+        assert_eq!(legs.last(), Some(&(6.5, 3.5)));
+        assert!(
+            legs.iter()
+                .all(|&(x, y)| ((y - 0.5) * 6.0 - (x - 0.5) * 3.0).abs() < 1e-9)
+        );
     }
 
     #[test]

@@ -153,7 +153,10 @@ pub struct Tuning {
     pub plan: PlanTuning,
     /// FollowPlan: replan at least every this many cycles.
     pub plan_period: u32,
-    /// FollowPlan: longest straight leg between waypoints.
+    /// FollowPlan: a leg heads for the farthest of this many path cells ahead that the robot can
+    /// reach in a straight line...
+    pub plan_scan_cells: usize,
+    /// FollowPlan: ...and ends at most this far (units).
     pub plan_max_leg: f64,
     /// FollowPlan: a waypoint this close counts as reached.
     pub plan_reach: f64,
@@ -233,7 +236,8 @@ impl Default for Tuning {
             give_way_max_cycles: 300,
             map: MapTuning::default(),
             plan: PlanTuning::default(),
-            plan_period: 15,
+            plan_period: 10,
+            plan_scan_cells: 8,
             plan_max_leg: 3.0,
             plan_reach: 0.4,
             plan_bearing_distance: 20.0,

@@ -90,7 +90,7 @@ impl FollowPlan {
                 .map
                 .cell_of(from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1));
             if solid_only {
-                m.map.evidence(c) >= m.tuning.plan.solid_evidence
+                m.map.evidence(c) >= m.map.tuning().solid_at
             } else {
                 m.map.occupied(c)
             }
@@ -148,9 +148,13 @@ impl FollowPlan {
         self.leg_start = start;
         match self.planner.plan(&m.map, start, goal, &m.tuning.plan) {
             Some(cells) if !cells.is_empty() => {
-                self.path = self
-                    .planner
-                    .simplify(&m.map, start, &cells, m.tuning.plan_max_leg);
+                self.path = self.planner.simplify(
+                    &m.map,
+                    start,
+                    &cells,
+                    m.tuning.plan_scan_cells,
+                    m.tuning.plan_max_leg,
+                );
                 let mut from = start;
                 self.clean_legs.clear();
                 for &to in &self.path {
@@ -270,9 +274,10 @@ mod tests {
         let mut m = scene.memory();
         let mut b = FollowPlan::new();
         assert!(b.wants_control(&scene.percept(), &m));
-        // Free space: straight along y = 0 (cell centres at y = 0.125), legs of at most 3.
+        // Free space: straight along y = 0 (cell centres at y = 0.125), ending within the goal
+        // tolerance (0.5) of the goal at x = 20.
         assert!(b.path().iter().all(|&(_, y)| (y - 0.125).abs() < 1e-9));
-        assert_eq!(b.path().first(), Some(&(2.875, 0.125)));
+        assert_eq!(b.path().last(), Some(&(19.625, 0.125)));
         wall_ahead(&mut m);
         m.cycle = 6;
         assert!(b.wants_control(&scene.percept(), &m));
