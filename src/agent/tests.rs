@@ -446,6 +446,22 @@ fn closed_loop_start_box_opening_away_from_the_beacon() {
     assert!(all_within(&noisy, 450), "{noisy:?}");
 }
 
+/// A deep box (9 × 8) opening away from the beacon, with a baffle inside it near the opening.
+/// Measured: the planner gets out in 471–577 cycles over these seeds; the reactive behaviours
+/// alone (the default list without `plan`) take 359, 943 and 1057.
+#[test]
+fn closed_loop_deep_start_box_with_a_baffle() {
+    let mut arena = Arena::new((24.0, 20.0), (9.0, 10.0, 0.0), (19.0, 10.0));
+    arena.walls.extend([
+        ((2.0, 6.0), (11.0, 6.0)),
+        ((11.0, 6.0), (11.0, 14.0)),
+        ((11.0, 14.0), (2.0, 14.0)),
+        ((4.5, 8.0), (4.5, 12.0)),
+    ]);
+    let times = arena.reached(&noisy(1800), 0..3);
+    assert!(all_within(&times, 700), "{times:?}");
+}
+
 #[test]
 fn closed_loop_long_wall_between_robot_and_visible_beacon() {
     let mut arena = Arena::new((20.0, 20.0), (3.0, 10.0, 0.0), (15.0, 10.0));
