@@ -359,9 +359,12 @@ impl Agent {
         if self.run_started {
             behaviours::escape_loop::note_visit(m);
         }
-        for (reading, &angle) in p.obstacle.iter().zip(&p.ir_angles) {
+        // With a stride, the sensors feed the map in turns (see `Tuning::map_sensor_stride`).
+        let every = m.tuning.map_sensor_stride.max(1) as usize;
+        for (i, (reading, &angle)) in p.obstacle.iter().zip(&p.ir_angles).enumerate() {
             if let Some(r) = reading
                 && r.fresh
+                && (i + p.cycle as usize).is_multiple_of(every)
             {
                 let then = self.pose.pose_at(r.measured_at);
                 m.map.integrate_ir(then, angle, r.value, p.max_range);

@@ -179,17 +179,17 @@ impl Planner {
                 _ => 0.0,
             }
         };
-        let distance = |c: Cell, (x, y): (f64, f64)| {
+        let distance2 = |c: Cell, (x, y): (f64, f64)| {
             let (cx, cy) = map.centre(c);
-            (cx - x).hypot(cy - y)
+            (cx - x) * (cx - x) + (cy - y) * (cy - y)
         };
         let is_goal = |c: Cell| match goal {
             PlanGoal::Point { x, y } => {
-                Some(c) == goal_cell || distance(c, (x, y)) <= t.goal_tolerance
+                Some(c) == goal_cell || distance2(c, (x, y)) <= t.goal_tolerance.powi(2)
             }
             PlanGoal::Frontier { min_distance } => {
                 !map.observed(c)
-                    && distance(c, start) >= min_distance
+                    && distance2(c, start) >= min_distance * min_distance.abs()
                     && NEIGHBOURS.iter().any(|&(dx, dy, _)| {
                         let n = (c.0 + dx, c.1 + dy);
                         map.observed(n) && !map.occupied(n)

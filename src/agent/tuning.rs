@@ -149,6 +149,10 @@ pub struct Tuning {
 
     /// The occupancy map: cell size, extent, how readings become evidence.
     pub map: MapTuning,
+    /// Each cycle only the IR sensors whose index plus the cycle is a multiple of this feed the
+    /// map (1 = all of them). 2 halves the map's cost (typical decision 7.0 → 4.6 µs) but was
+    /// measured worse (labs 98.6 → 96.6 %, 414 runs; beacon off 67.6 → 59.9 %), so 1.
+    pub map_sensor_stride: u32,
     /// The planner's clearance costs and search window.
     pub plan: PlanTuning,
     /// FollowPlan: replan at least every this many cycles.
@@ -167,6 +171,8 @@ pub struct Tuning {
     pub plan_estimate_agreement: f64,
     /// FollowPlan, no beacon: frontiers nearer than this are not goals.
     pub plan_frontier_distance: f64,
+    /// FollowPlan: a new obstacle on one of this many legs ahead forces a replan at once.
+    pub plan_checked_legs: usize,
     /// FollowPlan: it slows to `careful_speed` only when the front reads nearer than this.
     pub plan_slow_distance: f64,
     /// FollowPlan: farther than this from the path, it replans.
@@ -235,6 +241,7 @@ impl Default for Tuning {
             give_way_distance: 0.8,
             give_way_max_cycles: 300,
             map: MapTuning::default(),
+            map_sensor_stride: 1,
             plan: PlanTuning::default(),
             plan_period: 10,
             plan_scan_cells: 8,
@@ -245,6 +252,7 @@ impl Default for Tuning {
             plan_frontier_distance: 1.5,
             plan_off_path: 1.0,
             plan_slow_distance: 0.6,
+            plan_checked_legs: 3,
         }
     }
 }

@@ -97,10 +97,17 @@ impl FollowPlan {
         })
     }
 
-    /// A leg ahead crosses a solid obstacle, or a clean leg crosses any obstacle now.
+    /// One of the next few legs crosses a solid obstacle, or a clean one crosses any obstacle
+    /// now (farther legs wait for the periodic replan: this runs nearly every cycle).
     fn blocked(&self, m: &Memory) -> bool {
         let mut from = self.leg_start;
-        for (i, &to) in self.path.iter().enumerate().skip(self.progress) {
+        for (i, &to) in self
+            .path
+            .iter()
+            .enumerate()
+            .skip(self.progress)
+            .take(m.tuning.plan_checked_legs)
+        {
             let clean = self.clean_legs.get(i).copied().unwrap_or(true);
             if FollowPlan::leg_crosses(m, from, to, !clean) {
                 return true;
