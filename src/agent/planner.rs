@@ -42,6 +42,9 @@ pub struct PlanTuning {
     pub frontier_max_factor: f64,
     /// Cells of margin around the observed area, start and goal.
     pub window_margin: i32,
+    /// An unreachable point goal gives the path to the reachable cell nearest it (not within
+    /// `hard_clearance` of an obstacle) instead of no path.
+    pub nearest_fallback: bool,
     /// The A* heuristic is multiplied by this (1 = shortest paths; more expands fewer cells but
     /// bends paths: it prefers the steps that shrink the heuristic fastest, all the diagonal
     /// ones first — measured worse, so 1).
@@ -60,6 +63,7 @@ impl Default for PlanTuning {
             frontier_max_factor: 1.5,
             window_margin: 6,
             heuristic_weight: 1.0,
+            nearest_fallback: true,
         }
     }
 }
@@ -203,6 +207,9 @@ impl Planner {
             index: start_index as u32,
         });
         let mut found = None;
+        // The reached cell nearest a point goal, for when the goal itself cannot be reached
+        // (robots parked on the target, painted as obstacles): a path there still gets close.
+        let mut nearest = (start_index, f32::INFINITY);
         while let Some(Open { index, .. }) = self.open.pop() {
             let i = index as usize;
             if self.closed[i] {
@@ -211,6 +218,12 @@ impl Planner {
             self.closed[i] = true;
             self.expanded += 1;
             let c = window.cell(i);
+            if goal_cell.is_some() && self.factor[i] < t.hard_weight as f32 {
+                let h = heuristic(c);
+                if h < nearest.1 {
+                    nearest = (i, h);
+                }
+            }
             let roomy = match goal {
                 PlanGoal::Point { .. } => true,
                 PlanGoal::Frontier { .. } => f64::from(self.factor[i]) <= t.frontier_max_factor,
@@ -242,7 +255,8 @@ impl Planner {
                 }
             }
         }
-        let mut at = found?;
+        let fallback = (t.nearest_fallback && nearest.0 != start_index).then_some(nearest.0);
+        let mut at = found.or(fallback)?;
         let mut path = Vec::new();
         while at != start_index {
             path.push(map.centre(window.cell(at)));
@@ -529,6 +543,33 @@ mod tests {
         let boxed = grid(&["###", "#.#", "###"]);
         let goal = PlanGoal::Point { x: 10.5, y: 1.5 };
         assert_eq!(p.plan(&boxed, (1.5, 1.5), goal, &bare()), None);
+    }
+
+    #[test]
+    fn an_unreachable_goal_gives_the_path_to_the_nearest_reachable_cell() {
+        // The goal (5, 1) sealed in a box of obstacles; the start at (0, 1), west of it.
+        let m = grid(&[
+            "....###", // row 2
+            "....#.#", // row 1
+            "....###", // row 0
+        ]);
+        let t = PlanTuning {
+            window_margin: 0,
+            ..bare()
+        };
+        let mut p = Planner::new();
+        let path = p
+            .plan(&m, (0.5, 1.5), PlanGoal::Point { x: 5.5, y: 1.5 }, &t)
+            .expect("a path towards it");
+        assert_eq!(cells(&m, &path), vec![(1, 1), (2, 1), (3, 1)]);
+        let without = PlanTuning {
+            nearest_fallback: false,
+            ..t
+        };
+        assert_eq!(
+            p.plan(&m, (0.5, 1.5), PlanGoal::Point { x: 5.5, y: 1.5 }, &without),
+            None
+        );
     }
 
     #[test]
