@@ -28,6 +28,10 @@ fn default_map(seed: u64, sim_time: u32) -> SimConfig {
 type Tracks = Vec<(u32, Vec<TrajectoryPoint>)>;
 
 async fn run(seed: u64) -> (String, Tracks) {
+    run_for(seed, 250).await
+}
+
+async fn run_for(seed: u64, sim_time: u32) -> (String, Tracks) {
     let config = TeamConfig {
         positions: (1..=5).collect(),
         seed: 11,
@@ -36,7 +40,7 @@ async fn run(seed: u64) -> (String, Tracks) {
         ..TeamConfig::default()
     };
     let (report, tracks) = team::run_embedded_recorded(
-        default_map(seed, 250),
+        default_map(seed, sim_time),
         StepMode::Lockstep,
         config,
         CancellationToken::new(),
@@ -69,6 +73,20 @@ async fn same_seed_same_run_other_seed_other_run() {
         .filter(|((_, a), (_, c))| a != c)
         .count();
     assert_eq!(differing, 5, "another seed must change every robot's run");
+}
+
+/// Robots that finish early keep answering until the whole team is done; how long that takes
+/// depends on the machine, and must not show in the report.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_where_robots_finish_reports_the_same_twice() {
+    let (report_a, tracks_a) = run_for(1, 1800).await;
+    let (report_b, tracks_b) = run_for(1, 1800).await;
+    assert!(
+        report_a.matches("\"status\": \"finished\"").count() >= 2,
+        "{report_a}"
+    );
+    assert_eq!(tracks_a, tracks_b, "same seed, different trajectories");
+    assert_eq!(report_a, report_b);
 }
 
 mod engine {

@@ -623,3 +623,36 @@ async fn a_log_file_that_cannot_be_created_is_an_error_at_start() {
         "{message}"
     );
 }
+
+/// In lockstep a registration waits for the registered robots' answers, so no robot is stepped
+/// over and left one step behind (its answer would be applied a step late from then on).
+#[tokio::test]
+async fn a_lockstep_registration_waits_for_the_answers_of_the_registered_robots() {
+    let lab = open_lab(20.0, 10.0);
+    let grid = grid(&[(2.0, 5.0, 0.0), (2.0, 7.0, 0.0)]);
+    let config = ServerConfig {
+        registrations_wait_for_answers: true,
+        ..lockstep(60_000)
+    };
+    let handle = serve(lab, grid, quiet_params(), config).await;
+    let mut r1 = Peer::robot(&handle, "R1", 1).await;
+    let first = r1.measures().await;
+    assert_eq!(first.time, 0);
+    let mut r2 = Peer::new(handle.addr()).await;
+    r2.socket
+        .send_to(b"<Robot Name=\"R2\" Id=\"2\"/>", handle.addr())
+        .await
+        .unwrap();
+    let steps_before_answer = handle.counters().steps.load(Ordering::SeqCst);
+    r1.idle().await;
+    let SimMessage::Reply(Reply::Ok(_)) = r2.recv().await else {
+        panic!("R2 was not registered");
+    };
+    // The registering step came after R1's answer: it was not stepped over.
+    assert_eq!(handle.counters().late_actions_of(1), 0);
+    assert_eq!(
+        handle.counters().steps.load(Ordering::SeqCst),
+        steps_before_answer + 1
+    );
+    handle.shutdown().await.unwrap();
+}

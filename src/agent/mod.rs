@@ -359,9 +359,15 @@ impl Agent {
         if self.run_started {
             behaviours::escape_loop::note_visit(m);
         }
+        // Before Start the other robots may still be arriving: what the IR sees then depends on
+        // registration timing, so it does not go into the map.
+        let mapping = p.started || self.run_started;
         // With a stride, the sensors feed the map in turns (see `Tuning::map_sensor_stride`).
         let every = m.tuning.map_sensor_stride.max(1) as usize;
         for (i, (reading, &angle)) in p.obstacle.iter().zip(&p.ir_angles).enumerate() {
+            if !mapping {
+                break;
+            }
             if let Some(r) = reading
                 && r.fresh
                 && (i + p.cycle as usize).is_multiple_of(every)

@@ -70,6 +70,12 @@ pub struct ServerConfig {
     /// Where the MAPPING and PLANNING modes write their map file (`mapping.out`,
     /// `planning.out`) at the first running step; the working directory, like the reference.
     pub map_dir: PathBuf,
+    /// Lockstep: a pending registration waits (up to `cycle`) for the registered robots'
+    /// answers like any step. Stepping over a robot that has not answered yet leaves its answer
+    /// queued for the step after, and the robot one step behind from then on, so a team run
+    /// would depend on when its robots registered. Off, a registration steps at once (clients
+    /// that register one after another without answering are not kept waiting).
+    pub registrations_wait_for_answers: bool,
 }
 
 impl Default for ServerConfig {
@@ -84,6 +90,7 @@ impl Default for ServerConfig {
             log: None,
             record_trajectories: false,
             map_dir: PathBuf::from("."),
+            registrations_wait_for_answers: true,
         }
     }
 }
@@ -424,10 +431,12 @@ async fn run_with_log(
 
 impl Server {
     fn lockstep_ready(&self) -> bool {
-        if self.pending_registrations > 0 {
-            return true;
+        let answered =
+            !self.awaited.is_empty() && self.awaited.iter().all(|id| self.sim.pending_actions(*id));
+        if self.pending_registrations == 0 {
+            return answered;
         }
-        !self.awaited.is_empty() && self.awaited.iter().all(|id| self.sim.pending_actions(*id))
+        answered || self.awaited.is_empty() || !self.config.registrations_wait_for_answers
     }
 
     /// Take every datagram waiting on any socket; ready when at least one was taken.

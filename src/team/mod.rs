@@ -266,7 +266,13 @@ pub async fn run_embedded_recorded(
     })
     .await;
     apply_snapshot(&mut report.robots, &handle.snapshot());
-    let trajectories = handle.trajectories();
+    // The simulator may have run on a few steps before it was shut down; the run ended with
+    // the step that applied the team's last Actions.
+    let last_step = report.cycles.saturating_add(1);
+    let mut trajectories = handle.trajectories();
+    for (_, track) in &mut trajectories {
+        track.retain(|point| point.time <= last_step);
+    }
     handle.shutdown().await?;
     Ok((report, trajectories))
 }
@@ -383,7 +389,11 @@ impl RobotTask {
                 report.error = Some(e.to_string());
                 break;
             }
-            report.cycles = measures.time;
+            // A finished robot keeps answering until the whole team is done, but its report
+            // stops at its own end, so the report does not depend on when the others end.
+            if report.status == RobotStatus::Running {
+                report.cycles = measures.time;
+            }
             if freshness == Freshness::NewCycle {
                 let collision = measures.collision.unwrap_or(false);
                 if collision && !last_collision {
@@ -400,6 +410,7 @@ impl RobotTask {
             }
             if agent.finished() && report.status == RobotStatus::Running {
                 report.status = RobotStatus::Finished;
+                report.behaviours = agent.behaviour_cycles();
                 let _ = self.events.send((self.pos, report.status));
             }
             self.tell(measures.time, agent.active_behaviour(), report.status);
@@ -413,7 +424,9 @@ impl RobotTask {
                 break;
             }
         }
-        report.behaviours = agent.behaviour_cycles();
+        if report.status != RobotStatus::Finished {
+            report.behaviours = agent.behaviour_cycles();
+        }
         report.link = link.stats();
         if report.collisions == 0 {
             report.collisions = report.collisions_seen;

@@ -4,7 +4,7 @@
 //! ```text
 //! { "end_reason": "all_finished" | "sim_time" | "interrupted" | "simulator_vanished" | "no_robot",
 //!   "sim_time": u32,            // SimTime from the Reply (0: untimed or never registered)
-//!   "cycles": u32,              // the highest Time any robot saw
+//!   "cycles": u32,              // the Time at which the last robot ended (finished, timed out, lost)
 //!   "robots": [ { "pos": u32, "name": str,
 //!                 "status": "finished" | "timed_out" | "lost" | "refused" | "running",
 //!                 "reached_target": bool, "arrival_cycle": u32 | null,

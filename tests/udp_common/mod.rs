@@ -55,6 +55,8 @@ pub fn lockstep(cycle_ms: u64) -> ServerConfig {
         bind: SocketAddr::from(([127, 0, 0, 1], 0)),
         mode: StepMode::Lockstep,
         cycle: Duration::from_millis(cycle_ms),
+        // The test peers register one after another before answering anything.
+        registrations_wait_for_answers: false,
         ..ServerConfig::default()
     }
 }
