@@ -153,6 +153,8 @@ fn main() -> anyhow::Result<()> {
             mode: StepMode::Lockstep,
             cycle: Duration::from_millis(1000),
             autostart: Some(robots),
+            // These robots register one after another before answering anything.
+            registrations_wait_for_answers: false,
             ..ServerConfig::default()
         },
     ))?;
