@@ -656,3 +656,27 @@ async fn a_lockstep_registration_waits_for_the_answers_of_the_registered_robots(
     );
     handle.shutdown().await.unwrap();
 }
+
+#[tokio::test]
+async fn viewers_beyond_the_limit_are_dropped_and_counted() {
+    let lab = open_lab(20.0, 10.0);
+    let grid = grid(&[(2.0, 5.0, 0.0)]);
+    let config = ServerConfig {
+        max_viewers: 2,
+        ..lockstep(20)
+    };
+    let handle = serve(lab, grid, quiet_params(), config).await;
+    let _first = Peer::view(handle.addr()).await;
+    let _second = Peer::view(handle.addr()).await;
+    let mut third = Peer::new(handle.addr()).await;
+    third
+        .socket
+        .send_to(b"<View/>", handle.addr())
+        .await
+        .unwrap();
+    // Registrations are read in order: once the robot's Reply is here, the third View was seen.
+    let _robot = Peer::robot(&handle, "R1", 1).await;
+    assert_eq!(handle.counters().viewers_dropped.load(Ordering::SeqCst), 1);
+    assert!(third.try_recv().is_none());
+    handle.shutdown().await.unwrap();
+}

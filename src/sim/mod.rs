@@ -78,6 +78,8 @@
 //!   non-positive size is refused with a [`SimError`] (the reference always has a default grid).
 //! - Unknown robot ids in actions and view commands, and commands from unknown viewers, are
 //!   ignored.
+//! - At most [`server::ServerConfig::max_viewers`] (64) viewers and panels are kept; further
+//!   View/Panel registrations get no answer and are counted (the reference keeps every one).
 //! - Latency FIFOs are capped at 65 536 slots.
 //! - An action datagram that fails to parse (malformed XML, an unknown element, or more than
 //!   1023 bytes, which the reference truncates) is dropped and counted, and the rest of that

@@ -76,6 +76,9 @@ pub struct ServerConfig {
     /// would depend on when its robots registered. Off, a registration steps at once (clients
     /// that register one after another without answering are not kept waiting).
     pub registrations_wait_for_answers: bool,
+    /// Viewers and panels at most; further View/Panel registrations are dropped and counted
+    /// (the reference keeps every viewer forever, so a flood would grow without bound).
+    pub max_viewers: usize,
 }
 
 impl Default for ServerConfig {
@@ -91,6 +94,7 @@ impl Default for ServerConfig {
             record_trajectories: false,
             map_dir: PathBuf::from("."),
             registrations_wait_for_answers: true,
+            max_viewers: 64,
         }
     }
 }
@@ -122,6 +126,8 @@ pub struct ServerCounters {
     pub oversized: AtomicU64,
     /// Registrations dropped because this step already had `max_registrations_per_step`.
     pub overflow_dropped: AtomicU64,
+    /// View and Panel registrations dropped because `max_viewers` were registered.
+    pub viewers_dropped: AtomicU64,
     /// Datagrams the server could not send (socket buffer full or a network error).
     pub send_errors: AtomicU64,
     /// Lockstep steps that ran on the CycleTime deadline because an answer was missing.
@@ -505,6 +511,18 @@ impl Server {
         };
         if self.repeat_reply(&registration, from) {
             return;
+        }
+        if matches!(registration, Registration::View | Registration::Panel) {
+            let viewers = self
+                .clients
+                .values()
+                .filter(|c| matches!(c.role, Role::View | Role::Panel))
+                .count();
+            if viewers + self.pending_registrations >= self.config.max_viewers {
+                bump(&self.counters.viewers_dropped);
+                tracing::warn!(%from, viewers, "viewer registration dropped: too many viewers");
+                return;
+            }
         }
         let (socket, sender) = match self.client_socket() {
             Ok(pair) => pair,
