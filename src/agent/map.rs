@@ -8,6 +8,7 @@
 //! keeps every cell revisable, so another robot that moves away is soon erased again.
 
 use std::f64::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::pose::Pose;
 
@@ -73,8 +74,15 @@ fn floor_index(scaled: f64) -> i32 {
 /// A cell, by signed column and row (cell (0, 0) spans [0, cell) × [0, cell)).
 pub type Cell = (i32, i32);
 
+/// Identities of maps (see `OccupancyMap::id`).
+static NEXT_MAP_ID: AtomicU64 = AtomicU64::new(1);
+
+/// The change log keeps at most this many cells; older ones are dropped (a reader that far
+/// behind recomputes from scratch).
+const CHANGE_LOG_CAP: usize = 1 << 16;
+
 /// The occupancy grid.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug)]
 pub struct OccupancyMap {
     tuning: MapTuning,
     /// Cells per side; the origin sits at the centre.
@@ -85,6 +93,39 @@ pub struct OccupancyMap {
     bounds: Option<(Cell, Cell)>,
     /// Incremented whenever a cell becomes or stops being an obstacle.
     version: u64,
+    /// The cells whose class changed, in order: `changes[k]` took the version from
+    /// `changes_base + k` to `changes_base + k + 1`.
+    changes: Vec<Cell>,
+    changes_base: u64,
+    /// Unique per map and per clone, so a cache keyed by (id, version) cannot mix up two maps.
+    id: u64,
+}
+
+impl Clone for OccupancyMap {
+    fn clone(&self) -> Self {
+        OccupancyMap {
+            tuning: self.tuning.clone(),
+            side: self.side,
+            evidence: self.evidence.clone(),
+            observed: self.observed.clone(),
+            bounds: self.bounds,
+            version: self.version,
+            changes: self.changes.clone(),
+            changes_base: self.changes_base,
+            id: NEXT_MAP_ID.fetch_add(1, Ordering::Relaxed),
+        }
+    }
+}
+
+impl PartialEq for OccupancyMap {
+    fn eq(&self, other: &Self) -> bool {
+        self.tuning == other.tuning
+            && self.side == other.side
+            && self.evidence == other.evidence
+            && self.observed == other.observed
+            && self.bounds == other.bounds
+            && self.version == other.version
+    }
 }
 
 impl OccupancyMap {
@@ -103,7 +144,34 @@ impl OccupancyMap {
             observed: vec![false; (side * side) as usize],
             bounds: None,
             version: 0,
+            changes: Vec::new(),
+            changes_base: 0,
+            id: NEXT_MAP_ID.fetch_add(1, Ordering::Relaxed),
         }
+    }
+
+    /// Unique among the maps of this process (a clone gets a new one).
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
+    /// The cells whose class (obstacle, solid obstacle) changed since `version`, oldest first
+    /// (a cell may appear more than once), or `None` when the log no longer reaches that far back
+    /// or `version` is not one of this map's.
+    pub fn changes_since(&self, version: u64) -> Option<&[Cell]> {
+        let skip = usize::try_from(version.checked_sub(self.changes_base)?).ok()?;
+        self.changes.get(skip..)
+    }
+
+    /// Cells per side of the grid; the grid slot of cell (cx, cy) is
+    /// `(cy + side / 2) * side + cx + side / 2` in `evidence_slots`.
+    pub fn side(&self) -> i32 {
+        self.side
+    }
+
+    /// The evidence of every cell, by grid slot (see `side`).
+    pub fn evidence_slots(&self) -> &[i8] {
+        &self.evidence
     }
 
     pub fn tuning(&self) -> &MapTuning {
@@ -195,6 +263,11 @@ impl OccupancyMap {
         let before = class(*value);
         *value = value.saturating_add(delta).clamp(-clamp, clamp);
         if class(*value) != before {
+            if self.changes.len() >= CHANGE_LOG_CAP {
+                self.changes_base += self.changes.len() as u64;
+                self.changes.clear();
+            }
+            self.changes.push(cell);
             self.version += 1;
         }
         if let Some(seen) = self.observed.get_mut(i) {
