@@ -63,12 +63,21 @@ impl Default for MapTuning {
 /// and this runs a few hundred times a cycle): shifted positive, truncation is the floor.
 /// Far-off or non-finite values land off any grid.
 fn floor_index(scaled: f64) -> i32 {
-    const SHIFT: f64 = 1_048_576.0;
-    if scaled.is_finite() && scaled.abs() < 1e6 {
-        ((scaled + SHIFT) as i64 - SHIFT as i64) as i32
+    if scaled.is_finite() && scaled.abs() < FLOOR_LIMIT {
+        floor_near(scaled)
     } else {
         i32::MIN / 2
     }
+}
+
+/// `floor_index` may shift by this much.
+const FLOOR_LIMIT: f64 = 1e6;
+
+/// `floor_index` for a value the caller knows finite and below `FLOOR_LIMIT` in size.
+#[inline]
+fn floor_near(scaled: f64) -> i32 {
+    const SHIFT: f64 = 1_048_576.0;
+    ((scaled + SHIFT) as i64 - SHIFT as i64) as i32
 }
 
 /// A cell, by signed column and row (cell (0, 0) spans [0, cell) × [0, cell)).
@@ -205,11 +214,13 @@ impl OccupancyMap {
         ((-half, -half), (self.side - half - 1, self.side - half - 1))
     }
 
+    #[inline]
     fn slot(&self, (cx, cy): Cell) -> Option<usize> {
         let half = self.side / 2;
-        let (gx, gy) = (cx.checked_add(half)?, cy.checked_add(half)?);
-        ((0..self.side).contains(&gx) && (0..self.side).contains(&gy))
-            .then(|| (gy * self.side + gx) as usize)
+        // Wrapping: a cell far off the grid wraps to a negative, i.e. huge unsigned, index.
+        let (gx, gy) = (cx.wrapping_add(half) as u32, cy.wrapping_add(half) as u32);
+        let side = self.side as u32;
+        (gx < side && gy < side).then(|| (gy as usize) * (side as usize) + gx as usize)
     }
 
     /// Evidence of a cell (0 off the grid).
@@ -250,6 +261,7 @@ impl OccupancyMap {
 
     /// `add` without the bounds (the caller extends them once for many cells). Returns whether
     /// the cell is on the grid.
+    #[inline]
     fn bump(&mut self, cell: Cell, delta: i8) -> bool {
         let Some(i) = self.slot(cell) else {
             return false;
@@ -354,12 +366,25 @@ impl OccupancyMap {
         }
         let hits = arc;
         let steps = (free_to / cell).floor().max(0.0) as i32;
+        // Every free-cell point is within `steps` of the sensor: when that square is far from
+        // the shift limit, the floor needs no range check.
+        let near = f64::from(steps) + 2.0;
+        let unchecked = scx.abs() + near < FLOOR_LIMIT && scy.abs() + near < FLOOR_LIMIT;
+        let floor = |v: f64| {
+            if unchecked {
+                floor_near(v)
+            } else {
+                floor_index(v)
+            }
+        };
+        // A free cell can only be an arc cell when its point is within √2 cells of the arc.
+        let arc_from = dc - 2.0;
         for &(dx, dy) in directions {
             let mut last_free: Option<Cell> = None;
             for s in 1..=steps {
                 let r = f64::from(s);
-                let c = (floor_index(scx + r * dx), floor_index(scy + r * dy));
-                if last_free != Some(c) && !hits.contains(&c) {
+                let c = (floor(scx + r * dx), floor(scy + r * dy));
+                if last_free != Some(c) && (r <= arc_from || !hits.contains(&c)) {
                     self.bump(c, -miss_delta);
                 }
                 last_free = Some(c);
