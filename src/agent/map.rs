@@ -80,6 +80,16 @@ fn floor_near(scaled: f64) -> i32 {
     ((scaled + SHIFT) as i64 - SHIFT as i64) as i32
 }
 
+/// The (sin, cos) of the angle between neighbouring rays, by ray count (even counts 2..=24),
+/// computed once: the same values `sin_cos` gives each time.
+static RAY_TURNS: std::sync::LazyLock<[Option<(f64, f64)>; 25]> = std::sync::LazyLock::new(|| {
+    let mut turns = [None; 25];
+    for (rays, turn) in turns.iter_mut().enumerate().skip(2).step_by(2) {
+        *turn = Some((2.0 * CONE_HALF / rays as f64).sin_cos());
+    }
+    turns
+});
+
 /// A cell, by signed column and row (cell (0, 0) spans [0, cell) × [0, cell)).
 pub type Cell = (i32, i32);
 
@@ -324,8 +334,12 @@ impl OccupancyMap {
         let reach = free_to.max(distance.min(t.ir_trust_range));
         let rays = 2 * ((CONE_HALF * reach / cell).ceil() as i32).clamp(1, 12);
         // Ray directions by rotating the first one: one sin/cos per reading.
-        let step = 2.0 * CONE_HALF / f64::from(rays);
-        let (first, turn) = ((psi - CONE_HALF).sin_cos(), step.sin_cos());
+        let first = (psi - CONE_HALF).sin_cos();
+        let turn = RAY_TURNS
+            .get(rays as usize)
+            .copied()
+            .flatten()
+            .unwrap_or_else(|| (2.0 * CONE_HALF / f64::from(rays)).sin_cos());
         // Work in cell units: no division per cell.
         let (scx, scy) = (sx / cell, sy / cell);
         let (dc, reach_c) = (distance / cell, reach / cell);

@@ -31,7 +31,12 @@ pub struct Reading<T> {
 
 /// Wrap an angle once into [−π, π].
 pub fn wrap_angle(a: f64) -> f64 {
-    let mut a = a % (2.0 * PI);
+    // `%` is a libm call; it returns any |a| < 2π unchanged, the usual case.
+    let mut a = if a.abs() < 2.0 * PI {
+        a
+    } else {
+        a % (2.0 * PI)
+    };
     if a > PI {
         a -= 2.0 * PI;
     } else if a < -PI {
