@@ -93,6 +93,9 @@ static RAY_TURNS: std::sync::LazyLock<[Option<(f64, f64)>; 25]> = std::sync::Laz
 /// A cell, by signed column and row (cell (0, 0) spans [0, cell) × [0, cell)).
 pub type Cell = (i32, i32);
 
+/// The evidence of a cell no reading has touched (it counts as 0).
+const UNOBSERVED: i8 = i8::MIN;
+
 /// Identities of maps (see `OccupancyMap::id`).
 static NEXT_MAP_ID: AtomicU64 = AtomicU64::new(1);
 
@@ -106,8 +109,9 @@ pub struct OccupancyMap {
     tuning: MapTuning,
     /// Cells per side; the origin sits at the centre.
     side: i32,
+    /// Evidence per cell, `UNOBSERVED` where no reading has touched it (one array: the IR
+    /// update reads and writes one byte per cell).
     evidence: Vec<i8>,
-    observed: Vec<bool>,
     /// Smallest and largest observed column and row.
     bounds: Option<(Cell, Cell)>,
     /// Incremented whenever a cell becomes or stops being an obstacle.
@@ -116,6 +120,10 @@ pub struct OccupancyMap {
     /// `changes_base + k` to `changes_base + k + 1`.
     changes: Vec<Cell>,
     changes_base: u64,
+    /// Reused by `integrate_ir` (no allocation per reading).
+    changed_scratch: Vec<Cell>,
+    /// `bump(_, -miss)` by the cell's stored byte: the new byte and whether the class changed.
+    miss_step: Vec<(i8, bool)>,
     /// Unique per map and per clone, so a cache keyed by (id, version) cannot mix up two maps.
     id: u64,
 }
@@ -126,11 +134,12 @@ impl Clone for OccupancyMap {
             tuning: self.tuning.clone(),
             side: self.side,
             evidence: self.evidence.clone(),
-            observed: self.observed.clone(),
             bounds: self.bounds,
             version: self.version,
             changes: self.changes.clone(),
             changes_base: self.changes_base,
+            changed_scratch: Vec::new(),
+            miss_step: self.miss_step.clone(),
             id: NEXT_MAP_ID.fetch_add(1, Ordering::Relaxed),
         }
     }
@@ -141,7 +150,6 @@ impl PartialEq for OccupancyMap {
         self.tuning == other.tuning
             && self.side == other.side
             && self.evidence == other.evidence
-            && self.observed == other.observed
             && self.bounds == other.bounds
             && self.version == other.version
     }
@@ -156,15 +164,28 @@ impl OccupancyMap {
         };
         let cells = (2.0 * tuning.half_extent.clamp(1.0, 512.0) / cell).ceil() as i32;
         let side = cells.max(2);
+        let clamp = tuning.clamp.max(1);
+        let class = |v: i8| (v >= tuning.occupied_at, v >= tuning.solid_at);
+        let miss_step = (0..=255u8)
+            .map(|byte| {
+                let stored = byte as i8;
+                let before = if stored == UNOBSERVED { 0 } else { stored };
+                let after = before
+                    .saturating_add(tuning.miss.saturating_neg())
+                    .clamp(-clamp, clamp);
+                (after, class(after) != class(before))
+            })
+            .collect();
         OccupancyMap {
+            miss_step,
             tuning: MapTuning { cell, ..tuning },
             side,
-            evidence: vec![0; (side * side) as usize],
-            observed: vec![false; (side * side) as usize],
+            evidence: vec![UNOBSERVED; (side * side) as usize],
             bounds: None,
             version: 0,
             changes: Vec::new(),
             changes_base: 0,
+            changed_scratch: Vec::new(),
             id: NEXT_MAP_ID.fetch_add(1, Ordering::Relaxed),
         }
     }
@@ -188,7 +209,8 @@ impl OccupancyMap {
         self.side
     }
 
-    /// The evidence of every cell, by grid slot (see `side`).
+    /// The evidence of every cell, by grid slot (see `side`); unobserved cells hold
+    /// `UNOBSERVED` (below any threshold).
     pub fn evidence_slots(&self) -> &[i8] {
         &self.evidence
     }
@@ -237,7 +259,7 @@ impl OccupancyMap {
     pub fn evidence(&self, cell: Cell) -> i8 {
         self.slot(cell)
             .and_then(|i| self.evidence.get(i).copied())
-            .unwrap_or(0)
+            .map_or(0, |v| if v == UNOBSERVED { 0 } else { v })
     }
 
     /// The cell is an obstacle.
@@ -248,8 +270,8 @@ impl OccupancyMap {
     /// Some reading has touched the cell.
     pub fn observed(&self, cell: Cell) -> bool {
         self.slot(cell)
-            .and_then(|i| self.observed.get(i).copied())
-            .unwrap_or(false)
+            .and_then(|i| self.evidence.get(i).copied())
+            .is_some_and(|v| v != UNOBSERVED)
     }
 
     /// Smallest and largest observed cells, if any.
@@ -281,21 +303,23 @@ impl OccupancyMap {
         let Some(value) = self.evidence.get_mut(i) else {
             return false;
         };
+        let before = if *value == UNOBSERVED { 0 } else { *value };
+        let after = before.saturating_add(delta).clamp(-clamp, clamp);
+        *value = after;
         let class = |v: i8| (v >= occupied_at, v >= solid_at);
-        let before = class(*value);
-        *value = value.saturating_add(delta).clamp(-clamp, clamp);
-        if class(*value) != before {
-            if self.changes.len() >= CHANGE_LOG_CAP {
-                self.changes_base += self.changes.len() as u64;
-                self.changes.clear();
-            }
-            self.changes.push(cell);
-            self.version += 1;
-        }
-        if let Some(seen) = self.observed.get_mut(i) {
-            *seen = true;
+        if class(after) != class(before) {
+            self.log_change(cell);
         }
         true
+    }
+
+    fn log_change(&mut self, cell: Cell) {
+        if self.changes.len() >= CHANGE_LOG_CAP {
+            self.changes_base += self.changes.len() as u64;
+            self.changes.clear();
+        }
+        self.changes.push(cell);
+        self.version += 1;
     }
 
     fn extend_bounds(&mut self, lo: Cell, hi: Cell) {
@@ -328,7 +352,7 @@ impl OccupancyMap {
             // An untrusted obstacle: its distance is uncertain by about a quarter.
             (0.75 * distance).min(t.free_range)
         };
-        let (cell, hit_delta, miss_delta, t_spread) = (t.cell, t.hit, t.miss, t.spread_hit);
+        let (cell, hit_delta, t_spread) = (t.cell, t.hit, t.spread_hit);
         // Rays close enough that neighbouring ones pass through neighbouring cells at free_to;
         // an even count so one ray runs along the axis.
         let reach = free_to.max(distance.min(t.ir_trust_range));
@@ -393,17 +417,54 @@ impl OccupancyMap {
         };
         // A free cell can only be an arc cell when its point is within √2 cells of the arc.
         let arc_from = dc - 2.0;
+        // `bump(c, -miss)` on every free cell, through the precomputed table (the hot loop of a
+        // decision); the class changes are logged after it.
+        let mut changed = std::mem::take(&mut self.changed_scratch);
+        changed.clear();
+        let (side, half) = (self.side, self.side / 2);
+        // The cells lie within `near` of the sensor's: all on the grid, or check each.
+        let sensor = (floor_index(scx), floor_index(scy));
+        let margin = steps.saturating_add(2);
+        let on_grid =
+            |v: i32| v.saturating_sub(margin) >= -half && v.saturating_add(margin) < side - half;
+        let fast = unchecked && on_grid(sensor.0) && on_grid(sensor.1);
+        let miss = &self.miss_step;
+        let evidence = &mut self.evidence[..];
         for &(dx, dy) in directions {
-            let mut last_free: Option<Cell> = None;
+            let mut last_free = usize::MAX;
             for s in 1..=steps {
                 let r = f64::from(s);
                 let c = (floor(scx + r * dx), floor(scy + r * dy));
-                if last_free != Some(c) && (r <= arc_from || !hits.contains(&c)) {
-                    self.bump(c, -miss_delta);
+                let slot = if fast {
+                    ((c.1 + half) * side + c.0 + half) as usize
+                } else {
+                    let (gx, gy) = (c.0.wrapping_add(half) as u32, c.1.wrapping_add(half) as u32);
+                    if gx >= side as u32 || gy >= side as u32 {
+                        last_free = usize::MAX;
+                        continue;
+                    }
+                    gy as usize * side as usize + gx as usize
+                };
+                if slot != last_free
+                    && (r <= arc_from || !hits.contains(&c))
+                    && let Some(value) = evidence.get_mut(slot)
+                {
+                    let (after, class_changed) = miss
+                        .get(*value as u8 as usize)
+                        .copied()
+                        .unwrap_or((*value, false));
+                    *value = after;
+                    if class_changed {
+                        changed.push(c);
+                    }
                 }
-                last_free = Some(c);
+                last_free = slot;
             }
         }
+        for &c in &changed {
+            self.log_change(c);
+        }
+        self.changed_scratch = changed;
         let span = reach_c.max(dc).ceil() as i32 + 1;
         let centre = (floor_index(scx), floor_index(scy));
         self.extend_bounds(
