@@ -238,29 +238,34 @@ impl Planner {
                 break;
             }
             let g_here = self.g[i];
+            let factor_here = self.factor[i];
+            let (w, h) = (window.width, window.height);
+            let (x, y) = (c.0 - window.lo.0, c.1 - window.lo.1);
             for &(dx, dy, step) in &NEIGHBOURS {
-                let n = (c.0 + dx, c.1 + dy);
-                let Some(j) = window.index(n) else { continue };
-                if self.closed[j] || self.factor[j].is_infinite() {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                    continue;
+                }
+                let j = (ny * w + nx) as usize;
+                let factor_there = self.factor[j];
+                if self.closed[j] || factor_there.is_infinite() {
                     continue;
                 }
                 // A diagonal step may not cut the corner of a solid obstacle (the only cells
                 // with an infinite factor; both corners lie in the window with c and n).
-                let solid = |c: Cell| {
-                    window
-                        .index(c)
-                        .and_then(|k| self.factor.get(k))
-                        .is_some_and(|f| f.is_infinite())
-                };
-                if dx != 0 && dy != 0 && (solid((c.0 + dx, c.1)) || solid((c.0, c.1 + dy))) {
+                if dx != 0
+                    && dy != 0
+                    && (self.factor[(y * w + nx) as usize].is_infinite()
+                        || self.factor[(ny * w + x) as usize].is_infinite())
+                {
                     continue;
                 }
-                let g_new = g_here + step * 0.5 * (self.factor[i] + self.factor[j]);
+                let g_new = g_here + step * 0.5 * (factor_here + factor_there);
                 if g_new < self.g[j] {
                     self.g[j] = g_new;
                     self.parent[j] = index;
                     self.open.push(Open {
-                        f: g_new + heuristic(n),
+                        f: g_new + heuristic((c.0 + dx, c.1 + dy)),
                         index: j as u32,
                     });
                 }
