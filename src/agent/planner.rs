@@ -8,7 +8,7 @@
 //! runs on a window around the observed part of the map, which keeps its cost bounded by the lab's
 //! size, not the grid's.
 
-use std::cmp::Ordering;
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use super::map::{Cell, OccupancyMap};
@@ -68,27 +68,27 @@ impl Default for PlanTuning {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Open {
-    f: f32,
-    index: u32,
-}
+/// An open-list entry: the f cost and the cell index packed so that plain integer order is
+/// (f by `f32::total_cmp`, then index); `Reverse` makes the max-heap pop the smallest first,
+/// ties to the lower index, for determinism.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Open(Reverse<u64>);
 
-impl Eq for Open {}
-
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // BinaryHeap is a max-heap: the smallest f first, ties broken by index for determinism.
-        other
-            .f
-            .total_cmp(&self.f)
-            .then_with(|| other.index.cmp(&self.index))
+impl Open {
+    fn new(f: f32, index: u32) -> Open {
+        // The usual total-order transform of the float's bits: negatives flipped, positives
+        // above them.
+        let bits = f.to_bits();
+        let key = if bits >> 31 == 1 {
+            !bits
+        } else {
+            bits | 0x8000_0000
+        };
+        Open(Reverse((u64::from(key) << 32) | u64::from(index)))
     }
-}
 
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
+    fn index(self) -> u32 {
+        self.0.0 as u32
     }
 }
 
@@ -207,15 +207,14 @@ impl Planner {
         };
 
         self.g[start_index] = 0.0;
-        self.open.push(Open {
-            f: heuristic(start_cell),
-            index: start_index as u32,
-        });
+        self.open
+            .push(Open::new(heuristic(start_cell), start_index as u32));
         let mut found = None;
         // The reached cell nearest a point goal, for when the goal itself cannot be reached
         // (robots parked on the target, painted as obstacles): a path there still gets close.
         let mut nearest = (start_index, f32::INFINITY);
-        while let Some(Open { index, .. }) = self.open.pop() {
+        while let Some(entry) = self.open.pop() {
+            let index = entry.index();
             let i = index as usize;
             if self.closed[i] {
                 continue;
@@ -264,10 +263,8 @@ impl Planner {
                 if g_new < self.g[j] {
                     self.g[j] = g_new;
                     self.parent[j] = index;
-                    self.open.push(Open {
-                        f: g_new + heuristic((c.0 + dx, c.1 + dy)),
-                        index: j as u32,
-                    });
+                    self.open
+                        .push(Open::new(g_new + heuristic((c.0 + dx, c.1 + dy)), j as u32));
                 }
             }
         }
@@ -769,6 +766,55 @@ mod tests {
             legs.iter()
                 .all(|&(x, y)| ((y - 0.5) * 6.0 - (x - 0.5) * 3.0).abs() < 1e-9)
         );
+    }
+
+    #[test]
+    fn open_entries_pop_in_total_order_of_f_then_index() {
+        let mut heap = BinaryHeap::new();
+        for (f, i) in [
+            (2.5f32, 7),
+            (0.0, 3),
+            (2.5, 1),
+            (-1.0, 9),
+            (f32::INFINITY, 0),
+            (1e-3, 4),
+        ] {
+            heap.push(Open::new(f, i));
+        }
+        let order: Vec<u32> = std::iter::from_fn(|| heap.pop()).map(Open::index).collect();
+        assert_eq!(order, vec![9, 3, 4, 1, 7, 0]);
+    }
+
+    #[test]
+    fn the_cost_field_updated_from_the_change_log_equals_one_computed_afresh() {
+        let mut m = grid(&[
+            "..............",
+            "..####........",
+            "..............",
+            "......#####...",
+            "..............",
+            "..#...........",
+        ]);
+        let t = PlanTuning {
+            hard_clearance: 0.6,
+            soft_clearance: 2.6,
+            ..PlanTuning::default()
+        };
+        let (start, goal) = ((0.5, 0.5), PlanGoal::Point { x: 13.5, y: 5.5 });
+        let mut kept = Planner::new();
+        kept.plan(&m, start, goal, &t).expect("a path");
+        let before = kept.factor.clone();
+        // A new wall, an erased one, a solid cell weakened.
+        for x in 8..12 {
+            m.add((x, 0), 12);
+        }
+        m.add((2, 0), -24);
+        m.add((7, 2), -4);
+        kept.plan(&m, start, goal, &t).expect("a path");
+        let mut fresh = Planner::new();
+        fresh.plan(&m, start, goal, &t).expect("a path");
+        assert_eq!(kept.factor, fresh.factor);
+        assert_ne!(kept.factor, before);
     }
 
     #[test]
