@@ -137,13 +137,16 @@ pub fn parse_behaviours(list: &str) -> Result<Vec<BehaviourKind>, AgentError> {
     Ok(kinds)
 }
 
-/// The default priority list, highest first.
+/// The default priority list, highest first. GiveWay is not in it: the planner already routes
+/// round robots parked on the target (they are obstacles in its map), and measured on teams of
+/// five (`SET=team SEEDS=30 examples/measure_agent`, 150 robot-runs) GiveWay above it cost
+/// robots (90.0 % reached with it, 93.3 % without); single-robot runs never hear a finished
+/// robot, so they are unchanged.
 pub fn default_behaviours() -> Vec<BehaviourKind> {
     vec![
         BehaviourKind::Finish,
         BehaviourKind::Unstick,
         BehaviourKind::Avoid,
-        BehaviourKind::GiveWay,
         BehaviourKind::Plan,
         BehaviourKind::EscapeLoop,
         BehaviourKind::WallBug,
