@@ -106,13 +106,14 @@ async fn a_team_of_five_completes_and_reports_json() {
             robot["arrival_cycle"].is_u64()
         );
     }
-    // In the open field the target is at least 18.5 units (≥ 124 cycles at top speed) away;
-    // the team gets in each other's way, so only some of it is sure to arrive in 400 cycles.
+    // In the open field the target is at least 18.5 units (≥ 124 cycles at top speed) away.
+    // The run is reproducible from its seeds; with these, 4 of the 5 get in within 400 cycles
+    // (the fifth is still queueing round the parked ones).
     let reached: Vec<u64> = robots
         .iter()
         .filter_map(|r| r["arrival_cycle"].as_u64())
         .collect();
-    assert!(!reached.is_empty(), "{}", report.table());
+    assert!(reached.len() >= 4, "{}", report.table());
     assert!(
         reached.iter().all(|c| (120..400).contains(c)),
         "{reached:?}"
