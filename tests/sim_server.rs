@@ -638,22 +638,32 @@ async fn a_lockstep_registration_waits_for_the_answers_of_the_registered_robots(
     let mut r1 = Peer::robot(&handle, "R1", 1).await;
     let first = r1.measures().await;
     assert_eq!(first.time, 0);
+    let steps_before = handle.counters().steps.load(Ordering::SeqCst);
+    let datagrams_before = handle.counters().datagrams_in.load(Ordering::SeqCst);
     let mut r2 = Peer::new(handle.addr()).await;
     r2.socket
         .send_to(b"<Robot Name=\"R2\" Id=\"2\"/>", handle.addr())
         .await
         .unwrap();
-    let steps_before_answer = handle.counters().steps.load(Ordering::SeqCst);
+    // The server runs on this thread: once it has taken the registration, it has also decided
+    // whether to step for it.
+    while handle.counters().datagrams_in.load(Ordering::SeqCst) == datagrams_before {
+        tokio::task::yield_now().await;
+    }
+    assert_eq!(
+        handle.counters().steps.load(Ordering::SeqCst),
+        steps_before,
+        "the registration stepped over R1"
+    );
     r1.idle().await;
     let SimMessage::Reply(Reply::Ok(_)) = r2.recv().await else {
         panic!("R2 was not registered");
     };
-    // The registering step came after R1's answer: it was not stepped over.
-    assert_eq!(handle.counters().late_actions_of(1), 0);
     assert_eq!(
         handle.counters().steps.load(Ordering::SeqCst),
-        steps_before_answer + 1
+        steps_before + 1
     );
+    assert_eq!(handle.counters().late_actions_of(1), 0);
     handle.shutdown().await.unwrap();
 }
 

@@ -368,10 +368,8 @@ impl Agent {
         // With a stride, the sensors feed the map in turns (see `Tuning::map_sensor_stride`).
         let every = m.tuning.map_sensor_stride.max(1) as usize;
         for (i, (reading, &angle)) in p.obstacle.iter().zip(&p.ir_angles).enumerate() {
-            if !mapping {
-                break;
-            }
-            if let Some(r) = reading
+            if mapping
+                && let Some(r) = reading
                 && r.fresh
                 && (i + p.cycle as usize).is_multiple_of(every)
             {

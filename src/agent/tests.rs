@@ -60,6 +60,29 @@ fn parse_behaviours_accepts_names_and_lists_valid_ones_on_error() {
 }
 
 #[test]
+fn what_the_ir_sees_before_start_stays_out_of_the_map() {
+    let obstacle_cells = |agent: &Agent| {
+        let slots = agent.memory().map.evidence_slots();
+        slots.iter().filter(|&&e| e > 0).count()
+    };
+    let mut agent = Agent::new(AgentConfig::default(), &Parameters::default());
+    let mut cache = SensorCache::new();
+    // A wall half a unit ahead of the front sensor.
+    let mut before = running(0);
+    before.ir = [Some(2.0), Some(0.0), Some(0.0), Some(0.0)];
+    before.buttons = Some(Buttons::default());
+    agent.decide(cache_with(&mut cache, &before), Freshness::NewCycle);
+    assert_eq!(obstacle_cells(&agent), 0);
+    let mut start = before.clone();
+    start.buttons = Some(Buttons {
+        start: true,
+        stop: false,
+    });
+    agent.decide(cache_with(&mut cache, &start), Freshness::SameCycle);
+    assert!(obstacle_cells(&agent) > 0);
+}
+
+#[test]
 fn stands_still_before_start_then_drives_and_dead_reckons() {
     let params = Parameters::default();
     let mut agent = Agent::new(AgentConfig::default(), &params);
