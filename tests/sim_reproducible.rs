@@ -137,8 +137,33 @@ mod engine {
         }
     }
 
-    /// Every robot's Measures (encoded) and pose from the step that shows Start on, after
-    /// `idle` steps before Start.
+    /// Every robot's Measures (encoded) and pose of one step.
+    fn step_recorded(sim: &mut Simulator) -> Vec<(u32, String, (u64, u64, u64))> {
+        let measures: Vec<(u32, String)> = sim
+            .step()
+            .measures
+            .iter()
+            .map(|(id, m)| {
+                let mut out = Vec::new();
+                encode_measures(m, &mut out);
+                (*id, String::from_utf8_lossy(&out).into_owned())
+            })
+            .collect();
+        measures
+            .into_iter()
+            .map(|(id, text)| {
+                let pose = sim
+                    .robots()
+                    .find(|r| r.id == id)
+                    .map(|r| (r.x.to_bits(), r.y.to_bits(), r.dir.to_bits()))
+                    .expect("robot");
+                (id, text, pose)
+            })
+            .collect()
+    }
+
+    /// What every robot was sent in the last of `idle` steps before Start, then in the 40 steps
+    /// from the one that shows Start on.
     fn run(seed: u64, robots: &[u32], idle: usize) -> Vec<(u32, String, (u64, u64, u64))> {
         let mut sim = simulator(seed);
         for &id in robots {
@@ -152,32 +177,15 @@ mod engine {
             );
         }
         sim.step();
+        let mut seen = Vec::new();
         for _ in 0..idle {
             drive(&mut sim, robots);
-            sim.step();
+            seen = step_recorded(&mut sim);
         }
         sim.start();
-        let mut seen = Vec::new();
         for _ in 0..40 {
             drive(&mut sim, robots);
-            let measures: Vec<(u32, String)> = sim
-                .step()
-                .measures
-                .iter()
-                .map(|(id, m)| {
-                    let mut out = Vec::new();
-                    encode_measures(m, &mut out);
-                    (*id, String::from_utf8_lossy(&out).into_owned())
-                })
-                .collect();
-            for (id, text) in measures {
-                let pose = sim
-                    .robots()
-                    .find(|r| r.id == id)
-                    .map(|r| (r.x.to_bits(), r.y.to_bits(), r.dir.to_bits()))
-                    .expect("robot");
-                seen.push((id, text, pose));
-            }
+            seen.extend(step_recorded(&mut sim));
         }
         seen
     }
@@ -185,8 +193,10 @@ mod engine {
     #[test]
     fn the_steps_before_start_do_not_change_the_run() {
         let one = run(9, &[1, 2, 3], 1);
-        assert_eq!(one.len(), 3 * 40);
-        assert!(one[0].1.contains("Start=\"On\""), "{}", one[0].1);
+        assert_eq!(one.len(), 3 * 41);
+        assert!(one[0].1.contains("Start=\"Off\""), "{}", one[0].1);
+        assert!(one[3].1.contains("Start=\"On\""), "{}", one[3].1);
+        // The last step before Start measures the same noise after 1 idle step as after 6.
         assert_eq!(one, run(9, &[1, 2, 3], 6));
         assert_ne!(one, run(10, &[1, 2, 3], 1));
     }
@@ -214,7 +224,7 @@ mod engine {
                 .collect()
         };
         let alone = robot_one(run(4, &[1, 3], 2));
-        assert_eq!(alone.len(), 40);
+        assert_eq!(alone.len(), 41);
         assert_eq!(alone, robot_one(run(4, &[1, 2, 3], 5)));
     }
 }

@@ -402,7 +402,6 @@ impl OccupancyMap {
                 self.add(c, t_spread);
             }
         }
-        let hits = arc;
         let steps = (free_to / cell).floor().max(0.0) as i32;
         // Every free-cell point is within `steps` of the sensor: when that square is far from
         // the shift limit, the floor needs no range check.
@@ -446,7 +445,7 @@ impl OccupancyMap {
                     gy as usize * side as usize + gx as usize
                 };
                 if slot != last_free
-                    && (r <= arc_from || !hits.contains(&c))
+                    && (r <= arc_from || !arc.contains(&c))
                     && let Some(value) = evidence.get_mut(slot)
                 {
                     let (after, class_changed) = miss
@@ -466,10 +465,9 @@ impl OccupancyMap {
         }
         self.changed_scratch = changed;
         let span = reach_c.max(dc).ceil() as i32 + 1;
-        let centre = (floor_index(scx), floor_index(scy));
         self.extend_bounds(
-            (centre.0 - span, centre.1 - span),
-            (centre.0 + span, centre.1 + span),
+            (sensor.0 - span, sensor.1 - span),
+            (sensor.0 + span, sensor.1 + span),
         );
     }
 

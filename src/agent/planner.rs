@@ -112,8 +112,6 @@ pub struct Planner {
     kernel: Vec<(i32, i32, f32, f32)>,
     /// The window of the latest search (its cost factors stay valid until the next one).
     window: Option<Window>,
-    /// Cells expanded by the latest search (for cost reports).
-    pub expanded: usize,
 }
 
 const NO_PARENT: u32 = u32::MAX;
@@ -157,7 +155,6 @@ impl Planner {
         goal: PlanGoal,
         t: &PlanTuning,
     ) -> Option<Vec<(f64, f64)>> {
-        self.expanded = 0;
         let start_cell = map.cell_of(start.0, start.1);
         let goal_cell = match goal {
             PlanGoal::Point { x, y } => Some(map.cell_of(x, y)),
@@ -220,7 +217,6 @@ impl Planner {
                 continue;
             }
             self.closed[i] = true;
-            self.expanded += 1;
             let c = window.cell(i);
             if goal_cell.is_some() && self.factor[i] < t.hard_weight as f32 {
                 let h = heuristic(c);

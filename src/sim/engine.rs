@@ -208,6 +208,20 @@ impl Robot {
         self.collision_wall || self.collision_robot
     }
 
+    /// The collision rule common to every mode (spec §7.1 step 1): on a rising edge of the
+    /// collision flags, count it and return its penalty; otherwise 0.
+    fn collision_edge(&mut self, wall_penalty: i64, robot_penalty: i64) -> i64 {
+        let collided = self.collided();
+        let rising = collided && !self.previous_collision;
+        self.previous_collision = collided;
+        if !rising {
+            return 0;
+        }
+        self.collisions += 1;
+        wall_penalty * i64::from(self.collision_wall)
+            + robot_penalty * i64::from(self.collision_robot)
+    }
+
     fn score_report(&self) -> ScoreReport {
         ScoreReport {
             score: self.score,
@@ -704,7 +718,7 @@ impl Simulator {
         }
         let line_path = match scoring {
             ScoringMode::LineControl { diagonal } => {
-                scoring::line_cells(&world.geometry, if diagonal { 0.5 } else { 1.0 })
+                scoring::line_cells(&world.geometry, ScoringMode::line_cell_size(diagonal))
             }
             _ => Default::default(),
         };
@@ -1395,13 +1409,7 @@ impl Simulator {
             if matches!(robot.state, RobotState::Finished | RobotState::Removed) {
                 continue;
             }
-            let collided = robot.collided();
-            if collided && !robot.previous_collision {
-                robot.penalty += wall_penalty * i64::from(robot.collision_wall)
-                    + robot_penalty * i64::from(robot.collision_robot);
-                robot.collisions += 1;
-            }
-            robot.previous_collision = collided;
+            robot.penalty += robot.collision_edge(wall_penalty, robot_penalty);
             let state = robot.state;
             let pos = robot.pos;
             let on_target = self.on_target_lowest(pos);
@@ -1425,18 +1433,7 @@ impl Simulator {
             if matches!(robot.state, RobotState::Finished | RobotState::Removed) {
                 continue;
             }
-            let collided = robot.collided();
-            let rising = collided && !robot.previous_collision;
-            robot.previous_collision = collided;
-            if rising {
-                robot.collisions += 1;
-            }
-            let collision_cost = if rising {
-                wall_penalty * i64::from(robot.collision_wall)
-                    + robot_penalty * i64::from(robot.collision_robot)
-            } else {
-                0
-            };
+            let collision_cost = robot.collision_edge(wall_penalty, robot_penalty);
             match mode {
                 ScoringMode::Control => {
                     robot.penalty -= collision_cost;
@@ -1451,7 +1448,7 @@ impl Simulator {
                     }
                 }
                 ScoringMode::LineControl { diagonal } => {
-                    let size = if diagonal { 0.5 } else { 1.0 };
+                    let size = ScoringMode::line_cell_size(diagonal);
                     let cell = scoring::cell_of(robot.pos, size);
                     if !self.line_path.contains(&cell) {
                         robot.penalty -= 10;

@@ -38,6 +38,11 @@ impl ScoringMode {
         })
     }
 
+    /// The side of the LINE CONTROL cells: 1 in mode 4, 0.5 in mode 7 (which allows 45° lines).
+    pub fn line_cell_size(diagonal: bool) -> f64 {
+        if diagonal { 0.5 } else { 1.0 }
+    }
+
     /// The map file written at the first running step, if this mode writes one.
     pub fn map_file_name(self) -> Option<&'static str> {
         match self {
