@@ -90,8 +90,10 @@ fn inside(corners: &[(f64, f64)], x: f64, y: f64) -> bool {
     c
 }
 
-/// `TRACE=lab:pos:seed`: one run with its trajectory drawn over the lab (4 chars per unit).
-fn trace(spec: &str, worlds: &[World], beacon: bool) -> anyhow::Result<()> {
+/// `TRACE=lab:pos:seed`: one run with its trajectory drawn over the lab (3 chars per unit); with
+/// `SET=team` the whole team runs, the others' last positions drawn as their position numbers'
+/// letters (`a` = 1).
+fn trace(spec: &str, worlds: &[World], beacon: bool, team: bool) -> anyhow::Result<()> {
     let parts: Vec<&str> = spec.split(':').collect();
     let (name, pos, seed) = (parts[0], parts[1].parse::<u32>()?, parts[2].parse::<u64>()?);
     let w = worlds
@@ -113,17 +115,26 @@ fn trace(spec: &str, worlds: &[World], beacon: bool) -> anyhow::Result<()> {
     .load()?;
     sim.params.beacon_sensor = beacon;
     let lab = sim.lab.clone();
+    let positions = if team {
+        (1..=sim.grid.positions.len().min(5) as u32).collect()
+    } else {
+        vec![pos]
+    };
     let r = run_episode(&Episode {
         sim,
-        positions: vec![pos],
+        positions,
         agent: AgentConfig {
             seed: seed * 1000,
             ..AgentConfig::default()
         },
         record_trajectories: true,
-        stop_when_all_reached: true,
+        stop_when_all_reached: !team,
     })?;
-    let robot = &r.robots[0];
+    let robot = r
+        .robots
+        .iter()
+        .find(|r| r.pos == pos)
+        .ok_or(anyhow::anyhow!("no such position"))?;
     let scale = 3.0;
     let (cols, rows) = (
         (lab.width * scale) as usize + 1,
@@ -152,6 +163,19 @@ fn trace(spec: &str, worlds: &[World], beacon: bool) -> anyhow::Result<()> {
         if let Some(ch) = canvas.get_mut(row).and_then(|l| l.get_mut(col)) {
             let digit = (i * 10 / robot.trajectory.len().max(1)) as u8;
             *ch = (b'0' + digit) as char;
+        }
+    }
+    for other in r.robots.iter().filter(|o| o.pos != pos) {
+        if let Some(p) = other.trajectory.last() {
+            let col = (p.x * scale) as usize;
+            let row = ((lab.height - p.y) * scale / 2.0) as usize;
+            if let Some(ch) = canvas.get_mut(row).and_then(|l| l.get_mut(col)) {
+                *ch = (b'a' + (other.pos as u8).saturating_sub(1)) as char;
+            }
+            println!(
+                "robot {} ends at ({:.2},{:.2}) reached {:?}",
+                other.pos, p.x, p.y, other.reached_cycle
+            );
         }
     }
     for line in canvas {
@@ -183,7 +207,7 @@ fn main() -> anyhow::Result<()> {
         .filter(|w| only.as_ref().is_none_or(|o| w.name.contains(o.as_str())))
         .collect();
     if let Ok(spec) = std::env::var("TRACE") {
-        return trace(&spec, &worlds, beacon);
+        return trace(&spec, &worlds, beacon, set == "team");
     }
 
     let mut jobs = Vec::new();

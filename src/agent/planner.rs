@@ -279,6 +279,13 @@ impl Planner {
         Some(path)
     }
 
+    /// The cost factor of a cell in the latest search's window (1 = free, infinite = solid), for
+    /// inspecting a plan.
+    pub fn factor_at(&self, cell: Cell) -> Option<f32> {
+        let index = self.window?.index(cell)?;
+        self.factor.get(index).copied()
+    }
+
     /// Straighten a path of the latest search into waypoints: from each anchor, the farthest path
     /// point among the next `max_scan` reachable in a straight line that passes no costlier cell
     /// than the stretch of path it replaces gives the direction; the waypoint is that point, or

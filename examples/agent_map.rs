@@ -1,0 +1,232 @@
+//! Watch one robot's occupancy map: runs the default agent alone from one start position of a
+//! lab on the embedded simulator (lockstep, default noise, beacon on) and, at chosen cycles,
+//! prints its map over the true walls, one character per map cell (0.25 units), north up.
+//!
+//! `cargo run --release --example agent_map -- LAB GRID POS SEED CYCLE[,CYCLE...]`
+//!
+//! Legend: `#` wall the map holds solid, `x` a weak obstacle on a wall, `+` wall not (yet)
+//! an obstacle in the map, `S`/`s` a solid/weak obstacle where there is no wall, `.` observed
+//! free, `o` the planned path to the beacon estimate (`@` on a wall), `R` the true robot, `O` team-mates (`TEAM=n`), `r` where the agent thinks it is, `T` target.
+
+use ciberrato::agent::planner::{PlanGoal, Planner};
+use ciberrato::agent::{Agent, AgentConfig};
+use ciberrato::protocol::files::{load_grid, load_lab};
+use ciberrato::protocol::{IrPlacement, Parameters, Registration, RobotRegistration};
+use ciberrato::sensors::SensorCache;
+use ciberrato::sim::{SimConfig, Simulator};
+
+fn inside(corners: &[(f64, f64)], x: f64, y: f64) -> bool {
+    let mut c = false;
+    let n = corners.len();
+    for i in 0..n {
+        let (xi, yi) = corners[i];
+        let (xj, yj) = corners[(i + n - 1) % n];
+        if (yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi {
+            c = !c;
+        }
+    }
+    c
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    anyhow::ensure!(args.len() == 6, "usage: LAB GRID POS SEED CYCLE[,CYCLE...]");
+    let lab = load_lab(std::path::Path::new(&args[1]))?;
+    let grid = load_grid(std::path::Path::new(&args[2]))?;
+    let pos: u32 = args[3].parse()?;
+    let seed: u64 = args[4].parse()?;
+    let cycles: Vec<u32> = args[5]
+        .split(',')
+        .map(str::parse)
+        .collect::<Result<_, _>>()?;
+    // BEACON=0: beacon sensor off; AGENT_SEED=n: the agents' base seed (default SEED × 1000,
+    // as `measure_agent` uses).
+    let params = Parameters {
+        beacon_sensor: std::env::var("BEACON").map_or(true, |v| v != "0"),
+        ..Parameters::default()
+    };
+    let mut sim = Simulator::new(SimConfig {
+        lab: lab.clone(),
+        grid,
+        params,
+        seed,
+        scoring: 0,
+    })?;
+    // TEAM=n: positions 1..=n run together (the watched one among them).
+    let team: u32 = std::env::var("TEAM")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let positions: Vec<u32> = if team > 0 {
+        (1..=team).collect()
+    } else {
+        vec![pos]
+    };
+    let agent_seed: u64 = std::env::var("AGENT_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(seed * 1000);
+    let mut agents = Vec::new();
+    for &p in &positions {
+        let config = AgentConfig {
+            seed: agent_seed + u64::from(p),
+            ..AgentConfig::default()
+        };
+        let agent = Agent::new(config, sim.params());
+        sim.queue_registration(
+            u64::from(p),
+            Registration::Robot(RobotRegistration {
+                name: format!("map{p}"),
+                id: p,
+                ir_sensors: agent
+                    .ir_angles_deg()
+                    .iter()
+                    .enumerate()
+                    .map(|(id, &angle_deg)| IrPlacement {
+                        id: id as u8,
+                        angle_deg,
+                    })
+                    .collect(),
+            }),
+        );
+        agents.push((p, agent, SensorCache::new()));
+    }
+    sim.step();
+    sim.start();
+    // FACTORS=1: print the planner's cost factors instead (`#` solid, `H` within the hard
+    // clearance, `w` weak obstacle, digits the soft clearance factor, `o` free path cells).
+    let factors = std::env::var("FACTORS").is_ok();
+    let mut origin: Option<(f64, f64)> = None;
+    let last = cycles.iter().copied().max().unwrap_or(0);
+    while sim.time() <= last {
+        let output = sim.step();
+        let mut answers = Vec::new();
+        for (robot_id, measures) in &output.measures {
+            if let Some((_, agent, cache)) = agents.iter_mut().find(|(p, _, _)| p == robot_id) {
+                let freshness = cache.update(measures);
+                answers.push((*robot_id, agent.decide(cache, freshness)));
+            }
+        }
+        for (robot_id, actions) in answers {
+            sim.queue_actions(robot_id, actions);
+        }
+        let Some(truth) = sim.robots().find(|r| r.id == pos) else {
+            anyhow::bail!("no robot");
+        };
+        let others: Vec<(f64, f64)> = sim
+            .robots()
+            .filter(|r| r.id != pos)
+            .map(|r| (r.x, r.y))
+            .collect();
+        let Some((_, agent, _)) = agents.iter().find(|(p, _, _)| *p == pos) else {
+            anyhow::bail!("no agent");
+        };
+        let pose = agent.memory().pose;
+        if origin.is_none() {
+            origin = Some((truth.x - pose.x, truth.y - pose.y));
+        }
+        if cycles.contains(&sim.time()) {
+            let (ox, oy) = origin.unwrap_or((0.0, 0.0));
+            let map = &agent.memory().map;
+            let cell = map.cell_size();
+            let solid_at = map.tuning().solid_at;
+            let memory = agent.memory();
+            let mut planner = Planner::new();
+            let path_cells: Vec<(i32, i32)> = memory
+                .beacon_estimate()
+                .and_then(|(x, y)| {
+                    planner.plan(
+                        map,
+                        (pose.x, pose.y),
+                        PlanGoal::Point { x, y },
+                        &memory.tuning.plan,
+                    )
+                })
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(x, y)| map.cell_of(x, y))
+                .collect();
+            println!(
+                "estimate {:?} path {} cells",
+                memory.beacon_estimate(),
+                path_cells.len()
+            );
+            println!(
+                "cycle {} behaviour {:?} true ({:.2},{:.2}) estimate ({:.2},{:.2}) dir {:.0}° est {:.0}°",
+                sim.time(),
+                agent.active_behaviour(),
+                truth.x,
+                truth.y,
+                pose.x + ox,
+                pose.y + oy,
+                truth.dir.to_degrees(),
+                pose.heading.to_degrees()
+            );
+            let (cols, rows) = (
+                (lab.width / cell) as i32 + 2,
+                (lab.height / cell) as i32 + 2,
+            );
+            for row in (-1..rows).rev() {
+                let line: String = (-1..cols)
+                    .map(|col| {
+                        let x = (f64::from(col) + 0.5) * cell;
+                        let y = (f64::from(row) + 0.5) * cell;
+                        let wall = x < 0.0
+                            || y < 0.0
+                            || x > lab.width
+                            || y > lab.height
+                            || lab.walls.iter().any(|w| inside(&w.corners, x, y));
+                        let c = map.cell_of(x - ox, y - oy);
+                        let evidence = map.evidence(c);
+                        if (truth.x - x).abs() < cell / 2.0 && (truth.y - y).abs() < cell / 2.0 {
+                            return 'R';
+                        }
+                        if others.iter().any(|&(rx, ry)| {
+                            (rx - x).abs() < cell / 2.0 && (ry - y).abs() < cell / 2.0
+                        }) {
+                            return 'O';
+                        }
+                        if (pose.x + ox - x).abs() < cell / 2.0
+                            && (pose.y + oy - y).abs() < cell / 2.0
+                        {
+                            return 'r';
+                        }
+                        if factors {
+                            return match planner.factor_at(c) {
+                                Some(f) if f.is_infinite() => '#',
+                                Some(f) if f >= 40.0 => 'H',
+                                Some(f) if f >= 10.0 => 'w',
+                                Some(f) if f > 1.0 => (b'0' + (f as u8).min(9)) as char,
+                                Some(_) if path_cells.contains(&c) => 'o',
+                                Some(_) => '.',
+                                None => ' ',
+                            };
+                        }
+                        if path_cells.contains(&c) {
+                            return if wall { '@' } else { 'o' };
+                        }
+                        match (wall, map.occupied(c), evidence >= solid_at) {
+                            (true, true, true) => '#',
+                            (true, true, false) => 'x',
+                            (true, false, _) => '+',
+                            (false, true, true) => 'S',
+                            (false, true, false) => 's',
+                            (false, false, _)
+                                if lab
+                                    .targets
+                                    .iter()
+                                    .any(|t| (t.x - x).hypot(t.y - y) < t.radius) =>
+                            {
+                                'T'
+                            }
+                            (false, false, _) if map.observed(c) => '.',
+                            _ => ' ',
+                        }
+                    })
+                    .collect();
+                println!("{line}");
+            }
+        }
+    }
+    Ok(())
+}
