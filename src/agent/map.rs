@@ -26,6 +26,9 @@ pub struct MapTuning {
     pub ir_trust_range: f64,
     /// Free space is marked at most this far from the sensor.
     pub free_range: f64,
+    /// The arc of a trusted reading is marked this far beyond the reading (units): the
+    /// obstacle's surface is at the reading, its cells lie behind it.
+    pub hit_depth: f64,
     /// Evidence added to a known obstacle cell on the arc of a trusted reading.
     pub hit: i8,
     /// Evidence added to every cell on the arc of a trusted reading with no known obstacle on it.
@@ -49,6 +52,7 @@ impl Default for MapTuning {
             half_extent: 64.0,
             ir_trust_range: 1.3,
             free_range: 1.6,
+            hit_depth: 0.125,
             hit: 2,
             spread_hit: 2,
             miss: 1,
@@ -366,7 +370,7 @@ impl OccupancyMap {
             .unwrap_or_else(|| (2.0 * CONE_HALF / f64::from(rays)).sin_cos());
         // Work in cell units: no division per cell.
         let (scx, scy) = (sx / cell, sy / cell);
-        let (dc, reach_c) = (distance / cell, reach / cell);
+        let (dc, reach_c) = ((distance + t.hit_depth) / cell, reach / cell);
         let mut directions = [(0.0, 0.0); 25];
         let (mut s, mut c) = first;
         for d in directions.iter_mut().take(rays as usize + 1) {
@@ -538,9 +542,11 @@ mod tests {
         // The arc at 1.0 from the sensor, each cell hit once per reading: 3 × 2 = 6 ≥ 5.
         assert!(m.occupied(m.cell_of(1.5, 0.0)));
         assert_eq!(m.evidence(m.cell_of(1.5, 0.0)), 6);
-        // The arc ends, 30° off the axis: (0.5 + cos 30°, ± sin 30°).
-        assert!(m.occupied(m.cell_of(0.5 + 0.866, 0.49)));
-        assert!(m.occupied(m.cell_of(0.5 + 0.866, -0.49)));
+        // The arc ends, 30° off the axis, `hit_depth` behind the reading:
+        // (0.5 + 1.125 cos 30°, ± 1.125 sin 30°).
+        assert_eq!(m.tuning().hit_depth, 0.125);
+        assert!(m.occupied(m.cell_of(0.5 + 0.974, 0.55)));
+        assert!(m.occupied(m.cell_of(0.5 + 0.974, -0.55)));
         // Inside the cone: free, observed, not an obstacle.
         for x in [0.8, 1.0, 1.2] {
             let c = m.cell_of(x, 0.05);

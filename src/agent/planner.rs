@@ -54,7 +54,7 @@ pub struct PlanTuning {
 impl Default for PlanTuning {
     fn default() -> Self {
         PlanTuning {
-            hard_clearance: 0.45,
+            hard_clearance: 0.40,
             soft_clearance: 0.95,
             soft_weight: 4.0,
             hard_weight: 40.0,

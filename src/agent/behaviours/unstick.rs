@@ -53,9 +53,7 @@ impl Behaviour for Unstick {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let t = &m.tuning;
-        // Once a teammate announced it finished, standing still may be waiting for the way onto
-        // the target (GiveWay): driving off would lose the place in the queue.
-        if m.finish != FinishPhase::Idle || m.finished_heard_at.is_some() {
+        if m.finish != FinishPhase::Idle {
             self.rearm(m);
             return false;
         }
@@ -167,5 +165,18 @@ mod tests {
         m.finish = FinishPhase::Visiting { since: 200 };
         m.cycle = 1000;
         assert!(!u.wants_control(&p, &m));
+    }
+
+    #[test]
+    fn a_teammate_that_finished_does_not_keep_it_stuck() {
+        // Two robots face to face near the target, one of them hearing a third that finished:
+        // it must still break the standoff (it once stood down for good after such a message).
+        let scene = Scene::new(0).distances([0.3, 0.4, 2.0, 3.0]).build();
+        let mut u = Unstick::new();
+        let mut m = scene.memory();
+        m.finished_heard_at = Some(0);
+        assert!(!u.wants_control(&scene.percept(), &m));
+        m.cycle = m.tuning.stuck_cycles;
+        assert!(u.wants_control(&scene.percept(), &m));
     }
 }
