@@ -411,13 +411,6 @@ impl OccupancyMap {
         // the shift limit, the floor needs no range check.
         let near = f64::from(steps) + 2.0;
         let unchecked = scx.abs() + near < FLOOR_LIMIT && scy.abs() + near < FLOOR_LIMIT;
-        let floor = |v: f64| {
-            if unchecked {
-                floor_near(v)
-            } else {
-                floor_index(v)
-            }
-        };
         // A free cell can only be an arc cell when its point is within √2 cells of the arc.
         let arc_from = dc - 2.0;
         // `bump(c, -miss)` on every free cell, through the precomputed table (the hot loop of a
@@ -433,35 +426,64 @@ impl OccupancyMap {
         let fast = unchecked && on_grid(sensor.0) && on_grid(sensor.1);
         let miss = &self.miss_step;
         let evidence = &mut self.evidence[..];
-        for &(dx, dy) in directions {
-            let mut last_free = usize::MAX;
-            for s in 1..=steps {
-                let r = f64::from(s);
-                let c = (floor(scx + r * dx), floor(scy + r * dy));
-                let slot = if fast {
-                    ((c.1 + half) * side + c.0 + half) as usize
-                } else {
+        // Steps up to this one cannot land on the arc (integer compare, same as `r <= arc_from`).
+        let clear_steps = arc_from.floor().max(-1.0) as i32;
+        let mut miss_cell = |c: Cell, slot: usize, s: i32, changed: &mut Vec<Cell>| {
+            if (s <= clear_steps || !arc.contains(&c))
+                && let Some(value) = evidence.get_mut(slot)
+            {
+                let (after, class_changed) = miss
+                    .get(*value as u8 as usize)
+                    .copied()
+                    .unwrap_or((*value, false));
+                *value = after;
+                if class_changed {
+                    changed.push(c);
+                }
+            }
+        };
+        if fast {
+            // Every point is in range and on the grid: walk each ray in 32.32 fixed point (an
+            // add and a shift per cell instead of a float-to-int conversion per axis).
+            const ONE: f64 = (1u64 << 32) as f64;
+            const SHIFT: f64 = 1_048_576.0;
+            let origin = |v: f64| ((v + SHIFT) * ONE) as i64;
+            let (ox, oy) = (origin(scx), origin(scy));
+            let unshift = SHIFT as i64;
+            for &(dx, dy) in directions {
+                // Rounded, as the float sums round: a ray along an axis whose cosine came out
+                // as 1 − 2⁻⁵³ still steps whole cells.
+                let (step_x, step_y) = ((dx * ONE).round() as i64, (dy * ONE).round() as i64);
+                let (mut fx, mut fy) = (ox, oy);
+                let mut last_free = usize::MAX;
+                for s in 1..=steps {
+                    fx += step_x;
+                    fy += step_y;
+                    let c = (((fx >> 32) - unshift) as i32, ((fy >> 32) - unshift) as i32);
+                    let slot = ((c.1 + half) * side + c.0 + half) as usize;
+                    if slot != last_free {
+                        miss_cell(c, slot, s, &mut changed);
+                    }
+                    last_free = slot;
+                }
+            }
+        } else {
+            for &(dx, dy) in directions {
+                let mut last_free = usize::MAX;
+                for s in 1..=steps {
+                    let r = f64::from(s);
+                    let c = (floor_index(scx + r * dx), floor_index(scy + r * dy));
                     let (gx, gy) = (c.0.wrapping_add(half) as u32, c.1.wrapping_add(half) as u32);
                     if gx >= side as u32 || gy >= side as u32 {
                         last_free = usize::MAX;
                         continue;
                     }
-                    gy as usize * side as usize + gx as usize
-                };
-                if slot != last_free
-                    && (r <= arc_from || !arc.contains(&c))
-                    && let Some(value) = evidence.get_mut(slot)
-                {
-                    let (after, class_changed) = miss
-                        .get(*value as u8 as usize)
-                        .copied()
-                        .unwrap_or((*value, false));
-                    *value = after;
-                    if class_changed {
-                        changed.push(c);
+                    let slot = gy as usize * side as usize + gx as usize;
+                    if slot != last_free {
+                        miss_cell(c, slot, s, &mut changed);
                     }
+                    last_free = slot;
                 }
-                last_free = slot;
             }
         }
         for &c in &changed {
@@ -626,5 +648,55 @@ mod tests {
         assert_eq!(m.evidence(m.cell_of(0.2, 0.0)), -2);
         assert_eq!(m.evidence(m.cell_of(0.3, 0.0)), 0);
         assert!(!m.observed(m.cell_of(0.0, 0.6)));
+    }
+
+    #[test]
+    fn the_fixed_point_walk_marks_the_cells_of_the_float_walk() {
+        // Near the grid's edge every cell is range-checked in floating point; 16 cells (4 units)
+        // further in, the same readings take the fixed-point walk. The evidence must be the same
+        // pattern, shifted by 16 cells.
+        let (mut edge, mut inner) = (map(), map());
+        let mut k = 0.0f64;
+        for i in 0..200 {
+            k = (k + 0.618_034) % 1.0;
+            // Every third reading from a cell corner along whole degrees (as at the start,
+            // with the compass's integer headings), where rays run along cell edges.
+            let pose = if i % 3 == 0 {
+                Pose {
+                    x: -7.5,
+                    y: 0.0,
+                    heading: f64::from((i % 7) as i32 - 3).to_radians(),
+                }
+            } else {
+                Pose {
+                    x: -7.6 + 0.2 * k,
+                    y: -1.0 + 2.0 * ((k * 7.0) % 1.0),
+                    heading: (k - 0.5) * 2.0,
+                }
+            };
+            let distance = [0.45, 0.8, 1.2, 2.0, 4.0][i % 5];
+            edge.integrate_ir(pose, 0.0, distance, 4.0);
+            inner.integrate_ir(
+                Pose {
+                    x: pose.x + 4.0,
+                    ..pose
+                },
+                0.0,
+                distance,
+                4.0,
+            );
+        }
+        let mut compared = 0;
+        for cy in -20..20 {
+            for cx in -32..16 {
+                assert_eq!(
+                    edge.evidence((cx, cy)),
+                    inner.evidence((cx + 16, cy)),
+                    "cell {cx},{cy}"
+                );
+                compared += usize::from(edge.observed((cx, cy)));
+            }
+        }
+        assert!(compared > 100, "{compared}");
     }
 }

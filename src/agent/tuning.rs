@@ -150,7 +150,7 @@ pub struct Tuning {
     /// The occupancy map: cell size, extent, how readings become evidence.
     pub map: MapTuning,
     /// Each cycle only the IR sensors whose index plus the cycle is a multiple of this feed the
-    /// map (1 = all of them). 2 halves the map's cost (typical decision 7.0 → 4.6 µs) but was
+    /// map (1 = all of them). 2 halves the map's cost (typical decision then 7.0 → 4.6 µs) but was
     /// measured worse (labs 98.6 → 96.6 %, 414 runs; beacon off 67.6 → 59.9 %), so 1.
     pub map_sensor_stride: u32,
     /// The planner's clearance costs and search window.
