@@ -1,6 +1,7 @@
-//! AvoidCollision: an obstacle very close → stop and rotate towards the freer side, keeping the
-//! chosen side until the way ahead is clear. A collision (which the IR cones may not explain: a
-//! wall corner between two rays) keeps it rotating for `avoid_collision_cycles`.
+//! AvoidCollision: moving forward with an obstacle very close → stop and rotate towards the freer
+//! side, keeping the chosen side until the way ahead is clear. A collision (which the IR cones
+//! may not explain: a wall corner between two rays) keeps it rotating for
+//! `avoid_collision_cycles`.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{Memory, Side};
@@ -31,9 +32,13 @@ impl Behaviour for Avoid {
         if p.colliding() {
             self.hold_until = m.cycle.saturating_add(t.avoid_collision_cycles);
         }
-        let close = p.front() < t.avoid_front_distance
-            || p.left() < t.avoid_side_distance
-            || p.right() < t.avoid_side_distance
+        // A disc turning in place cannot hit anything: only a robot moving forward needs
+        // stopping (and letting it turn avoids undoing the turn of the behaviour below).
+        let moving = 0.5 * (m.wheel_outputs.0 + m.wheel_outputs.1) > t.avoid_min_speed;
+        let close = (moving
+            && (p.front() < t.avoid_front_distance
+                || p.left() < t.avoid_side_distance
+                || p.right() < t.avoid_side_distance))
             || m.cycle < self.hold_until;
         if !close {
             self.turning = None;
@@ -64,6 +69,7 @@ mod tests {
         let scene = Scene::new(7).distances([0.2, 0.5, 1.5, 3.0]).build();
         let mut avoid = Avoid::new();
         let mut m = scene.memory();
+        m.wheel_outputs = (0.1, 0.1);
         let p = scene.percept();
         assert!(avoid.wants_control(&p, &m));
         assert_eq!(wheels(&avoid.command(&p, &mut m)), (0.125, -0.125));
@@ -75,9 +81,24 @@ mod tests {
     }
 
     #[test]
+    fn turning_in_place_by_a_wall_is_left_to_the_behaviour_turning() {
+        let scene = Scene::new(7).distances([0.2, 0.1, 1.5, 3.0]).build();
+        let mut m = scene.memory();
+        m.wheel_outputs = (-0.1, 0.1);
+        assert!(!Avoid::new().wants_control(&scene.percept(), &m));
+        m.wheel_outputs = (0.02, 0.05);
+        assert!(
+            Avoid::new().wants_control(&scene.percept(), &m),
+            "creeping on"
+        );
+    }
+
+    #[test]
     fn clear_way_or_a_far_collision_is_not_its_business() {
         let scene = Scene::new(7).distances([0.8, 0.5, 0.5, 0.1]).build();
-        assert!(!Avoid::new().wants_control(&scene.percept(), &scene.memory()));
+        let mut m = scene.memory();
+        m.wheel_outputs = (0.1, 0.1);
+        assert!(!Avoid::new().wants_control(&scene.percept(), &m));
         let scene = Scene::new(7)
             .distances([0.5, 2.0, 0.3, 2.0])
             .collision()
