@@ -6,7 +6,7 @@
 //!
 //! Legend: `#` wall the map holds solid, `x` a weak obstacle on a wall, `+` wall not (yet)
 //! an obstacle in the map, `S`/`s` a solid/weak obstacle where there is no wall, `.` observed
-//! free, `o` the planned path to the beacon estimate (`@` on a wall), `R` the true robot, `O` team-mates (`TEAM=n`), `r` where the agent thinks it is, `T` target.
+//! free, `o` the path to the planner's goal (`@` on a wall), `R` the true robot, `O` team-mates (`TEAM=n`), `r` where the agent thinks it is, `T` target.
 
 use ciberrato::agent::planner::{PlanGoal, Planner};
 use ciberrato::agent::{Agent, AgentConfig};
@@ -132,16 +132,25 @@ fn main() -> anyhow::Result<()> {
             let solid_at = map.tuning().solid_at;
             let memory = agent.memory();
             let mut planner = Planner::new();
-            let path_cells: Vec<(i32, i32)> = memory
-                .beacon_estimate()
-                .and_then(|(x, y)| {
-                    planner.plan(
-                        map,
-                        (pose.x, pose.y),
-                        PlanGoal::Point { x, y },
-                        &memory.tuning.plan,
-                    )
-                })
+            // The goal FollowPlan would pick (its agreement check aside): the estimate, else a
+            // point far along the beacon's bearing, else the nearest frontier.
+            let t = &memory.tuning;
+            let goal = match (memory.beacon_estimate(), memory.beacon_bearing) {
+                (Some((x, y)), _) => PlanGoal::Point { x, y },
+                (None, Some(bearing)) => {
+                    let direction = pose.heading + bearing;
+                    PlanGoal::Point {
+                        x: pose.x + t.plan_bearing_distance * direction.cos(),
+                        y: pose.y + t.plan_bearing_distance * direction.sin(),
+                    }
+                }
+                (None, None) => PlanGoal::Frontier {
+                    min_distance: t.plan_frontier_distance,
+                },
+            };
+            println!("goal {goal:?}");
+            let path_cells: Vec<(i32, i32)> = planner
+                .plan(map, (pose.x, pose.y), goal, &t.plan)
                 .unwrap_or_default()
                 .into_iter()
                 .map(|(x, y)| map.cell_of(x, y))
