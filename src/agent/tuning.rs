@@ -170,6 +170,11 @@ pub struct Tuning {
     pub plan_reach: f64,
     /// FollowPlan, bearing only: the goal is this far along the beacon bearing.
     pub plan_bearing_distance: f64,
+    /// FollowPlan: a beacon out of sight for fewer cycles than this still gives the bearing goal
+    /// it last gave (near a wall's corner the beacon blinks in and out of sight, and a robot
+    /// switching between that goal and the nearest frontier went nowhere; measured 0 → 100:
+    /// labs 99.3 → 99.9 %, 1380 runs, Ciber2003_Manga2 87 → 100 %).
+    pub plan_bearing_memory: u32,
     /// FollowPlan: the beacon estimate is the goal only while its bearing is within this of the
     /// beacon sensor's (radians).
     pub plan_estimate_agreement: f64,
@@ -253,6 +258,7 @@ impl Default for Tuning {
             plan_max_leg: 3.0,
             plan_reach: 0.4,
             plan_bearing_distance: 20.0,
+            plan_bearing_memory: 100,
             plan_estimate_agreement: 0.35,
             plan_frontier_distance: 1.5,
             plan_off_path: 1.0,

@@ -29,6 +29,8 @@ pub struct FollowPlan {
     planned_goal: Option<PlanGoal>,
     /// After a failed search, the next try waits until this cycle.
     retry_at: u32,
+    /// The latest point far along the beacon's bearing and the cycle it was seen.
+    bearing_goal: Option<(f64, f64, u32)>,
     /// Searches run (for cost reports).
     pub plans: u64,
 }
@@ -56,8 +58,9 @@ impl FollowPlan {
     }
 
     /// The estimate when it agrees with what the beacon sensor shows (or nothing is shown), else
-    /// a point far along the bearing, else the nearest frontier.
-    fn goal(m: &Memory) -> PlanGoal {
+    /// a point far along the bearing (seen now, or within `plan_bearing_memory` cycles), else the
+    /// nearest frontier.
+    fn goal(&mut self, m: &Memory) -> PlanGoal {
         let t = &m.tuning;
         if let Some((x, y)) = m.beacon_estimate()
             && m.beacon_bearing.is_none_or(|b| {
@@ -69,10 +72,17 @@ impl FollowPlan {
         }
         if let Some(bearing) = m.beacon_bearing {
             let direction = m.pose.heading + bearing;
-            return PlanGoal::Point {
-                x: m.pose.x + t.plan_bearing_distance * direction.cos(),
-                y: m.pose.y + t.plan_bearing_distance * direction.sin(),
-            };
+            let (x, y) = (
+                m.pose.x + t.plan_bearing_distance * direction.cos(),
+                m.pose.y + t.plan_bearing_distance * direction.sin(),
+            );
+            self.bearing_goal = Some((x, y, m.cycle));
+            return PlanGoal::Point { x, y };
+        }
+        if let Some((x, y, seen)) = self.bearing_goal
+            && m.cycle.saturating_sub(seen) < t.plan_bearing_memory
+        {
+            return PlanGoal::Point { x, y };
         }
         PlanGoal::Frontier {
             min_distance: t.plan_frontier_distance,
@@ -199,7 +209,7 @@ impl Behaviour for FollowPlan {
             return false;
         }
         self.track(m);
-        let goal = FollowPlan::goal(m);
+        let goal = self.goal(m);
         if m.cycle >= self.retry_at && self.needs_plan(goal, m) {
             self.replan(goal, m);
             self.track(m);
@@ -290,6 +300,27 @@ mod tests {
         assert!(b.wants_control(&scene.percept(), &m));
         assert_eq!(b.plans, 2);
         assert!(b.path().iter().any(|&(_, y)| y.abs() > 3.4));
+    }
+
+    #[test]
+    fn a_beacon_just_lost_from_sight_keeps_its_bearing_goal_for_a_while() {
+        let scene = Scene::new(5).beacon_deg(0.0).build();
+        let mut m = scene.memory();
+        m.beacon_bearing = Some(0.0);
+        let mut b = FollowPlan::new();
+        let seen = b.goal(&m);
+        assert_eq!(seen, PlanGoal::Point { x: 20.0, y: 0.0 });
+        // Out of sight (behind a corner), the robot turned and moved: same goal.
+        m.beacon_bearing = None;
+        m.pose = Pose {
+            x: 1.0,
+            y: 0.5,
+            heading: 2.0,
+        };
+        m.cycle = 5 + m.tuning.plan_bearing_memory - 1;
+        assert_eq!(b.goal(&m), seen);
+        m.cycle += 1;
+        assert!(matches!(b.goal(&m), PlanGoal::Frontier { .. }));
     }
 
     #[test]
