@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 use ciberrato::agent::{Agent, AgentConfig};
 use ciberrato::protocol::files::{load_grid, load_lab};
-use ciberrato::protocol::{IrPlacement, Measures, Parameters, Registration, RobotRegistration};
+use ciberrato::protocol::{Measures, Parameters};
 use ciberrato::sensors::SensorCache;
 use ciberrato::sim::SimConfig;
 use ciberrato::sim::Simulator;
@@ -90,24 +90,9 @@ fn recorded_measures() -> (Parameters, Vec<Measures>) {
         scoring: 0,
     })
     .expect("simulator");
-    let mut agent = Agent::new(AgentConfig::default(), sim.params());
-    let ir_sensors = agent
-        .ir_angles_deg()
-        .iter()
-        .enumerate()
-        .map(|(id, &angle_deg)| IrPlacement {
-            id: id as u8,
-            angle_deg,
-        })
-        .collect();
-    sim.queue_registration(
-        1,
-        Registration::Robot(RobotRegistration {
-            name: "bench".into(),
-            id: 1,
-            ir_sensors,
-        }),
-    );
+    let config = AgentConfig::default();
+    sim.queue_registration(1, config.registration("bench", 1));
+    let mut agent = Agent::new(config, sim.params());
     sim.step();
     sim.start();
     let mut cache = SensorCache::new();

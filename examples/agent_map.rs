@@ -10,23 +10,11 @@
 
 use ciberrato::agent::planner::{PlanGoal, Planner};
 use ciberrato::agent::{Agent, AgentConfig};
+use ciberrato::protocol::Parameters;
 use ciberrato::protocol::files::{load_grid, load_lab};
-use ciberrato::protocol::{IrPlacement, Parameters, Registration, RobotRegistration};
 use ciberrato::sensors::SensorCache;
+use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::sim::{SimConfig, Simulator};
-
-fn inside(corners: &[(f64, f64)], x: f64, y: f64) -> bool {
-    let mut c = false;
-    let n = corners.len();
-    for i in 0..n {
-        let (xi, yi) = corners[i];
-        let (xj, yj) = corners[(i + n - 1) % n];
-        if (yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi {
-            c = !c;
-        }
-    }
-    c
-}
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -72,23 +60,8 @@ fn main() -> anyhow::Result<()> {
             seed: agent_seed + u64::from(p),
             ..AgentConfig::default()
         };
+        sim.queue_registration(u64::from(p), config.registration(format!("map{p}"), p));
         let agent = Agent::new(config, sim.params());
-        sim.queue_registration(
-            u64::from(p),
-            Registration::Robot(RobotRegistration {
-                name: format!("map{p}"),
-                id: p,
-                ir_sensors: agent
-                    .ir_angles_deg()
-                    .iter()
-                    .enumerate()
-                    .map(|(id, &angle_deg)| IrPlacement {
-                        id: id as u8,
-                        angle_deg,
-                    })
-                    .collect(),
-            }),
-        );
         agents.push((p, agent, SensorCache::new()));
     }
     sim.step();
@@ -96,6 +69,7 @@ fn main() -> anyhow::Result<()> {
     // FACTORS=1: print the planner's cost factors instead (`#` solid, `H` within the hard
     // clearance, `w` weak obstacle, digits the soft clearance factor, `o` free path cells).
     let factors = std::env::var("FACTORS").is_ok();
+    let geometry = WorldGeometry::from_lab(&lab);
     let mut origin: Option<(f64, f64)> = None;
     let last = cycles.iter().copied().max().unwrap_or(0);
     while sim.time() <= last {
@@ -184,7 +158,7 @@ fn main() -> anyhow::Result<()> {
                             || y < 0.0
                             || x > lab.width
                             || y > lab.height
-                            || lab.walls.iter().any(|w| inside(&w.corners, x, y));
+                            || geometry.inside_any_wall(Point::new(x, y));
                         let c = map.cell_of(x - ox, y - oy);
                         let evidence = map.evidence(c);
                         if (truth.x - x).abs() < cell / 2.0 && (truth.y - y).abs() < cell / 2.0 {

@@ -7,7 +7,7 @@
 //! `SHARED/labs`, `SHARED` default /work/shared; default: Ciber2005 final and CiberRTSS06 final).
 
 use ciberrato::agent::{Agent, AgentConfig};
-use ciberrato::protocol::{IrPlacement, Measures, Parameters, Registration, RobotRegistration};
+use ciberrato::protocol::{Measures, Parameters};
 use ciberrato::sensors::SensorCache;
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::sim::{RegistrationOutcome, Simulator};
@@ -37,24 +37,9 @@ fn record(
     .load()?;
     let sim_time = config.params.sim_time;
     let mut sim = Simulator::new(config)?;
-    let mut agent = Agent::new(AgentConfig::default(), sim.params());
-    let ir_sensors = agent
-        .ir_angles_deg()
-        .iter()
-        .enumerate()
-        .map(|(id, &angle_deg)| IrPlacement {
-            id: id as u8,
-            angle_deg,
-        })
-        .collect();
-    sim.queue_registration(
-        1,
-        Registration::Robot(RobotRegistration {
-            name: "cost".into(),
-            id: position,
-            ir_sensors,
-        }),
-    );
+    let config = AgentConfig::default();
+    sim.queue_registration(1, config.registration("cost", position));
+    let mut agent = Agent::new(config, sim.params());
     let robot_id = sim
         .step()
         .replies

@@ -10,6 +10,7 @@
 //! robot-cycle (simulator step share + decision), for comparing agent costs with `THREADS=1`.
 
 use ciberrato::agent::{AgentConfig, default_behaviours, parse_behaviours};
+use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::tools::episode::{Episode, EpisodeRobot, run_episode};
 use std::path::{Path, PathBuf};
@@ -76,20 +77,6 @@ fn worlds(set: &str, shared: &Path) -> anyhow::Result<Vec<World>> {
     }
 }
 
-/// Point-in-polygon (even-odd), for the ASCII dump.
-fn inside(corners: &[(f64, f64)], x: f64, y: f64) -> bool {
-    let mut c = false;
-    let n = corners.len();
-    for i in 0..n {
-        let (xi, yi) = corners[i];
-        let (xj, yj) = corners[(i + n - 1) % n];
-        if (yi > y) != (yj > y) && x < (xj - xi) * (y - yi) / (yj - yi) + xi {
-            c = !c;
-        }
-    }
-    c
-}
-
 /// `TRACE=lab:pos:seed`: one run with its trajectory drawn over the lab (3 chars per unit); with
 /// `SET=team` the whole team runs, the others' last positions drawn as their position numbers'
 /// letters (`a` = 1).
@@ -140,12 +127,13 @@ fn trace(spec: &str, worlds: &[World], beacon: bool, team: bool) -> anyhow::Resu
         (lab.width * scale) as usize + 1,
         (lab.height * scale / 2.0) as usize + 1,
     );
+    let geometry = WorldGeometry::from_lab(&lab);
     let mut canvas = vec![vec![' '; cols]; rows];
     for (row, line) in canvas.iter_mut().enumerate() {
         for (col, ch) in line.iter_mut().enumerate() {
             let x = (col as f64 + 0.5) / scale;
             let y = lab.height - (row as f64 + 0.5) * 2.0 / scale;
-            if lab.walls.iter().any(|wall| inside(&wall.corners, x, y)) {
+            if geometry.inside_any_wall(Point::new(x, y)) {
                 *ch = '#';
             }
             if lab

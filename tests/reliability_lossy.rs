@@ -10,9 +10,7 @@
 use std::time::Duration;
 
 use ciberrato::agent::{Agent, AgentConfig};
-use ciberrato::protocol::{
-    Actions, IrPlacement, Registration, RobotRegistration, SimMessage, decode_sim, encode_measures,
-};
+use ciberrato::protocol::{Actions, SimMessage, decode_sim, encode_measures};
 use ciberrato::sensors::{Freshness, SensorCache};
 use ciberrato::sim::server::{self, ServerConfig, StepMode};
 use ciberrato::sim::setup::WorldSpec;
@@ -190,22 +188,6 @@ async fn a_delayed_datagram_is_overtaken() {
 
 // ---------------------------------------------------------------- stale and duplicated Measures
 
-fn registration(agent: &Agent, pos: u32) -> Registration {
-    Registration::Robot(RobotRegistration {
-        name: format!("r{pos}"),
-        id: pos,
-        ir_sensors: agent
-            .ir_angles_deg()
-            .iter()
-            .enumerate()
-            .map(|(id, &angle_deg)| IrPlacement {
-                id: id as u8,
-                angle_deg,
-            })
-            .collect(),
-    })
-}
-
 /// The true poses, the agent, its cache and the freshness of every Measures it received.
 type Played = (Vec<(f64, f64, f64)>, Agent, SensorCache, Vec<Freshness>);
 
@@ -213,8 +195,9 @@ type Played = (Vec<(f64, f64, f64)>, Agent, SensorCache, Vec<Freshness>);
 /// engine; `network` turns each step's Measures datagram into what the robot receives.
 fn play(steps: u32, mut network: impl FnMut(u32, &[u8], &mut Vec<Vec<u8>>)) -> Played {
     let mut sim = Simulator::new(map("default", 5)).unwrap();
-    let mut agent = Agent::new(AgentConfig::default(), sim.params());
-    sim.queue_registration(1, registration(&agent, 1));
+    let config = AgentConfig::default();
+    sim.queue_registration(1, config.registration("r1", 1));
+    let mut agent = Agent::new(config, sim.params());
     let replies = sim.step().replies.clone();
     assert!(matches!(
         replies[0].1,

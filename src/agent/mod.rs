@@ -16,7 +16,10 @@ pub mod pose;
 pub mod triangulation;
 pub mod tuning;
 
-use crate::protocol::{Actions, Buttons, IR_SENSOR_COUNT, Leds, Parameters, SensorId};
+use crate::protocol::{
+    Actions, Buttons, IR_SENSOR_COUNT, IrPlacement, Leds, Parameters, Registration,
+    RobotRegistration, SensorId,
+};
 use crate::sensors::{Freshness, SensorCache};
 
 use arbiter::{Arbiter, Behaviour};
@@ -165,6 +168,26 @@ pub struct AgentConfig {
     /// Seed of every random choice (Wander).
     pub seed: u64,
     pub tuning: Tuning,
+}
+
+impl AgentConfig {
+    /// The Robot registration for this agent: its name, grid position and IR placement.
+    pub fn registration(&self, name: impl Into<String>, pos: u32) -> Registration {
+        Registration::Robot(RobotRegistration {
+            name: name.into(),
+            id: pos,
+            ir_sensors: self
+                .tuning
+                .ir_angles_deg
+                .iter()
+                .enumerate()
+                .map(|(id, &angle_deg)| IrPlacement {
+                    id: id as u8,
+                    angle_deg,
+                })
+                .collect(),
+        })
+    }
 }
 
 impl Default for AgentConfig {

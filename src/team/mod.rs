@@ -15,9 +15,7 @@ use tokio_util::sync::CancellationToken;
 
 use crate::agent::{Agent, AgentConfig, BehaviourKind};
 use crate::link::{Link, LinkConfig, LinkError};
-use crate::protocol::{
-    Actions, IrPlacement, Registration, RobotRegistration, RobotState, SimMessage, ViewCommand,
-};
+use crate::protocol::{Actions, Registration, RobotState, SimMessage, ViewCommand};
 use crate::sensors::{Freshness, SensorCache};
 use crate::sim::server::{self, ServerConfig, ServerError, Snapshot, StepMode};
 use crate::sim::{SimConfig, SimError, SimState, Simulator};
@@ -311,20 +309,7 @@ impl RobotTask {
 
     async fn run(self, simulator: SocketAddr) -> RobotReport {
         let mut report = RobotReport::new(self.pos, &self.name);
-        // The IR placement is the agent's; it only needs the Reply's Parameters to run.
-        let placement = Agent::new(self.agent_config.clone(), &Default::default()).ir_angles_deg();
-        let registration = Registration::Robot(RobotRegistration {
-            name: self.name.clone(),
-            id: self.pos,
-            ir_sensors: placement
-                .iter()
-                .enumerate()
-                .map(|(id, &angle_deg)| IrPlacement {
-                    id: id as u8,
-                    angle_deg,
-                })
-                .collect(),
-        });
+        let registration = self.agent_config.registration(self.name.clone(), self.pos);
         let registering = tokio::select! {
             r = Link::register(simulator, &registration, &self.link) => r,
             _ = self.stop.cancelled() => {

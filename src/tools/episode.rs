@@ -4,7 +4,7 @@
 //! prompt client of the reference.
 
 use crate::agent::{Agent, AgentConfig};
-use crate::protocol::{IrPlacement, Lab, Registration, RobotRegistration, RobotState};
+use crate::protocol::{Lab, RobotState};
 use crate::sensors::SensorCache;
 use crate::sim::{RegistrationOutcome, RobotSnapshot, SimConfig, SimError, SimState, Simulator};
 
@@ -134,21 +134,9 @@ pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
             seed: episode.agent.seed.wrapping_add(u64::from(pos)),
             ..episode.agent.clone()
         };
-        let angles = Agent::new(config.clone(), sim.params()).ir_angles_deg();
         sim.queue_registration(
             u64::from(pos),
-            Registration::Robot(RobotRegistration {
-                name: format!("eval{pos}"),
-                id: pos,
-                ir_sensors: angles
-                    .iter()
-                    .enumerate()
-                    .map(|(id, &angle_deg)| IrPlacement {
-                        id: id as u8,
-                        angle_deg,
-                    })
-                    .collect(),
-            }),
+            config.registration(format!("eval{pos}"), pos),
         );
         players.push(Player {
             pos,

@@ -20,9 +20,7 @@ use tokio_util::sync::CancellationToken;
 
 use crate::agent::{Agent, AgentConfig};
 use crate::link::{Link, LinkConfig, LinkError, LinkStats};
-use crate::protocol::{
-    Actions, IrPlacement, Registration, RobotRegistration, SimMessage, ViewCommand,
-};
+use crate::protocol::{Actions, Registration, SimMessage, ViewCommand};
 use crate::sensors::{Freshness, SensorCache};
 use crate::sim::server::{self, ServerConfig, ServerError, StepMode};
 use crate::sim::{SimConfig, SimError, Simulator};
@@ -562,19 +560,7 @@ impl RobotTask {
             seed: self.config.seed.wrapping_add(u64::from(self.pos)),
             ..AgentConfig::default()
         };
-        let angles = Agent::new(agent_config.clone(), &Default::default()).ir_angles_deg();
-        let registration = Registration::Robot(RobotRegistration {
-            name: self.name.clone(),
-            id: self.pos,
-            ir_sensors: angles
-                .iter()
-                .enumerate()
-                .map(|(id, &angle_deg)| IrPlacement {
-                    id: id as u8,
-                    angle_deg,
-                })
-                .collect(),
-        });
+        let registration = agent_config.registration(self.name.clone(), self.pos);
         let registering = tokio::select! {
             r = Link::register(simulator, &registration, &self.config.link) => r,
             _ = self.stop.cancelled() => Err(LinkError::Unexpected("cancelled before registration")),
