@@ -94,6 +94,16 @@ static RAY_TURNS: std::sync::LazyLock<[Option<(f64, f64)>; 25]> = std::sync::Laz
     turns
 });
 
+/// A cell's stored evidence after adding `delta` (clamped; unobserved counts as 0), and whether
+/// its class (obstacle, solid obstacle) changed.
+fn evidence_step(t: &MapTuning, stored: i8, delta: i8) -> (i8, bool) {
+    let clamp = t.clamp.max(1);
+    let before = if stored == UNOBSERVED { 0 } else { stored };
+    let after = before.saturating_add(delta).clamp(-clamp, clamp);
+    let class = |v: i8| (v >= t.occupied_at, v >= t.solid_at);
+    (after, class(after) != class(before))
+}
+
 /// A cell, by signed column and row (cell (0, 0) spans [0, cell) × [0, cell)).
 pub type Cell = (i32, i32);
 
@@ -168,17 +178,8 @@ impl OccupancyMap {
         };
         let cells = (2.0 * tuning.half_extent.clamp(1.0, 512.0) / cell).ceil() as i32;
         let side = cells.max(2);
-        let clamp = tuning.clamp.max(1);
-        let class = |v: i8| (v >= tuning.occupied_at, v >= tuning.solid_at);
         let miss_step = (0..=255u8)
-            .map(|byte| {
-                let stored = byte as i8;
-                let before = if stored == UNOBSERVED { 0 } else { stored };
-                let after = before
-                    .saturating_add(tuning.miss.saturating_neg())
-                    .clamp(-clamp, clamp);
-                (after, class(after) != class(before))
-            })
+            .map(|byte| evidence_step(&tuning, byte as i8, tuning.miss.saturating_neg()))
             .collect();
         OccupancyMap {
             miss_step,
@@ -234,6 +235,17 @@ impl OccupancyMap {
 
     fn index(&self, v: f64) -> i32 {
         floor_index(v / self.tuning.cell)
+    }
+
+    /// The cells of points every half cell along the segment from `a` to `b`, both ends
+    /// included (a cell may repeat).
+    pub fn cells_along(&self, a: (f64, f64), b: (f64, f64)) -> impl Iterator<Item = Cell> + '_ {
+        let length = (b.0 - a.0).hypot(b.1 - a.1);
+        let samples = (2.0 * length / self.tuning.cell).ceil().max(1.0) as usize;
+        (0..=samples).map(move |k| {
+            let f = k as f64 / samples as f64;
+            self.cell_of(a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))
+        })
     }
 
     /// Centre of a cell.
@@ -302,16 +314,12 @@ impl OccupancyMap {
         let Some(i) = self.slot(cell) else {
             return false;
         };
-        let clamp = self.tuning.clamp.max(1);
-        let (occupied_at, solid_at) = (self.tuning.occupied_at, self.tuning.solid_at);
         let Some(value) = self.evidence.get_mut(i) else {
             return false;
         };
-        let before = if *value == UNOBSERVED { 0 } else { *value };
-        let after = before.saturating_add(delta).clamp(-clamp, clamp);
+        let (after, class_changed) = evidence_step(&self.tuning, *value, delta);
         *value = after;
-        let class = |v: i8| (v >= occupied_at, v >= solid_at);
-        if class(after) != class(before) {
+        if class_changed {
             self.log_change(cell);
         }
         true

@@ -302,19 +302,15 @@ impl Planner {
         let Some(window) = self.window else {
             return path.to_vec();
         };
-        let factor_at = |(x, y): (f64, f64)| {
+        let factor_of = |c: Cell| {
             window
-                .index(map.cell_of(x, y))
+                .index(c)
                 .and_then(|i| self.factor.get(i).copied())
                 .unwrap_or(f32::INFINITY)
         };
+        let factor_at = |(x, y): (f64, f64)| factor_of(map.cell_of(x, y));
         let straight_is_fine = |a: (f64, f64), b: (f64, f64), worst: f32| {
-            let length = (b.0 - a.0).hypot(b.1 - a.1);
-            let samples = (2.0 * length / map.cell_size()).ceil().max(1.0) as usize;
-            (0..=samples).all(|k| {
-                let f = k as f64 / samples as f64;
-                factor_at((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1))) <= worst
-            })
+            map.cells_along(a, b).all(|c| factor_of(c) <= worst)
         };
         let max_leg = max_leg.max(map.cell_size());
         let mut waypoints = Vec::new();

@@ -91,14 +91,7 @@ impl FollowPlan {
 
     /// Whether the straight leg crosses an obstacle cell (any, or only solid ones).
     fn leg_crosses(m: &Memory, from: (f64, f64), to: (f64, f64), solid_only: bool) -> bool {
-        let step = 0.5 * m.map.cell_size();
-        let length = (to.0 - from.0).hypot(to.1 - from.1);
-        let samples = (length / step).ceil().max(1.0) as usize;
-        (0..=samples).any(|k| {
-            let f = k as f64 / samples as f64;
-            let c = m
-                .map
-                .cell_of(from.0 + f * (to.0 - from.0), from.1 + f * (to.1 - from.1));
+        m.map.cells_along(from, to).any(|c| {
             if solid_only {
                 m.map.evidence(c) >= m.map.tuning().solid_at
             } else {
@@ -300,6 +293,28 @@ mod tests {
         assert!(b.wants_control(&scene.percept(), &m));
         assert_eq!(b.plans, 2);
         assert!(b.path().iter().any(|&(_, y)| y.abs() > 3.4));
+    }
+
+    #[test]
+    fn a_leg_planned_across_a_weak_obstacle_is_blocked_only_once_it_turns_solid() {
+        let scene = Scene::new(5).build();
+        let mut m = scene.memory();
+        let doorway = m.map.cell_of(1.5, 0.0);
+        m.map.add(doorway, m.map.tuning().occupied_at + 1);
+        let mut b = FollowPlan::new();
+        b.path = vec![(3.0, 0.0)];
+        b.leg_start = (0.0, 0.0);
+        // Planned through the weak cell (a half-painted doorway): not blocked by it.
+        b.clean_legs = vec![false];
+        assert!(!b.blocked(&m));
+        // A leg that was clean when planned is blocked by any obstacle appearing on it.
+        b.clean_legs = vec![true];
+        assert!(b.blocked(&m));
+        // The doorway is a wall after all: the weak leg is blocked too.
+        b.clean_legs = vec![false];
+        m.map.add(doorway, m.map.tuning().clamp);
+        assert!(m.map.evidence(doorway) >= m.map.tuning().solid_at);
+        assert!(b.blocked(&m));
     }
 
     #[test]
