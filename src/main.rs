@@ -38,6 +38,8 @@ enum Command {
     Stress(StressArgs),
     /// Evaluate the agent over labs, start positions and seeds.
     Eval(EvalArgs),
+    /// Generate a seeded set of random labs with an INDEX.tsv for `eval --labs`.
+    Labgen(LabgenArgs),
 }
 
 /// Lab, grid and parameter files, as the reference simulator takes them.
@@ -137,6 +139,28 @@ struct EvalArgs {
     /// No progress bar and no table.
     #[arg(long)]
     quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct LabgenArgs {
+    /// Number of labs.
+    #[arg(long)]
+    count: usize,
+    /// Seed of the set (lab k's seed derives from it and k).
+    #[arg(long)]
+    seed: u64,
+    /// Directory to write the labs, grids and INDEX.tsv into (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Probability that a lab has high walls (above the beacon).
+    #[arg(long)]
+    high_walls: Option<f64>,
+    /// Lab width.
+    #[arg(long)]
+    width: Option<f64>,
+    /// Lab height.
+    #[arg(long)]
+    height: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -448,6 +472,20 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn labgen(args: LabgenArgs) -> Result<ExitCode> {
+    use ciberrato::tools::labgen::{LabGenConfig, write_set};
+    let defaults = LabGenConfig::default();
+    let config = LabGenConfig {
+        width: args.width.unwrap_or(defaults.width),
+        height: args.height.unwrap_or(defaults.height),
+        high_wall_probability: args.high_walls.unwrap_or(defaults.high_wall_probability),
+        ..defaults
+    };
+    let index = write_set(&args.out, args.count, args.seed, &config)?;
+    println!("{}", index.display());
+    Ok(ExitCode::SUCCESS)
+}
+
 async fn show_progress(mut rx: tokio::sync::mpsc::UnboundedReceiver<team::RobotProgress>) {
     use std::collections::BTreeMap;
     use std::io::Write;
@@ -613,6 +651,7 @@ fn main() -> ExitCode {
             Command::Stress(args) => stress(args).await,
             // CPU-bound on its own threads; blocking the main future is harmless here.
             Command::Eval(args) => eval(args),
+            Command::Labgen(args) => labgen(args),
         }
     });
     match result {

@@ -1,7 +1,8 @@
-//! Tools on top of the team and the simulator: stress, eval, SVG.
+//! Tools on top of the team and the simulator: stress, eval, seeded lab generation, SVG.
 
 pub mod episode;
 pub mod eval;
+pub mod labgen;
 pub mod lossy;
 pub mod lower_bound;
 pub mod stress;

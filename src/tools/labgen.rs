@@ -1,0 +1,626 @@
+//! Seeded random CiberRato labs, for evaluating the agent on labs it has never seen.
+//!
+//! # What a generated lab is
+//! A maze on a grid of square cells of side `c` (drawn per lab): `cols = ⌊W / c⌋`,
+//! `rows = ⌊H / c⌋`. The cell grid is centred in the lab, and the strip that `⌊·⌋` leaves over is
+//! split between the outermost columns and rows, whose cells are widened up to the lab border: no
+//! border walls are written (the simulator's border is a wall already, spec §8.1) and there is no
+//! dead strip between the maze and the border.
+//!
+//! 1. A randomized depth-first spanning tree over the cells (every cell reachable);
+//! 2. then a fraction of the internal walls left standing is removed (loops and rooms);
+//! 3. the walls whose rectangle would overlap the target disc are removed too (the target is a
+//!    clear room);
+//! 4. every remaining internal cell edge becomes a rectangle of the lab's wall thickness `t`
+//!    centred on the edge and extended by `t/2` at both ends (so corners close), clipped to the
+//!    lab; consecutive collinear edges are merged into one rectangle.
+//!
+//! Corridors and doorways are therefore `c − t` wide (at least 1.5 with the default knobs). The
+//! first start is a random cell; the target (and its beacon, height 2) is at the centre of the cell
+//! farthest from it in maze steps. The other starts are distinct cells at least half the largest
+//! maze distance from the target where there are enough of them. Starts sit at cell centres with
+//! headings in whole degrees in −180..180.
+//!
+//! Every number written is rounded to 1e-4, so the lab files (6 significant digits, `%g`) decode
+//! back to exactly the generated values for labs up to 100 units wide.
+
+use std::ops::RangeInclusive;
+use std::path::{Path, PathBuf};
+
+use rand::seq::SliceRandom;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::protocol::files::{encode_grid, encode_lab};
+use crate::protocol::{Beacon, Grid, GridPosition, Lab, Target, Wall};
+
+/// Height of the beacon over the target.
+pub const BEACON_HEIGHT: f64 = 2.0;
+/// Height of the walls of a high-walled lab: above the beacon, so walls hide it.
+pub const HIGH_WALL_HEIGHT: f64 = 3.0;
+/// Height of the walls otherwise: below the beacon, which is then seen from everywhere.
+pub const LOW_WALL_HEIGHT: f64 = 1.0;
+/// Cell size and wall thickness are drawn on multiples of this.
+pub const SIZE_STEP: f64 = 0.05;
+/// Narrowest corridor (`c − t`) a configuration may produce: the robot's diameter 1 plus margin.
+pub const MIN_CORRIDOR: f64 = 1.2;
+/// A start's centre is at least this much farther from the target's centre than the radius.
+const START_TARGET_CLEARANCE: f64 = 1.0;
+/// Largest lab side: beyond it 4 decimals no longer fit in 6 significant digits.
+const MAX_SIDE: f64 = 100.0;
+
+/// The knobs of the generator, in one place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabGenConfig {
+    /// Lab width (x extent).
+    pub width: f64,
+    /// Lab height (y extent).
+    pub height: f64,
+    /// Side of the square maze cells, drawn per lab (on multiples of [`SIZE_STEP`]).
+    pub cell_size: RangeInclusive<f64>,
+    /// Wall thickness, drawn per lab (on multiples of [`SIZE_STEP`]).
+    pub wall_thickness: RangeInclusive<f64>,
+    /// Fraction of the internal walls left by the spanning tree that is then removed.
+    pub removed_wall_fraction: f64,
+    /// Probability that a lab's walls are [`HIGH_WALL_HEIGHT`] (else [`LOW_WALL_HEIGHT`]).
+    pub high_wall_probability: f64,
+    /// Target radii to draw from (only those that fit inside the lab around the target).
+    pub target_radii: Vec<f64>,
+    /// Number of start positions (fewer if the maze has too few cells).
+    pub starts: usize,
+}
+
+impl Default for LabGenConfig {
+    /// The competition size 28 × 14, cells 2.0..=3.0, walls 0.2..=0.5 thick, 30 % of the
+    /// tree's remaining walls removed, high walls in half the labs, target radius 1.0, 1.5 or 2.0,
+    /// 5 starts.
+    fn default() -> Self {
+        LabGenConfig {
+            width: 28.0,
+            height: 14.0,
+            cell_size: 2.0..=3.0,
+            wall_thickness: 0.2..=0.5,
+            removed_wall_fraction: 0.3,
+            high_wall_probability: 0.5,
+            target_radii: vec![1.0, 1.5, 2.0],
+            starts: 5,
+        }
+    }
+}
+
+/// Why a lab or a set cannot be generated.
+#[derive(Debug, thiserror::Error)]
+pub enum LabGenError {
+    #[error("invalid lab generator configuration: {0}")]
+    InvalidConfig(String),
+    #[error(
+        "a {width} x {height} lab holds {cols} x {rows} cells of {cell_size}; at least 2 needed"
+    )]
+    TooSmall {
+        width: f64,
+        height: f64,
+        cell_size: f64,
+        cols: usize,
+        rows: usize,
+    },
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// A generated lab with the values drawn for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneratedLab {
+    pub lab: Lab,
+    pub grid: Grid,
+    pub seed: u64,
+    pub cell_size: f64,
+    pub wall_thickness: f64,
+    pub high_walls: bool,
+    pub cols: usize,
+    pub rows: usize,
+}
+
+impl GeneratedLab {
+    /// The notes column of the set's INDEX.tsv.
+    pub fn notes(&self) -> String {
+        let radius = self.lab.targets.first().map_or(0.0, |t| t.radius);
+        format!(
+            "{}x{} seed={} cells={}x{} cell={} wall={} high={} radius={} starts={}",
+            self.lab.width,
+            self.lab.height,
+            self.seed,
+            self.cols,
+            self.rows,
+            self.cell_size,
+            self.wall_thickness,
+            if self.high_walls { "yes" } else { "no" },
+            radius,
+            self.grid.positions.len()
+        )
+    }
+}
+
+/// Round to 1e-4 (exactly representable in a 6-significant-digit `%g` below 100).
+fn quantize(x: f64) -> f64 {
+    (x * 10_000.0).round() / 10_000.0
+}
+
+fn validate(config: &LabGenConfig) -> Result<(), LabGenError> {
+    let bad = |what: String| Err(LabGenError::InvalidConfig(what));
+    let side_ok = |v: f64| v.is_finite() && v > 0.0 && v <= MAX_SIDE;
+    if !side_ok(config.width) || !side_ok(config.height) {
+        return bad(format!(
+            "lab size {} x {} (each side in (0, {MAX_SIDE}])",
+            config.width, config.height
+        ));
+    }
+    for (name, range) in [
+        ("cell size", &config.cell_size),
+        ("wall thickness", &config.wall_thickness),
+    ] {
+        let (lo, hi) = (*range.start(), *range.end());
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
+            return bad(format!("{name} range {lo}..={hi}"));
+        }
+    }
+    let corridor = config.cell_size.start() - config.wall_thickness.end();
+    if corridor < MIN_CORRIDOR {
+        return bad(format!(
+            "narrowest corridor {corridor} (smallest cell minus thickest wall) below {MIN_CORRIDOR}"
+        ));
+    }
+    for (name, p) in [
+        ("removed wall fraction", config.removed_wall_fraction),
+        ("high wall probability", config.high_wall_probability),
+    ] {
+        if !(0.0..=1.0).contains(&p) {
+            return bad(format!("{name} {p} (must be in 0..=1)"));
+        }
+    }
+    if config.target_radii.is_empty()
+        || config
+            .target_radii
+            .iter()
+            .any(|r| !r.is_finite() || *r <= 0.5)
+    {
+        return bad(format!(
+            "target radii {:?} (at least one, each above the robot's radius 0.5)",
+            config.target_radii
+        ));
+    }
+    if config.starts == 0 {
+        return bad("0 start positions".into());
+    }
+    Ok(())
+}
+
+/// A value of `range` on a multiple of [`SIZE_STEP`] (clamped into the range).
+fn draw_size(rng: &mut ChaCha8Rng, range: &RangeInclusive<f64>) -> f64 {
+    let (lo, hi) = (*range.start(), *range.end());
+    let value = if lo < hi {
+        rng.random_range(lo..=hi)
+    } else {
+        lo
+    };
+    quantize(((value / SIZE_STEP).round() * SIZE_STEP).clamp(lo, hi))
+}
+
+/// Grid lines along one axis: `cells + 1` coordinates, the first 0 and the last `side`, the
+/// interior ones `c` apart and centred.
+fn lines(side: f64, cells: usize, c: f64) -> Vec<f64> {
+    let origin = (side - cells as f64 * c) / 2.0;
+    (0..=cells)
+        .map(|i| match i {
+            0 => 0.0,
+            i if i == cells => side,
+            i => quantize(origin + i as f64 * c),
+        })
+        .collect()
+}
+
+/// The maze's walls as cell edges: `vertical[i][j]` is the edge on x-line i (1..cols) beside
+/// row j, `horizontal[j][i]` the edge on y-line j (1..rows) beside column i. Index 0 unused.
+struct Edges {
+    cols: usize,
+    rows: usize,
+    vertical: Vec<Vec<bool>>,
+    horizontal: Vec<Vec<bool>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Edge {
+    /// x-line i, row j.
+    Vertical(usize, usize),
+    /// y-line j, column i.
+    Horizontal(usize, usize),
+}
+
+impl Edges {
+    fn full(cols: usize, rows: usize) -> Edges {
+        Edges {
+            cols,
+            rows,
+            vertical: vec![vec![true; rows]; cols],
+            horizontal: vec![vec![true; cols]; rows],
+        }
+    }
+
+    fn present(&self, edge: Edge) -> bool {
+        match edge {
+            Edge::Vertical(i, j) => self.vertical[i][j],
+            Edge::Horizontal(j, i) => self.horizontal[j][i],
+        }
+    }
+
+    fn remove(&mut self, edge: Edge) {
+        match edge {
+            Edge::Vertical(i, j) => self.vertical[i][j] = false,
+            Edge::Horizontal(j, i) => self.horizontal[j][i] = false,
+        }
+    }
+
+    /// Every internal edge still standing, in a fixed order.
+    fn standing(&self) -> Vec<Edge> {
+        let vertical = (1..self.cols)
+            .flat_map(|i| (0..self.rows).map(move |j| Edge::Vertical(i, j)))
+            .filter(|e| self.present(*e));
+        let horizontal = (1..self.rows)
+            .flat_map(|j| (0..self.cols).map(move |i| Edge::Horizontal(j, i)))
+            .filter(|e| self.present(*e));
+        vertical.chain(horizontal).collect()
+    }
+
+    /// The neighbours of cell (i, j) with the edge between.
+    fn neighbours(&self, i: usize, j: usize) -> Vec<((usize, usize), Edge)> {
+        let mut out = Vec::with_capacity(4);
+        if i > 0 {
+            out.push(((i - 1, j), Edge::Vertical(i, j)));
+        }
+        if i + 1 < self.cols {
+            out.push(((i + 1, j), Edge::Vertical(i + 1, j)));
+        }
+        if j > 0 {
+            out.push(((i, j - 1), Edge::Horizontal(j, i)));
+        }
+        if j + 1 < self.rows {
+            out.push(((i, j + 1), Edge::Horizontal(j + 1, i)));
+        }
+        out
+    }
+
+    /// Maze steps from `from` to every cell (`usize::MAX` if unreachable), indexed `j·cols + i`.
+    fn distances(&self, from: (usize, usize)) -> Vec<usize> {
+        let mut dist = vec![usize::MAX; self.cols * self.rows];
+        let mut queue = std::collections::VecDeque::new();
+        dist[from.1 * self.cols + from.0] = 0;
+        queue.push_back(from);
+        while let Some((i, j)) = queue.pop_front() {
+            let d = dist[j * self.cols + i];
+            for ((ni, nj), edge) in self.neighbours(i, j) {
+                let slot = &mut dist[nj * self.cols + ni];
+                if !self.present(edge) && *slot == usize::MAX {
+                    *slot = d + 1;
+                    queue.push_back((ni, nj));
+                }
+            }
+        }
+        dist
+    }
+}
+
+/// Geometry of the cell grid in lab coordinates.
+struct Layout {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    thickness: f64,
+    width: f64,
+    height: f64,
+}
+
+impl Layout {
+    fn centre(&self, (i, j): (usize, usize)) -> (f64, f64) {
+        (
+            quantize((self.xs[i] + self.xs[i + 1]) / 2.0),
+            quantize((self.ys[j] + self.ys[j + 1]) / 2.0),
+        )
+    }
+
+    /// The rectangle (x0, y0, x1, y1) of the edges from `first` to `last` along one grid line.
+    fn rectangle(&self, first: Edge, last: Edge) -> (f64, f64, f64, f64) {
+        let half = self.thickness / 2.0;
+        let (x0, y0, x1, y1) = match (first, last) {
+            (Edge::Vertical(i, j0), Edge::Vertical(_, j1)) => (
+                self.xs[i] - half,
+                self.ys[j0] - half,
+                self.xs[i] + half,
+                self.ys[j1 + 1] + half,
+            ),
+            (Edge::Horizontal(j, i0), Edge::Horizontal(_, i1)) => (
+                self.xs[i0] - half,
+                self.ys[j] - half,
+                self.xs[i1 + 1] + half,
+                self.ys[j] + half,
+            ),
+            // Callers always pass two edges of one line.
+            _ => (0.0, 0.0, 0.0, 0.0),
+        };
+        (
+            quantize(x0.max(0.0)),
+            quantize(y0.max(0.0)),
+            quantize(x1.min(self.width)),
+            quantize(y1.min(self.height)),
+        )
+    }
+}
+
+fn rectangle_distance((x0, y0, x1, y1): (f64, f64, f64, f64), (px, py): (f64, f64)) -> f64 {
+    let dx = (x0 - px).max(px - x1).max(0.0);
+    let dy = (y0 - py).max(py - y1).max(0.0);
+    dx.hypot(dy)
+}
+
+/// Merge runs of standing edges along every grid line into wall rectangles.
+fn walls_of(edges: &Edges, layout: &Layout, height: f64) -> Vec<Wall> {
+    let mut runs: Vec<(Edge, Edge)> = Vec::new();
+    let mut along = |line: Vec<Edge>| {
+        let mut open: Option<(Edge, Edge)> = None;
+        for edge in line {
+            if edges.present(edge) {
+                open = Some(match open {
+                    Some((first, _)) => (first, edge),
+                    None => (edge, edge),
+                });
+            } else if let Some(run) = open.take() {
+                runs.push(run);
+            }
+        }
+        if let Some(run) = open {
+            runs.push(run);
+        }
+    };
+    for i in 1..edges.cols {
+        along((0..edges.rows).map(|j| Edge::Vertical(i, j)).collect());
+    }
+    for j in 1..edges.rows {
+        along((0..edges.cols).map(|i| Edge::Horizontal(j, i)).collect());
+    }
+    runs.into_iter()
+        .map(|(first, last)| {
+            let (x0, y0, x1, y1) = layout.rectangle(first, last);
+            Wall {
+                height,
+                corners: vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)],
+            }
+        })
+        .collect()
+}
+
+/// Generate one lab and its grid from `seed` (same seed and config, same lab).
+pub fn generate(seed: u64, config: &LabGenConfig) -> Result<(Lab, Grid), LabGenError> {
+    generate_with_info(seed, config).map(|g| (g.lab, g.grid))
+}
+
+/// [`generate`], with the values drawn for the lab.
+pub fn generate_with_info(seed: u64, config: &LabGenConfig) -> Result<GeneratedLab, LabGenError> {
+    validate(config)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (width, height) = (quantize(config.width), quantize(config.height));
+    let cell_size = draw_size(&mut rng, &config.cell_size);
+    let thickness = draw_size(&mut rng, &config.wall_thickness);
+    let high_walls = rng.random_bool(config.high_wall_probability);
+    let cols = (width / cell_size).floor() as usize;
+    let rows = (height / cell_size).floor() as usize;
+    if cols == 0 || rows == 0 || cols * rows < 2 {
+        return Err(LabGenError::TooSmall {
+            width,
+            height,
+            cell_size,
+            cols,
+            rows,
+        });
+    }
+    let layout = Layout {
+        xs: lines(width, cols, cell_size),
+        ys: lines(height, rows, cell_size),
+        thickness,
+        width,
+        height,
+    };
+    let cells = cols * rows;
+    let cell_of = |k: usize| (k % cols, k / cols);
+
+    // Randomized depth-first spanning tree.
+    let mut edges = Edges::full(cols, rows);
+    let mut visited = vec![false; cells];
+    let root = rng.random_range(0..cells);
+    visited[root] = true;
+    let mut stack = vec![cell_of(root)];
+    while let Some(&(i, j)) = stack.last() {
+        let fresh: Vec<((usize, usize), Edge)> = edges
+            .neighbours(i, j)
+            .into_iter()
+            .filter(|((ni, nj), _)| !visited[nj * cols + ni])
+            .collect();
+        if fresh.is_empty() {
+            stack.pop();
+            continue;
+        }
+        let ((ni, nj), edge) = fresh[rng.random_range(0..fresh.len())];
+        edges.remove(edge);
+        visited[nj * cols + ni] = true;
+        stack.push((ni, nj));
+    }
+
+    // Loops and rooms.
+    let mut standing = edges.standing();
+    standing.shuffle(&mut rng);
+    let removed = (config.removed_wall_fraction * standing.len() as f64).round() as usize;
+    for &edge in standing.iter().take(removed) {
+        edges.remove(edge);
+    }
+
+    // Target: the cell farthest (in maze steps) from the first start; ties drawn.
+    let first_start = cell_of(rng.random_range(0..cells));
+    let from_first = edges.distances(first_start);
+    let farthest = from_first
+        .iter()
+        .filter(|d| **d != usize::MAX)
+        .max()
+        .copied()
+        .unwrap_or(0);
+    let candidates: Vec<usize> = (0..cells).filter(|&k| from_first[k] == farthest).collect();
+    let target_cell = cell_of(candidates[rng.random_range(0..candidates.len())]);
+    let (tx, ty) = layout.centre(target_cell);
+    let room = tx.min(width - tx).min(ty).min(height - ty);
+    let mut radii: Vec<f64> = config.target_radii.clone();
+    radii.sort_by(f64::total_cmp);
+    let fitting: Vec<f64> = radii.iter().copied().filter(|r| *r <= room).collect();
+    let radius = if fitting.is_empty() {
+        radii[0]
+    } else {
+        fitting[rng.random_range(0..fitting.len())]
+    };
+    // Clear the target disc (a small margin against rounding).
+    for edge in edges.standing() {
+        if rectangle_distance(layout.rectangle(edge, edge), (tx, ty)) < radius + 1e-3 {
+            edges.remove(edge);
+        }
+    }
+
+    // Starts: the first, then cells far from the target (at least half the largest distance)
+    // in random order, then the remaining cells in random order.
+    let from_target = edges.distances(target_cell);
+    let reach = from_target
+        .iter()
+        .filter(|d| **d != usize::MAX)
+        .max()
+        .copied()
+        .unwrap_or(0);
+    let clear_of_target = |k: usize| {
+        let (x, y) = layout.centre(cell_of(k));
+        (x - tx).hypot(y - ty) >= radius + START_TARGET_CLEARANCE
+    };
+    let first_index = first_start.1 * cols + first_start.0;
+    let eligible = |k: usize| {
+        k != first_index && cell_of(k) != target_cell && clear_of_target(k) && from_target[k] != 0
+    };
+    let mut far: Vec<usize> = (0..cells)
+        .filter(|&k| eligible(k) && 2 * from_target[k] >= reach)
+        .collect();
+    let mut near: Vec<usize> = (0..cells)
+        .filter(|&k| eligible(k) && 2 * from_target[k] < reach)
+        .collect();
+    far.shuffle(&mut rng);
+    near.shuffle(&mut rng);
+    let mut start_cells = Vec::with_capacity(config.starts);
+    if clear_of_target(first_index) && first_start != target_cell {
+        start_cells.push(first_start);
+    }
+    start_cells.extend(far.into_iter().chain(near).map(cell_of));
+    start_cells.truncate(config.starts);
+    let positions = start_cells
+        .into_iter()
+        .map(|cell| {
+            let (x, y) = layout.centre(cell);
+            GridPosition {
+                x,
+                y,
+                dir_deg: f64::from(rng.random_range(-180..180i32)),
+            }
+        })
+        .collect();
+
+    let wall_height = if high_walls {
+        HIGH_WALL_HEIGHT
+    } else {
+        LOW_WALL_HEIGHT
+    };
+    let lab = Lab {
+        name: format!("gen-{seed}"),
+        width,
+        height,
+        beacons: vec![Beacon {
+            x: tx,
+            y: ty,
+            height: BEACON_HEIGHT,
+        }],
+        targets: vec![Target {
+            x: tx,
+            y: ty,
+            radius,
+        }],
+        walls: walls_of(&edges, &layout, wall_height),
+    };
+    Ok(GeneratedLab {
+        lab,
+        grid: Grid { positions },
+        seed,
+        cell_size,
+        wall_thickness: thickness,
+        high_walls,
+        cols,
+        rows,
+    })
+}
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The seed of lab `k` of a set generated with `seed`.
+pub fn lab_seed(seed: u64, k: usize) -> u64 {
+    splitmix(splitmix(seed) ^ k as u64)
+}
+
+/// The file names of lab `k` of a set of `count`: (`gen_<k>_lab.xml`, `gen_<k>_grid.xml`), `k`
+/// zero-padded to the width of `count − 1` (at least 3 digits).
+pub fn file_names(k: usize, count: usize) -> (String, String) {
+    let digits = count.saturating_sub(1).to_string().len().max(3);
+    (
+        format!("gen_{k:0digits$}_lab.xml"),
+        format!("gen_{k:0digits$}_grid.xml"),
+    )
+}
+
+fn write_file(path: PathBuf, bytes: &[u8]) -> Result<(), LabGenError> {
+    std::fs::write(&path, bytes).map_err(|source| LabGenError::Io { path, source })
+}
+
+/// Write `count` labs and grids into `dir` (created if missing) with an `INDEX.tsv` in the format
+/// of the competition labs' index (`lab<TAB>grid<TAB>notes`, a `#` header); returns its path.
+pub fn write_set(
+    dir: &Path,
+    count: usize,
+    seed: u64,
+    config: &LabGenConfig,
+) -> Result<PathBuf, LabGenError> {
+    validate(config)?;
+    if count == 0 {
+        return Err(LabGenError::InvalidConfig("a set of 0 labs".into()));
+    }
+    std::fs::create_dir_all(dir).map_err(|source| LabGenError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut index = String::from("# lab\tgrid\tnotes\n");
+    for k in 0..count {
+        let generated = generate_with_info(lab_seed(seed, k), config)?;
+        let (lab_name, grid_name) = file_names(k, count);
+        let mut bytes = Vec::new();
+        encode_lab(&generated.lab, &mut bytes);
+        write_file(dir.join(&lab_name), &bytes)?;
+        bytes.clear();
+        encode_grid(&generated.grid, &mut bytes);
+        write_file(dir.join(&grid_name), &bytes)?;
+        index.push_str(&format!("{lab_name}\t{grid_name}\t{}\n", generated.notes()));
+    }
+    let index_path = dir.join("INDEX.tsv");
+    write_file(index_path.clone(), index.as_bytes())?;
+    Ok(index_path)
+}

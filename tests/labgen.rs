@@ -1,0 +1,571 @@
+//! `ciberrato labgen`: generated labs are deterministic, well formed (walls inside the lab, starts
+//! and target clear of every wall polygon), solvable for the robot's disc (checked geometrically
+//! on a fine grid, not from the maze's bookkeeping), round-trip through the lab files, and usable
+//! by `eval` in-process and from the command line.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ciberrato::agent::default_behaviours;
+use ciberrato::protocol::files::{decode_grid, decode_lab, encode_grid, encode_lab};
+use ciberrato::protocol::{Grid, Lab, Wall};
+use ciberrato::tools::eval::{EvalConfig, Outcome, eval_parameters, load_cases, run_eval};
+use ciberrato::tools::labgen::{
+    BEACON_HEIGHT, GeneratedLab, HIGH_WALL_HEIGHT, LOW_WALL_HEIGHT, LabGenConfig, LabGenError,
+    file_names, generate, generate_with_info, lab_seed, write_set,
+};
+
+const SEEDS: std::ops::Range<u64> = 0..50;
+const ROBOT_RADIUS: f64 = 0.5;
+const MARGIN: f64 = 0.05;
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ciberrato-labgen-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn lab_bytes(lab: &Lab, grid: &Grid) -> (Vec<u8>, Vec<u8>) {
+    let (mut l, mut g) = (Vec::new(), Vec::new());
+    encode_lab(lab, &mut l);
+    encode_grid(grid, &mut g);
+    (l, g)
+}
+
+fn generated(seed: u64) -> GeneratedLab {
+    generate_with_info(seed, &LabGenConfig::default()).expect("default config generates")
+}
+
+// Plain geometry, independent of the crate's simulator.
+
+fn segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 == 0.0 {
+        0.0
+    } else {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    };
+    (p.0 - (a.0 + t * dx)).hypot(p.1 - (a.1 + t * dy))
+}
+
+fn inside(p: (f64, f64), corners: &[(f64, f64)]) -> bool {
+    let mut odd = false;
+    let n = corners.len();
+    for k in 0..n {
+        let (a, b) = (corners[k], corners[(k + 1) % n]);
+        if (a.1 > p.1) != (b.1 > p.1) && p.0 < a.0 + (p.1 - a.1) / (b.1 - a.1) * (b.0 - a.0) {
+            odd = !odd;
+        }
+    }
+    odd
+}
+
+/// Distance from `p` to the polygon's area (0 inside).
+fn polygon_distance(p: (f64, f64), wall: &Wall) -> f64 {
+    if inside(p, &wall.corners) {
+        return 0.0;
+    }
+    let n = wall.corners.len();
+    (0..n)
+        .map(|k| segment_distance(p, wall.corners[k], wall.corners[(k + 1) % n]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn border_distance(p: (f64, f64), lab: &Lab) -> f64 {
+    p.0.min(lab.width - p.0).min(p.1).min(lab.height - p.1)
+}
+
+fn clearance(p: (f64, f64), lab: &Lab) -> f64 {
+    lab.walls
+        .iter()
+        .map(|w| polygon_distance(p, w))
+        .fold(border_distance(p, lab), f64::min)
+}
+
+const STEP: f64 = 0.1;
+
+/// Robot-centre positions on a 0.1 lattice whose disc touches no wall and stays in the lab.
+struct FreeLattice {
+    nx: usize,
+    ny: usize,
+    free: Vec<bool>,
+}
+
+impl FreeLattice {
+    fn new(lab: &Lab) -> FreeLattice {
+        let nx = (lab.width / STEP).round() as usize + 1;
+        let ny = (lab.height / STEP).round() as usize + 1;
+        let mut free: Vec<bool> = (0..nx * ny)
+            .map(|k| {
+                let p = ((k % nx) as f64 * STEP, (k / nx) as f64 * STEP);
+                border_distance(p, lab) >= ROBOT_RADIUS
+            })
+            .collect();
+        for wall in &lab.walls {
+            let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+            for &(x, y) in &wall.corners {
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+            }
+            let lo = |v: f64| (((v - ROBOT_RADIUS) / STEP).floor().max(0.0)) as usize;
+            let hi = |v: f64, n: usize| ((((v + ROBOT_RADIUS) / STEP).ceil()) as usize).min(n - 1);
+            for j in lo(y0)..=hi(y1, ny) {
+                for i in lo(x0)..=hi(x1, nx) {
+                    let p = (i as f64 * STEP, j as f64 * STEP);
+                    if polygon_distance(p, wall) < ROBOT_RADIUS {
+                        free[j * nx + i] = false;
+                    }
+                }
+            }
+        }
+        FreeLattice { nx, ny, free }
+    }
+
+    fn index_near(&self, (x, y): (f64, f64)) -> usize {
+        let i = ((x / STEP).round() as usize).min(self.nx - 1);
+        let j = ((y / STEP).round() as usize).min(self.ny - 1);
+        j * self.nx + i
+    }
+
+    /// Flood from every free lattice point whose disc lies fully inside the target.
+    fn reached_from_goal(&self, lab: &Lab) -> Vec<bool> {
+        let target = lab.targets[0];
+        let mut seen = vec![false; self.free.len()];
+        let mut queue = VecDeque::new();
+        for (k, (seen_k, &free_k)) in seen.iter_mut().zip(&self.free).enumerate() {
+            let p = ((k % self.nx) as f64 * STEP, (k / self.nx) as f64 * STEP);
+            if free_k && (p.0 - target.x).hypot(p.1 - target.y) <= target.radius - ROBOT_RADIUS {
+                *seen_k = true;
+                queue.push_back(k);
+            }
+        }
+        assert!(!queue.is_empty(), "{}: no free goal position", lab.name);
+        while let Some(k) = queue.pop_front() {
+            let (i, j) = (k % self.nx, k / self.nx);
+            let mut next = Vec::with_capacity(4);
+            if i > 0 {
+                next.push(k - 1);
+            }
+            if i + 1 < self.nx {
+                next.push(k + 1);
+            }
+            if j > 0 {
+                next.push(k - self.nx);
+            }
+            if j + 1 < self.ny {
+                next.push(k + self.nx);
+            }
+            for n in next {
+                if self.free[n] && !seen[n] {
+                    seen[n] = true;
+                    queue.push_back(n);
+                }
+            }
+        }
+        seen
+    }
+}
+
+#[test]
+fn same_seed_gives_identical_files_and_other_seeds_differ() {
+    let config = LabGenConfig::default();
+    let mut all = Vec::new();
+    for seed in SEEDS {
+        let (lab, grid) = generate(seed, &config).expect("generate");
+        let (again_lab, again_grid) = generate(seed, &config).expect("generate");
+        assert_eq!(
+            lab_bytes(&lab, &grid),
+            lab_bytes(&again_lab, &again_grid),
+            "seed {seed}"
+        );
+        assert_eq!(lab.name, format!("gen-{seed}"));
+        all.push(lab_bytes(&lab, &grid));
+    }
+    for a in 0..all.len() {
+        for b in a + 1..all.len() {
+            assert_ne!(all[a].0, all[b].0, "seeds {a} and {b} give the same lab");
+        }
+    }
+}
+
+#[test]
+fn walls_starts_and_target_are_well_formed() {
+    for seed in SEEDS {
+        let g = generated(seed);
+        let lab = &g.lab;
+        assert_eq!((lab.width, lab.height), (28.0, 14.0));
+        assert!((2.0..=3.0).contains(&g.cell_size), "{}", g.cell_size);
+        assert!(
+            (0.2..=0.5).contains(&g.wall_thickness),
+            "{}",
+            g.wall_thickness
+        );
+        assert_eq!(g.cols, (28.0 / g.cell_size).floor() as usize);
+        assert_eq!(g.rows, (14.0 / g.cell_size).floor() as usize);
+        assert!(!lab.walls.is_empty(), "seed {seed}: no walls");
+        let height = if g.high_walls {
+            HIGH_WALL_HEIGHT
+        } else {
+            LOW_WALL_HEIGHT
+        };
+        for wall in &lab.walls {
+            assert_eq!(wall.height, height);
+            assert_eq!(wall.corners.len(), 4);
+            for &(x, y) in &wall.corners {
+                assert!(
+                    (0.0..=28.0).contains(&x) && (0.0..=14.0).contains(&y),
+                    "{x} {y}"
+                );
+            }
+            // An axis-aligned rectangle exactly one wall thickness across.
+            let xs: Vec<f64> = wall.corners.iter().map(|c| c.0).collect();
+            let ys: Vec<f64> = wall.corners.iter().map(|c| c.1).collect();
+            let span = |v: &[f64]| {
+                v.iter().copied().fold(f64::MIN, f64::max)
+                    - v.iter().copied().fold(f64::MAX, f64::min)
+            };
+            let thin = span(&xs).min(span(&ys));
+            assert!(
+                (thin - g.wall_thickness).abs() < 1e-9,
+                "seed {seed}: wall {wall:?} is {thin} thick"
+            );
+        }
+        // Collinear runs are merged: no two walls on one grid line overlap or touch.
+        for (a, wa) in lab.walls.iter().enumerate() {
+            for wb in lab.walls.iter().skip(a + 1) {
+                let bbox = |w: &Wall| {
+                    let x0 = w.corners.iter().map(|c| c.0).fold(f64::MAX, f64::min);
+                    let x1 = w.corners.iter().map(|c| c.0).fold(f64::MIN, f64::max);
+                    let y0 = w.corners.iter().map(|c| c.1).fold(f64::MAX, f64::min);
+                    let y1 = w.corners.iter().map(|c| c.1).fold(f64::MIN, f64::max);
+                    (x0, y0, x1, y1)
+                };
+                let (pa, pb) = (bbox(wa), bbox(wb));
+                let vertical = |b: (f64, f64, f64, f64)| b.2 - b.0 < b.3 - b.1;
+                if vertical(pa) && vertical(pb) && pa.0 == pb.0 {
+                    assert!(pa.3 < pb.1 || pb.3 < pa.1, "seed {seed}: {pa:?} {pb:?}");
+                }
+                if !vertical(pa) && !vertical(pb) && pa.1 == pb.1 {
+                    assert!(pa.2 < pb.0 || pb.2 < pa.0, "seed {seed}: {pa:?} {pb:?}");
+                }
+            }
+        }
+
+        let target = lab.targets[0];
+        assert_eq!(lab.targets.len(), 1);
+        assert!([1.0, 1.5, 2.0].contains(&target.radius));
+        assert_eq!(lab.beacons.len(), 1);
+        assert_eq!(
+            (lab.beacons[0].x, lab.beacons[0].y, lab.beacons[0].height),
+            (target.x, target.y, BEACON_HEIGHT)
+        );
+        let centre = (target.x, target.y);
+        assert!(
+            clearance(centre, lab) >= target.radius,
+            "seed {seed}: target disc of radius {} touches a wall (clearance {})",
+            target.radius,
+            clearance(centre, lab)
+        );
+
+        let starts = &g.grid.positions;
+        assert_eq!(starts.len(), 5, "seed {seed}");
+        for (k, s) in starts.iter().enumerate() {
+            let c = clearance((s.x, s.y), lab);
+            assert!(
+                c >= ROBOT_RADIUS + MARGIN,
+                "seed {seed}: start {k} at ({}, {}) has clearance {c}",
+                s.x,
+                s.y
+            );
+            assert!(
+                (s.x - target.x).hypot(s.y - target.y) > target.radius + ROBOT_RADIUS,
+                "seed {seed}: start {k} inside the target"
+            );
+            assert_eq!(s.dir_deg.fract(), 0.0);
+            assert!((-180.0..180.0).contains(&s.dir_deg));
+            for other in starts.iter().skip(k + 1) {
+                assert!((s.x - other.x).hypot(s.y - other.y) >= 2.0, "seed {seed}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_target_is_reachable_by_the_robot_disc_from_every_start() {
+    for seed in SEEDS {
+        let g = generated(seed);
+        let lattice = FreeLattice::new(&g.lab);
+        let reached = lattice.reached_from_goal(&g.lab);
+        for (k, s) in g.grid.positions.iter().enumerate() {
+            let at = lattice.index_near((s.x, s.y));
+            assert!(lattice.free[at], "seed {seed}: start {k} is not free");
+            assert!(
+                reached[at],
+                "seed {seed}: target unreachable from start {k}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_lattice_check_does_find_a_closed_off_target() {
+    // The checker itself: a wall ring round the target makes it unreachable.
+    let mut lab = generated(3).lab;
+    let t = lab.targets[0];
+    let r = t.radius + 0.2;
+    let ring = |x0: f64, y0: f64, x1: f64, y1: f64| Wall {
+        height: 1.0,
+        corners: vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1)],
+    };
+    lab.walls.extend([
+        ring(t.x - r - 0.2, t.y - r - 0.2, t.x + r + 0.2, t.y - r),
+        ring(t.x - r - 0.2, t.y + r, t.x + r + 0.2, t.y + r + 0.2),
+        ring(t.x - r - 0.2, t.y - r - 0.2, t.x - r, t.y + r + 0.2),
+        ring(t.x + r, t.y - r - 0.2, t.x + r + 0.2, t.y + r + 0.2),
+    ]);
+    let lattice = FreeLattice::new(&lab);
+    let reached = lattice.reached_from_goal(&lab);
+    let grid = generated(3).grid;
+    for s in &grid.positions {
+        assert!(!reached[lattice.index_near((s.x, s.y))]);
+    }
+}
+
+#[test]
+fn lab_and_grid_files_decode_to_the_generated_values() {
+    for seed in SEEDS {
+        let (lab, grid) = generate(seed, &LabGenConfig::default()).expect("generate");
+        let (lab_text, grid_text) = lab_bytes(&lab, &grid);
+        let lab_text = String::from_utf8(lab_text).expect("utf-8");
+        let grid_text = String::from_utf8(grid_text).expect("utf-8");
+        assert_eq!(
+            decode_lab(&lab_text).expect("decode lab"),
+            lab,
+            "seed {seed}"
+        );
+        assert_eq!(
+            decode_grid(&grid_text).expect("decode grid"),
+            grid,
+            "seed {seed}"
+        );
+    }
+}
+
+#[test]
+fn the_high_wall_probability_is_obeyed() {
+    let with = |p: f64| LabGenConfig {
+        high_wall_probability: p,
+        ..LabGenConfig::default()
+    };
+    for seed in SEEDS {
+        let (low, _) = generate(seed, &with(0.0)).expect("generate");
+        assert!(low.walls.iter().all(|w| w.height == LOW_WALL_HEIGHT));
+        let (high, _) = generate(seed, &with(1.0)).expect("generate");
+        assert!(high.walls.iter().all(|w| w.height == HIGH_WALL_HEIGHT));
+    }
+    let high = SEEDS.filter(|&s| generated(s).high_walls).count();
+    assert!(
+        (15..=35).contains(&high),
+        "{high} of 50 high-walled at p = 0.5"
+    );
+}
+
+#[test]
+fn bad_configurations_are_errors() {
+    let tiny = LabGenConfig {
+        width: 3.0,
+        height: 3.0,
+        ..LabGenConfig::default()
+    };
+    assert!(matches!(
+        generate(1, &tiny),
+        Err(LabGenError::TooSmall {
+            cols: 1,
+            rows: 1,
+            ..
+        })
+    ));
+    for bad in [
+        LabGenConfig {
+            wall_thickness: 0.2..=1.0,
+            ..LabGenConfig::default()
+        },
+        LabGenConfig {
+            high_wall_probability: 1.5,
+            ..LabGenConfig::default()
+        },
+        LabGenConfig {
+            target_radii: vec![],
+            ..LabGenConfig::default()
+        },
+        LabGenConfig {
+            width: f64::NAN,
+            ..LabGenConfig::default()
+        },
+    ] {
+        assert!(
+            matches!(generate(1, &bad), Err(LabGenError::InvalidConfig(_))),
+            "{bad:?}"
+        );
+    }
+    // The competition's square labs work too.
+    let square = LabGenConfig {
+        width: 17.5,
+        height: 17.5,
+        ..LabGenConfig::default()
+    };
+    let (lab, grid) = generate(4, &square).expect("17.5 x 17.5");
+    assert_eq!((lab.width, lab.height), (17.5, 17.5));
+    assert_eq!(grid.positions.len(), 5);
+}
+
+fn read_dir_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .map(|e| {
+            let path = e.expect("entry").path();
+            let name = path
+                .file_name()
+                .expect("name")
+                .to_string_lossy()
+                .into_owned();
+            (name, std::fs::read(&path).expect("read"))
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn write_set_files_and_index_feed_eval() {
+    let dir = temp_dir("eval");
+    let config = LabGenConfig::default();
+    let index = write_set(&dir, 2, 11, &config).expect("write set");
+    assert_eq!(index, dir.join("INDEX.tsv"));
+    let text = std::fs::read_to_string(&index).expect("index");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3);
+    assert_eq!(lines[0], "# lab\tgrid\tnotes");
+    assert!(lines[1].starts_with("gen_000_lab.xml\tgen_000_grid.xml\t28x14 seed="));
+    assert!(lines[2].starts_with("gen_001_lab.xml\tgen_001_grid.xml\t28x14 seed="));
+    for k in 0..2 {
+        let (lab, grid) = generate(lab_seed(11, k), &config).expect("generate");
+        let (lab_bytes_k, grid_bytes_k) = lab_bytes(&lab, &grid);
+        let (lab_name, grid_name) = file_names(k, 2);
+        assert_eq!(std::fs::read(dir.join(lab_name)).expect("lab"), lab_bytes_k);
+        assert_eq!(
+            std::fs::read(dir.join(grid_name)).expect("grid"),
+            grid_bytes_k
+        );
+    }
+
+    let cases = load_cases(&index, None).expect("load cases");
+    assert_eq!(cases.len(), 2);
+    assert_eq!(cases[0].name, "gen_000_lab.xml");
+    let starts: usize = cases.iter().map(|c| c.grid.positions.len()).sum();
+    assert_eq!(starts, 10);
+    let eval = EvalConfig {
+        labs: cases,
+        params: eval_parameters(None, Some(150)).expect("params"),
+        seeds: 1,
+        robots: 1,
+        behaviours: default_behaviours(),
+        base_seed: 1,
+        jobs: 2,
+        svg_dir: None,
+    };
+    let report = run_eval(&eval, &|_, _| {}).expect("eval");
+    assert_eq!(report.runs.len(), starts);
+    assert_eq!(report.total.runs, starts);
+    assert_eq!(report.labs.len(), 2);
+    assert_eq!(report.labs[0].runs + report.labs[1].runs, starts);
+    for run in &report.runs {
+        assert_eq!(run.error, None);
+        assert!(run.cycles > 0 && run.cycles <= 150, "{}", run.cycles);
+        assert_eq!(run.robots.len(), 1);
+        let robot = &run.robots[0];
+        assert!(matches!(
+            robot.outcome,
+            Outcome::Reached | Outcome::Timeout | Outcome::Stuck
+        ));
+        // The path lower bound finds a way from every start; far starts need more than 10 cycles.
+        let bound = robot.lower_bound_cycles.expect("a path exists");
+        assert!(bound.is_finite() && bound > 10.0, "{bound}");
+        if let Some(cycle) = robot.reached_cycle {
+            assert!(f64::from(cycle) >= bound && cycle <= 150);
+        }
+    }
+    let failures = &report.total.failures;
+    assert_eq!(
+        report.total.reached + failures.timeout + failures.stuck,
+        starts
+    );
+    assert!((0.0..=100.0).contains(&report.total.reached_pct));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn write_set_of_two_runs_is_byte_identical() {
+    let (a, b) = (temp_dir("same-a"), temp_dir("same-b"));
+    let config = LabGenConfig::default();
+    write_set(&a, 3, 5, &config).expect("a");
+    write_set(&b, 3, 5, &config).expect("b");
+    let (fa, fb) = (read_dir_files(&a), read_dir_files(&b));
+    assert_eq!(fa.len(), 7);
+    assert_eq!(fa, fb);
+    let c = temp_dir("same-c");
+    write_set(&c, 3, 6, &config).expect("c");
+    let fc = read_dir_files(&c);
+    assert_ne!(fa[0].1, fc[0].1);
+    for dir in [a, b, c] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn cli_writes_the_set_and_prints_the_index() {
+    let dir = temp_dir("cli");
+    let output = Command::new(env!("CARGO_BIN_EXE_ciberrato"))
+        .args(["labgen", "--count", "3", "--seed", "9", "--high-walls", "1"])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("run ciberrato");
+    assert!(output.status.success(), "{output:?}");
+    let index = dir.join("INDEX.tsv");
+    assert_eq!(
+        String::from_utf8_lossy(&output.stdout).trim(),
+        index.display().to_string()
+    );
+    let config = LabGenConfig {
+        high_wall_probability: 1.0,
+        ..LabGenConfig::default()
+    };
+    let expected = temp_dir("cli-expected");
+    write_set(&expected, 3, 9, &config).expect("write set");
+    let files = read_dir_files(&dir);
+    assert_eq!(files, read_dir_files(&expected));
+    assert_eq!(files.len(), 7);
+    let cases = load_cases(&index, None).expect("load");
+    assert!(
+        cases
+            .iter()
+            .all(|c| c.lab.walls.iter().all(|w| w.height == HIGH_WALL_HEIGHT))
+    );
+
+    let bad = Command::new(env!("CARGO_BIN_EXE_ciberrato"))
+        .args(["labgen", "--count", "1", "--seed", "1", "--high-walls", "2"])
+        .arg("--out")
+        .arg(dir.join("bad"))
+        .output()
+        .expect("run ciberrato");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("high wall probability 2"),
+        "{bad:?}"
+    );
+    for d in [dir, expected] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
