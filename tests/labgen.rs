@@ -130,19 +130,28 @@ impl FreeLattice {
 
     /// Flood from every free lattice point whose disc lies fully inside the target.
     fn reached_from_goal(&self, lab: &Lab) -> Vec<bool> {
+        self.steps_from_goal(lab)
+            .into_iter()
+            .map(|d| d.is_some())
+            .collect()
+    }
+
+    /// 4-connected lattice steps from the goal region (None: unreachable).
+    fn steps_from_goal(&self, lab: &Lab) -> Vec<Option<u32>> {
         let target = lab.targets[0];
-        let mut seen = vec![false; self.free.len()];
+        let mut seen: Vec<Option<u32>> = vec![None; self.free.len()];
         let mut queue = VecDeque::new();
         for (k, (seen_k, &free_k)) in seen.iter_mut().zip(&self.free).enumerate() {
             let p = ((k % self.nx) as f64 * STEP, (k / self.nx) as f64 * STEP);
             if free_k && (p.0 - target.x).hypot(p.1 - target.y) <= target.radius - ROBOT_RADIUS {
-                *seen_k = true;
+                *seen_k = Some(0);
                 queue.push_back(k);
             }
         }
         assert!(!queue.is_empty(), "{}: no free goal position", lab.name);
         while let Some(k) = queue.pop_front() {
             let (i, j) = (k % self.nx, k / self.nx);
+            let d = seen[k].unwrap_or(0);
             let mut next = Vec::with_capacity(4);
             if i > 0 {
                 next.push(k - 1);
@@ -157,8 +166,8 @@ impl FreeLattice {
                 next.push(k + self.nx);
             }
             for n in next {
-                if self.free[n] && !seen[n] {
-                    seen[n] = true;
+                if self.free[n] && seen[n].is_none() {
+                    seen[n] = Some(d + 1);
                     queue.push_back(n);
                 }
             }
@@ -292,20 +301,32 @@ fn walls_starts_and_target_are_well_formed() {
 }
 
 #[test]
-fn the_target_is_reachable_by_the_robot_disc_from_every_start() {
+fn the_target_is_reachable_by_the_robot_disc_from_every_start_and_far_from_the_first() {
+    let mut shortest = f64::MAX;
     for seed in SEEDS {
         let g = generated(seed);
         let lattice = FreeLattice::new(&g.lab);
-        let reached = lattice.reached_from_goal(&g.lab);
+        let steps = lattice.steps_from_goal(&g.lab);
         for (k, s) in g.grid.positions.iter().enumerate() {
             let at = lattice.index_near((s.x, s.y));
             assert!(lattice.free[at], "seed {seed}: start {k} is not free");
             assert!(
-                reached[at],
+                steps[at].is_some(),
                 "seed {seed}: target unreachable from start {k}"
             );
         }
+        let first = g.grid.positions[0];
+        let far = steps[lattice.index_near((first.x, first.y))].unwrap_or(0);
+        // 4-connected lattice steps of 0.1 from the goal region: at least the path length.
+        let units = f64::from(far) * STEP;
+        shortest = shortest.min(units);
+        // Far along the free space (the shortest of these 50 is about 15 units).
+        assert!(
+            units >= 10.0,
+            "seed {seed}: first start only {units} from the target"
+        );
     }
+    println!("shortest first-start distance {shortest}");
 }
 
 #[test]
@@ -372,6 +393,18 @@ fn the_high_wall_probability_is_obeyed() {
 }
 
 #[test]
+fn every_target_radius_is_drawn() {
+    let mut counts = [0usize; 3];
+    for seed in SEEDS {
+        let radius = generated(seed).lab.targets[0].radius;
+        let slot = [1.0, 1.5, 2.0].iter().position(|r| *r == radius);
+        counts[slot.expect("a configured radius")] += 1;
+    }
+    // Uniform: 50 / 3 each on average.
+    assert!(counts.iter().all(|&n| (8..=27).contains(&n)), "{counts:?}");
+}
+
+#[test]
 fn bad_configurations_are_errors() {
     let tiny = LabGenConfig {
         width: 3.0,
@@ -409,6 +442,20 @@ fn bad_configurations_are_errors() {
             "{bad:?}"
         );
     }
+    // Two cells: one start, in the cell beside the target.
+    let two_cells = LabGenConfig {
+        width: 5.0,
+        height: 2.5,
+        cell_size: 2.5..=2.5,
+        target_radii: vec![1.0],
+        ..LabGenConfig::default()
+    };
+    let (lab, grid) = generate(2, &two_cells).expect("two cells");
+    assert_eq!(lab.walls.len(), 0);
+    assert_eq!(grid.positions.len(), 1);
+    let (s, t) = (grid.positions[0], lab.targets[0]);
+    assert_eq!((s.y, t.y), (1.25, 1.25));
+    assert_eq!((s.x - t.x).abs(), 2.5);
     // The competition's square labs work too.
     let square = LabGenConfig {
         width: 17.5,

@@ -16,8 +16,10 @@
 //!    lab; consecutive collinear edges are merged into one rectangle.
 //!
 //! Corridors and doorways are therefore `c − t` wide (at least 1.5 with the default knobs). The
-//! first start is a random cell; the target (and its beacon, height 2) is at the centre of the cell
-//! farthest from it in maze steps. The other starts are distinct cells at least half the largest
+//! target radius is drawn uniformly from the choices; the first start is a random cell, and the
+//! target (and its beacon, height 2) is at the centre of the cell farthest from it in maze steps
+//! among the cells whose centre is at least the radius from the border (a smaller radius is used
+//! only when no cell has room). The other starts are distinct cells at least half the largest
 //! maze distance from the target where there are enough of them. Starts sit at cell centres with
 //! headings in whole degrees in −180..180.
 //!
@@ -64,7 +66,7 @@ pub struct LabGenConfig {
     pub removed_wall_fraction: f64,
     /// Probability that a lab's walls are [`HIGH_WALL_HEIGHT`] (else [`LOW_WALL_HEIGHT`]).
     pub high_wall_probability: f64,
-    /// Target radii to draw from (only those that fit inside the lab around the target).
+    /// Target radii to draw from, uniformly (the target disc stays inside the lab).
     pub target_radii: Vec<f64>,
     /// Number of start positions (fewer if the maze has too few cells).
     pub starts: usize,
@@ -223,6 +225,7 @@ fn lines(side: f64, cells: usize, c: f64) -> Vec<f64> {
 
 /// The maze's walls as cell edges: `vertical[i][j]` is the edge on x-line i (1..cols) beside
 /// row j, `horizontal[j][i]` the edge on y-line j (1..rows) beside column i. Index 0 unused.
+#[derive(Clone)]
 struct Edges {
     cols: usize,
     rows: usize,
@@ -289,6 +292,18 @@ impl Edges {
             out.push(((i, j + 1), Edge::Horizontal(j + 1, i)));
         }
         out
+    }
+
+    /// These edges less those whose wall rectangle comes within `radius` of `centre` (a small
+    /// margin against rounding).
+    fn cleared(&self, layout: &Layout, centre: (f64, f64), radius: f64) -> Edges {
+        let mut opened = self.clone();
+        for edge in self.standing() {
+            if rectangle_distance(layout.rectangle(edge, edge), centre) < radius + 1e-3 {
+                opened.remove(edge);
+            }
+        }
+        opened
     }
 
     /// Maze steps from `from` to every cell (`usize::MAX` if unreachable), indexed `j·cols + i`.
@@ -462,33 +477,60 @@ pub fn generate_with_info(seed: u64, config: &LabGenConfig) -> Result<GeneratedL
         edges.remove(edge);
     }
 
-    // Target: the cell farthest (in maze steps) from the first start; ties drawn.
+    // Target radius drawn first; the target is the cell farthest (in maze steps, after clearing
+    // its disc, which may open shortcuts) from the first start among the cells with room for the
+    // disc inside the lab (ties drawn). When no cell has room for the radius drawn, the next
+    // smaller radius is tried; when none has room for any, the smallest radius is used anyway.
     let first_start = cell_of(rng.random_range(0..cells));
-    let from_first = edges.distances(first_start);
-    let farthest = from_first
-        .iter()
-        .filter(|d| **d != usize::MAX)
-        .max()
-        .copied()
-        .unwrap_or(0);
-    let candidates: Vec<usize> = (0..cells).filter(|&k| from_first[k] == farthest).collect();
-    let target_cell = cell_of(candidates[rng.random_range(0..candidates.len())]);
-    let (tx, ty) = layout.centre(target_cell);
-    let room = tx.min(width - tx).min(ty).min(height - ty);
+    let room = |k: usize| {
+        let (x, y) = layout.centre(cell_of(k));
+        x.min(width - x).min(y).min(height - y)
+    };
     let mut radii: Vec<f64> = config.target_radii.clone();
     radii.sort_by(f64::total_cmp);
-    let fitting: Vec<f64> = radii.iter().copied().filter(|r| *r <= room).collect();
-    let radius = if fitting.is_empty() {
-        radii[0]
-    } else {
-        fitting[rng.random_range(0..fitting.len())]
-    };
-    // Clear the target disc (a small margin against rounding).
-    for edge in edges.standing() {
-        if rectangle_distance(layout.rectangle(edge, edge), (tx, ty)) < radius + 1e-3 {
-            edges.remove(edge);
+    let drawn = rng.random_range(0..radii.len());
+    let mut choice: Option<(usize, f64, Edges)> = None;
+    for &radius in radii[..=drawn].iter().rev() {
+        let candidates: Vec<usize> = (0..cells).filter(|&k| room(k) >= radius).collect();
+        if candidates.is_empty() && radius > radii[0] {
+            continue;
+        }
+        let candidates = if candidates.is_empty() {
+            (0..cells).collect()
+        } else {
+            candidates
+        };
+        let mut best: Vec<(usize, Edges)> = Vec::new();
+        let mut best_distance = 0;
+        for k in candidates {
+            let opened = edges.cleared(&layout, layout.centre(cell_of(k)), radius);
+            let d = opened.distances(first_start)[k];
+            if d == usize::MAX || d < best_distance {
+                continue;
+            }
+            if d > best_distance {
+                best.clear();
+                best_distance = d;
+            }
+            best.push((k, opened));
+        }
+        if !best.is_empty() {
+            let (k, opened) = best.swap_remove(rng.random_range(0..best.len()));
+            choice = Some((k, radius, opened));
+            break;
         }
     }
+    // Not reached in practice: every cell is reachable, so some candidate has a distance.
+    let (target_index, radius, opened) = choice.unwrap_or_else(|| {
+        (
+            (first_start.1 * cols + first_start.0 + 1) % cells,
+            radii[0],
+            edges,
+        )
+    });
+    let edges = opened;
+    let target_cell = cell_of(target_index);
+    let (tx, ty) = layout.centre(target_cell);
 
     // Starts: the first, then cells far from the target (at least half the largest distance)
     // in random order, then the remaining cells in random order.
@@ -504,9 +546,7 @@ pub fn generate_with_info(seed: u64, config: &LabGenConfig) -> Result<GeneratedL
         (x - tx).hypot(y - ty) >= radius + START_TARGET_CLEARANCE
     };
     let first_index = first_start.1 * cols + first_start.0;
-    let eligible = |k: usize| {
-        k != first_index && cell_of(k) != target_cell && clear_of_target(k) && from_target[k] != 0
-    };
+    let eligible = |k: usize| k != first_index && cell_of(k) != target_cell && clear_of_target(k);
     let mut far: Vec<usize> = (0..cells)
         .filter(|&k| eligible(k) && 2 * from_target[k] >= reach)
         .collect();
