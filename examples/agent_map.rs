@@ -14,7 +14,7 @@ use ciberrato::protocol::Parameters;
 use ciberrato::protocol::files::{load_grid, load_lab};
 use ciberrato::sensors::SensorCache;
 use ciberrato::sim::geometry::{Point, WorldGeometry};
-use ciberrato::sim::{SimConfig, Simulator};
+use ciberrato::sim::{SimConfig, SimState, Simulator};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -72,7 +72,7 @@ fn main() -> anyhow::Result<()> {
     let geometry = WorldGeometry::from_lab(&lab);
     let mut origin: Option<(f64, f64)> = None;
     let last = cycles.iter().copied().max().unwrap_or(0);
-    while sim.time() <= last {
+    while sim.time() <= last && sim.state() != SimState::Finished {
         let output = sim.step();
         let mut answers = Vec::new();
         for (robot_id, measures) in &output.measures {

@@ -174,6 +174,23 @@ fn trace(spec: &str, worlds: &[World], beacon: bool, team: bool) -> anyhow::Resu
     }
     println!();
     println!("reached {:?} {:?}", robot.reached_cycle, robot.behaviours);
+    let steps: Vec<f64> = robot
+        .trajectory
+        .windows(2)
+        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
+        .collect();
+    let share = |lo: f64, hi: f64| {
+        100.0 * steps.iter().filter(|&&d| d >= lo && d < hi).count() as f64
+            / steps.len().max(1) as f64
+    };
+    println!(
+        "speed: mean {:.3} units/cycle; cycles below 0.02: {:.0} %, 0.02-0.1: {:.0} %, 0.1-0.14: {:.0} %, above: {:.0} %",
+        steps.iter().sum::<f64>() / steps.len().max(1) as f64,
+        share(0.0, 0.02),
+        share(0.02, 0.1),
+        share(0.1, 0.14),
+        share(0.14, 1.0)
+    );
     Ok(())
 }
 
