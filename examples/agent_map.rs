@@ -53,11 +53,11 @@ fn main() -> anyhow::Result<()> {
     let agent_seed: u64 = std::env::var("AGENT_SEED")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(seed * 1000);
+        .unwrap_or(seed.wrapping_mul(1000));
     let mut agents = Vec::new();
     for &p in &positions {
         let config = AgentConfig {
-            seed: agent_seed + u64::from(p),
+            seed: agent_seed.wrapping_add(u64::from(p)),
             ..AgentConfig::default()
         };
         sim.queue_registration(u64::from(p), config.registration(format!("map{p}"), p));
@@ -106,8 +106,9 @@ fn main() -> anyhow::Result<()> {
             let solid_at = map.tuning().solid_at;
             let memory = agent.memory();
             let mut planner = Planner::new();
-            // The goal FollowPlan would pick (its agreement check aside): the estimate, else a
-            // point far along the beacon's bearing, else the nearest frontier.
+            // Roughly the goal FollowPlan picks: the estimate, else a point far along the beacon's
+            // bearing, else the nearest frontier (without its estimate-agreement check and its
+            // memory of a bearing seen in the last `plan_bearing_memory` cycles).
             let t = &memory.tuning;
             let goal = match (memory.beacon_estimate(), memory.beacon_bearing) {
                 (Some((x, y)), _) => PlanGoal::Point { x, y },

@@ -111,7 +111,7 @@ fn trace(spec: &str, worlds: &[World], beacon: bool, team: bool) -> anyhow::Resu
         sim,
         positions,
         agent: AgentConfig {
-            seed: seed * 1000,
+            seed: seed.wrapping_mul(1000),
             ..AgentConfig::default()
         },
         record_trajectories: true,

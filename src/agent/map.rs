@@ -77,11 +77,14 @@ fn floor_index(scaled: f64) -> i32 {
 /// `floor_index` may shift by this much.
 const FLOOR_LIMIT: f64 = 1e6;
 
+/// Added before truncating, so that truncation is the floor for any value above −`FLOOR_SHIFT`
+/// (a power of two: the sum keeps 2⁻³² of precision).
+const FLOOR_SHIFT: f64 = 1_048_576.0;
+
 /// `floor_index` for a value the caller knows finite and below `FLOOR_LIMIT` in size.
 #[inline]
 fn floor_near(scaled: f64) -> i32 {
-    const SHIFT: f64 = 1_048_576.0;
-    ((scaled + SHIFT) as i64 - SHIFT as i64) as i32
+    ((scaled + FLOOR_SHIFT) as i64 - FLOOR_SHIFT as i64) as i32
 }
 
 /// The (sin, cos) of the angle between neighbouring rays, by ray count (even counts 2..=24),
@@ -454,10 +457,9 @@ impl OccupancyMap {
             // Every point is in range and on the grid: walk each ray in 32.32 fixed point (an
             // add and a shift per cell instead of a float-to-int conversion per axis).
             const ONE: f64 = (1u64 << 32) as f64;
-            const SHIFT: f64 = 1_048_576.0;
-            let origin = |v: f64| ((v + SHIFT) * ONE) as i64;
+            let origin = |v: f64| ((v + FLOOR_SHIFT) * ONE) as i64;
             let (ox, oy) = (origin(scx), origin(scy));
-            let unshift = SHIFT as i64;
+            let unshift = FLOOR_SHIFT as i64;
             for &(dx, dy) in directions {
                 // Rounded, as the float sums round: a ray along an axis whose cosine came out
                 // as 1 − 2⁻⁵³ still steps whole cells.

@@ -299,15 +299,10 @@ impl Planner {
         max_scan: usize,
         max_leg: f64,
     ) -> Vec<(f64, f64)> {
-        let Some(window) = self.window else {
+        if self.window.is_none() {
             return path.to_vec();
-        };
-        let factor_of = |c: Cell| {
-            window
-                .index(c)
-                .and_then(|i| self.factor.get(i).copied())
-                .unwrap_or(f32::INFINITY)
-        };
+        }
+        let factor_of = |c: Cell| self.factor_at(c).unwrap_or(f32::INFINITY);
         let factor_at = |(x, y): (f64, f64)| factor_of(map.cell_of(x, y));
         let straight_is_fine = |a: (f64, f64), b: (f64, f64), worst: f32| {
             map.cells_along(a, b).all(|c| factor_of(c) <= worst)
