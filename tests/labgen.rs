@@ -10,14 +10,15 @@ use std::process::Command;
 use ciberrato::agent::default_behaviours;
 use ciberrato::protocol::files::{decode_grid, decode_lab, encode_grid, encode_lab};
 use ciberrato::protocol::{Grid, Lab, Wall};
+use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::tools::eval::{EvalConfig, Outcome, eval_parameters, load_cases, run_eval};
 use ciberrato::tools::labgen::{
     BEACON_HEIGHT, GeneratedLab, HIGH_WALL_HEIGHT, LOW_WALL_HEIGHT, LabGenConfig, LabGenError,
     file_names, generate, generate_with_info, lab_seed, write_set,
 };
+use ciberrato::tools::lower_bound::ROBOT_RADIUS;
 
 const SEEDS: std::ops::Range<u64> = 0..50;
-const ROBOT_RADIUS: f64 = 0.5;
 const MARGIN: f64 = 0.05;
 
 fn temp_dir(tag: &str) -> PathBuf {
@@ -37,51 +38,22 @@ fn generated(seed: u64) -> GeneratedLab {
     generate_with_info(seed, &LabGenConfig::default()).expect("default config generates")
 }
 
-// Plain geometry, independent of the crate's simulator.
+// Clearances with the simulator's own geometry (the border is its wall 0).
 
-fn segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 == 0.0 {
+fn geometry(lab: &Lab) -> WorldGeometry {
+    let g = WorldGeometry::from_lab(lab);
+    assert_eq!(g.walls.len(), lab.walls.len() + 1, "a wall was dropped");
+    g
+}
+
+/// Distance from `p` to the nearest wall or the border (0 inside a wall).
+fn clearance(p: (f64, f64), lab: &Lab) -> f64 {
+    let (g, p) = (geometry(lab), Point::new(p.0, p.1));
+    if g.inside_any_wall(p) {
         0.0
     } else {
-        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
-    };
-    (p.0 - (a.0 + t * dx)).hypot(p.1 - (a.1 + t * dy))
-}
-
-fn inside(p: (f64, f64), corners: &[(f64, f64)]) -> bool {
-    let mut odd = false;
-    let n = corners.len();
-    for k in 0..n {
-        let (a, b) = (corners[k], corners[(k + 1) % n]);
-        if (a.1 > p.1) != (b.1 > p.1) && p.0 < a.0 + (p.1 - a.1) / (b.1 - a.1) * (b.0 - a.0) {
-            odd = !odd;
-        }
+        g.distance_to_solid(p)
     }
-    odd
-}
-
-/// Distance from `p` to the polygon's area (0 inside).
-fn polygon_distance(p: (f64, f64), wall: &Wall) -> f64 {
-    if inside(p, &wall.corners) {
-        return 0.0;
-    }
-    let n = wall.corners.len();
-    (0..n)
-        .map(|k| segment_distance(p, wall.corners[k], wall.corners[(k + 1) % n]))
-        .fold(f64::INFINITY, f64::min)
-}
-
-fn border_distance(p: (f64, f64), lab: &Lab) -> f64 {
-    p.0.min(lab.width - p.0).min(p.1).min(lab.height - p.1)
-}
-
-fn clearance(p: (f64, f64), lab: &Lab) -> f64 {
-    lab.walls
-        .iter()
-        .map(|w| polygon_distance(p, w))
-        .fold(border_distance(p, lab), f64::min)
 }
 
 const STEP: f64 = 0.1;
@@ -97,23 +69,18 @@ impl FreeLattice {
     fn new(lab: &Lab) -> FreeLattice {
         let nx = (lab.width / STEP).round() as usize + 1;
         let ny = (lab.height / STEP).round() as usize + 1;
+        let g = geometry(lab);
+        let point = |k: usize| Point::new((k % nx) as f64 * STEP, (k / nx) as f64 * STEP);
         let mut free: Vec<bool> = (0..nx * ny)
-            .map(|k| {
-                let p = ((k % nx) as f64 * STEP, (k / nx) as f64 * STEP);
-                border_distance(p, lab) >= ROBOT_RADIUS
-            })
+            .map(|k| g.walls[0].distance_to(point(k)) >= ROBOT_RADIUS)
             .collect();
-        for wall in &lab.walls {
-            let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-            for &(x, y) in &wall.corners {
-                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
-            }
+        for wall in g.walls.iter().skip(1) {
             let lo = |v: f64| (((v - ROBOT_RADIUS) / STEP).floor().max(0.0)) as usize;
             let hi = |v: f64, n: usize| ((((v + ROBOT_RADIUS) / STEP).ceil()) as usize).min(n - 1);
-            for j in lo(y0)..=hi(y1, ny) {
-                for i in lo(x0)..=hi(x1, nx) {
-                    let p = (i as f64 * STEP, j as f64 * STEP);
-                    if polygon_distance(p, wall) < ROBOT_RADIUS {
+            for j in lo(wall.min.y)..=hi(wall.max.y, ny) {
+                for i in lo(wall.min.x)..=hi(wall.max.x, nx) {
+                    let p = Point::new(i as f64 * STEP, j as f64 * STEP);
+                    if wall.contains(p) || wall.distance_to(p) < ROBOT_RADIUS {
                         free[j * nx + i] = false;
                     }
                 }
@@ -128,15 +95,8 @@ impl FreeLattice {
         j * self.nx + i
     }
 
-    /// Flood from every free lattice point whose disc lies fully inside the target.
-    fn reached_from_goal(&self, lab: &Lab) -> Vec<bool> {
-        self.steps_from_goal(lab)
-            .into_iter()
-            .map(|d| d.is_some())
-            .collect()
-    }
-
-    /// 4-connected lattice steps from the goal region (None: unreachable).
+    /// 4-connected lattice steps from the goal region, the free lattice points whose disc lies
+    /// fully inside the target (None: unreachable).
     fn steps_from_goal(&self, lab: &Lab) -> Vec<Option<u32>> {
         let target = lab.targets[0];
         let mut seen: Vec<Option<u32>> = vec![None; self.free.len()];
@@ -317,10 +277,11 @@ fn the_target_is_reachable_by_the_robot_disc_from_every_start_and_far_from_the_f
         }
         let first = g.grid.positions[0];
         let far = steps[lattice.index_near((first.x, first.y))].unwrap_or(0);
-        // 4-connected lattice steps of 0.1 from the goal region: at least the path length.
-        let units = f64::from(far) * STEP;
+        // 4-connected steps of 0.1 are at most √2 times the shortest path: divided by √2 they
+        // are a lower bound of it.
+        let units = f64::from(far) * STEP / std::f64::consts::SQRT_2;
         shortest = shortest.min(units);
-        // Far along the free space (the shortest of these 50 is about 15 units).
+        // Far along the free space (the shortest of these 50 is about 10.7 units).
         assert!(
             units >= 10.0,
             "seed {seed}: first start only {units} from the target"
@@ -346,10 +307,10 @@ fn the_lattice_check_does_find_a_closed_off_target() {
         ring(t.x + r, t.y - r - 0.2, t.x + r + 0.2, t.y + r + 0.2),
     ]);
     let lattice = FreeLattice::new(&lab);
-    let reached = lattice.reached_from_goal(&lab);
+    let steps = lattice.steps_from_goal(&lab);
     let grid = generated(3).grid;
     for s in &grid.positions {
-        assert!(!reached[lattice.index_near((s.x, s.y))]);
+        assert!(steps[lattice.index_near((s.x, s.y))].is_none());
     }
 }
 
@@ -405,6 +366,29 @@ fn every_target_radius_is_drawn() {
 }
 
 #[test]
+fn the_removed_wall_fraction_opens_the_maze() {
+    let with = |f: f64| LabGenConfig {
+        removed_wall_fraction: f,
+        ..LabGenConfig::default()
+    };
+    let area = |lab: &Lab| -> f64 {
+        geometry(lab)
+            .walls
+            .iter()
+            .skip(1)
+            .map(|w| (w.max.x - w.min.x) * (w.max.y - w.min.y))
+            .sum()
+    };
+    for seed in SEEDS.take(10) {
+        let (all, _) = generate(seed, &with(1.0)).expect("generate");
+        assert!(all.walls.is_empty(), "seed {seed}: {:?}", all.walls);
+        let (tree, _) = generate(seed, &with(0.0)).expect("generate");
+        let (some, _) = generate(seed, &with(0.3)).expect("generate");
+        assert!(area(&some) < area(&tree), "seed {seed}");
+    }
+}
+
+#[test]
 fn bad_configurations_are_errors() {
     let tiny = LabGenConfig {
         width: 3.0,
@@ -456,6 +440,28 @@ fn bad_configurations_are_errors() {
     let (s, t) = (grid.positions[0], lab.targets[0]);
     assert_eq!((s.y, t.y), (1.25, 1.25));
     assert_eq!((s.x - t.x).abs(), 2.5);
+    // No cell has room for the target, or none is left for a start: errors, not empty labs.
+    let no_room = LabGenConfig {
+        target_radii: vec![2.0],
+        ..two_cells.clone()
+    };
+    assert!(matches!(
+        generate(2, &no_room),
+        Err(LabGenError::NoRoomForTarget { radius: 2.0, .. })
+    ));
+    // Cells of 1.5 and a target of 0.6: the other cell is too close to it for a start.
+    let no_start = LabGenConfig {
+        width: 3.0,
+        height: 1.5,
+        cell_size: 1.5..=1.5,
+        wall_thickness: 0.2..=0.2,
+        target_radii: vec![0.6],
+        ..LabGenConfig::default()
+    };
+    assert!(matches!(
+        generate(2, &no_start),
+        Err(LabGenError::NoRoomForStarts { cells: 2 })
+    ));
     // The competition's square labs work too.
     let square = LabGenConfig {
         width: 17.5,

@@ -19,9 +19,9 @@
 //! target radius is drawn uniformly from the choices; the first start is a random cell, and the
 //! target (and its beacon, height 2) is at the centre of the cell farthest from it in maze steps
 //! among the cells whose centre is at least the radius from the border (a smaller radius is used
-//! only when no cell has room). The other starts are distinct cells at least half the largest
-//! maze distance from the target where there are enough of them. Starts sit at cell centres with
-//! headings in whole degrees in −180..180.
+//! only when no cell has room for the one drawn, and no room for any is an error). The other
+//! starts are distinct cells at least half the largest maze distance from the target where there
+//! are enough of them. Starts sit at cell centres with headings in whole degrees in −180..180.
 //!
 //! Every number written is rounded to 1e-4, so the lab files (6 significant digits, `%g`) decode
 //! back to exactly the generated values for labs up to 100 units wide.
@@ -105,6 +105,18 @@ pub enum LabGenError {
         cols: usize,
         rows: usize,
     },
+    #[error(
+        "no cell of {cell_size} in a {width} x {height} lab holds a target of radius {radius} \
+         inside the lab"
+    )]
+    NoRoomForTarget {
+        radius: f64,
+        width: f64,
+        height: f64,
+        cell_size: f64,
+    },
+    #[error("none of the {cells} cells is clear of the target for a start")]
+    NoRoomForStarts { cells: usize },
     #[error("cannot write {}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -480,7 +492,7 @@ pub fn generate_with_info(seed: u64, config: &LabGenConfig) -> Result<GeneratedL
     // Target radius drawn first; the target is the cell farthest (in maze steps, after clearing
     // its disc, which may open shortcuts) from the first start among the cells with room for the
     // disc inside the lab (ties drawn). When no cell has room for the radius drawn, the next
-    // smaller radius is tried; when none has room for any, the smallest radius is used anyway.
+    // smaller radius is tried; when none has room for any, the lab cannot be made.
     let first_start = cell_of(rng.random_range(0..cells));
     let room = |k: usize| {
         let (x, y) = layout.centre(cell_of(k));
@@ -492,14 +504,6 @@ pub fn generate_with_info(seed: u64, config: &LabGenConfig) -> Result<GeneratedL
     let mut choice: Option<(usize, f64, Edges)> = None;
     for &radius in radii[..=drawn].iter().rev() {
         let candidates: Vec<usize> = (0..cells).filter(|&k| room(k) >= radius).collect();
-        if candidates.is_empty() && radius > radii[0] {
-            continue;
-        }
-        let candidates = if candidates.is_empty() {
-            (0..cells).collect()
-        } else {
-            candidates
-        };
         let mut best: Vec<(usize, Edges)> = Vec::new();
         let mut best_distance = 0;
         for k in candidates {
@@ -520,14 +524,15 @@ pub fn generate_with_info(seed: u64, config: &LabGenConfig) -> Result<GeneratedL
             break;
         }
     }
-    // Not reached in practice: every cell is reachable, so some candidate has a distance.
-    let (target_index, radius, opened) = choice.unwrap_or_else(|| {
-        (
-            (first_start.1 * cols + first_start.0 + 1) % cells,
-            radii[0],
-            edges,
-        )
-    });
+    // Every cell is reachable, so `best` is empty only when no cell has room.
+    let Some((target_index, radius, opened)) = choice else {
+        return Err(LabGenError::NoRoomForTarget {
+            radius: radii[0],
+            width,
+            height,
+            cell_size,
+        });
+    };
     let edges = opened;
     let target_cell = cell_of(target_index);
     let (tx, ty) = layout.centre(target_cell);
@@ -555,12 +560,15 @@ pub fn generate_with_info(seed: u64, config: &LabGenConfig) -> Result<GeneratedL
         .collect();
     far.shuffle(&mut rng);
     near.shuffle(&mut rng);
-    let mut start_cells = Vec::with_capacity(config.starts);
+    let mut start_cells = Vec::with_capacity(config.starts.min(cells));
     if clear_of_target(first_index) && first_start != target_cell {
         start_cells.push(first_start);
     }
     start_cells.extend(far.into_iter().chain(near).map(cell_of));
     start_cells.truncate(config.starts);
+    if start_cells.is_empty() {
+        return Err(LabGenError::NoRoomForStarts { cells });
+    }
     let positions = start_cells
         .into_iter()
         .map(|cell| {
