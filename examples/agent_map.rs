@@ -69,16 +69,44 @@ fn main() -> anyhow::Result<()> {
     // FACTORS=1: print the planner's cost factors instead (`#` solid, `H` within the hard
     // clearance, `w` weak obstacle, digits the soft clearance factor, `o` free path cells).
     let factors = std::env::var("FACTORS").is_ok();
+    // LOG_FROM=n: from cycle n on, one line per cycle: the watched robot's IR values,
+    // collision flag, acting behaviour and wheel powers.
+    let log_from: Option<u32> = std::env::var("LOG_FROM").ok().and_then(|v| v.parse().ok());
     let geometry = WorldGeometry::from_lab(&lab);
     let mut origin: Option<(f64, f64)> = None;
     let last = cycles.iter().copied().max().unwrap_or(0);
     while sim.time() <= last && sim.state() != SimState::Finished {
         let output = sim.step();
         let mut answers = Vec::new();
+        let mut log_line = String::new();
         for (robot_id, measures) in &output.measures {
             if let Some((_, agent, cache)) = agents.iter_mut().find(|(p, _, _)| p == robot_id) {
                 let freshness = cache.update(measures);
-                answers.push((*robot_id, agent.decide(cache, freshness)));
+                let actions = agent.decide(cache, freshness);
+                if *robot_id == pos && log_from.is_some_and(|f| measures.time >= f) {
+                    let ir: Vec<String> = measures
+                        .ir
+                        .iter()
+                        .map(|v| v.map_or("-".into(), |v| format!("{v:.2}")))
+                        .collect();
+                    log_line = format!(
+                        "{} ir {} coll {:?} {:?} wheels {:?} {:?} waypoint {:?} plans {} pose ({:.2},{:.2})",
+                        measures.time,
+                        ir.join(" "),
+                        measures.collision,
+                        agent.memory().last_behaviour,
+                        actions.left_motor,
+                        actions.right_motor,
+                        agent
+                            .memory()
+                            .waypoint
+                            .map(|(x, y)| (format!("{x:.2}"), format!("{y:.2}"))),
+                        agent.memory().plans,
+                        agent.memory().pose.x,
+                        agent.memory().pose.y,
+                    );
+                }
+                answers.push((*robot_id, actions));
             }
         }
         for (robot_id, actions) in answers {
@@ -87,6 +115,14 @@ fn main() -> anyhow::Result<()> {
         let Some(truth) = sim.robots().find(|r| r.id == pos) else {
             anyhow::bail!("no robot");
         };
+        if !log_line.is_empty() {
+            println!(
+                "{log_line} at ({:.2},{:.2}) {:.0}°",
+                truth.x,
+                truth.y,
+                truth.dir.to_degrees()
+            );
+        }
         let others: Vec<(f64, f64)> = sim
             .robots()
             .filter(|r| r.id != pos)

@@ -3,7 +3,7 @@
 //! default noise, lockstep. Prints one table row per lab: runs, beacon reached %, median cycles.
 //!
 //! `cargo run --release --example measure_agent` — environment knobs:
-//! `SET=labs|maps|team` (default labs), `BEACON=0` (beacon sensor off), `SEEDS=n` (default 3),
+//! `SET=labs|maps|team` (default labs; `LABS=dir` reads another `INDEX.tsv`, e.g. from `ciberrato labgen`), `BEACON=0` (beacon sensor off), `SEEDS=n` (default 3),
 //! `ONLY=substring` (labs to run), `DETAIL=1` (one line per run), `THREADS=n` (default 2),
 //! `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared),
 //! `BEHAVIOURS=list` (default: the default priority list). The last line is the time per
@@ -38,7 +38,7 @@ fn env_or<T: std::str::FromStr>(key: &str, default: T) -> T {
 
 fn worlds(set: &str, shared: &Path) -> anyhow::Result<Vec<World>> {
     if set == "labs" {
-        let labs = shared.join("labs");
+        let labs = std::env::var("LABS").map_or_else(|_| shared.join("labs"), PathBuf::from);
         let index = std::fs::read_to_string(labs.join("INDEX.tsv"))?;
         Ok(index
             .lines()

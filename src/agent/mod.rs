@@ -401,11 +401,14 @@ impl Agent {
             }
         }
         m.map.integrate_footprint(m.pose);
-        if p.colliding() {
-            let (left, right) = m.wheel_outputs;
-            let backwards = left + right < 0.0;
-            let direction = m.pose.heading + if backwards { std::f64::consts::PI } else { 0.0 };
-            m.map.integrate_collision(m.pose, direction);
+        let (left, right) = m.wheel_outputs;
+        m.contact_bearing = p.contact_bearing(
+            0.5 * (left + right),
+            m.tuning.avoid_min_speed,
+            m.tuning.contact_distance,
+        );
+        if let Some(bearing) = m.contact_bearing {
+            m.map.integrate_collision(m.pose, m.pose.heading + bearing);
         }
     }
 

@@ -189,6 +189,34 @@ impl<'a> Percept<'a> {
     pub fn colliding(&self) -> bool {
         self.collision.is_some_and(|c| c.fresh && c.value)
     }
+
+    /// Where this cycle's collision touched (radians, robot frame): at the nearest fresh IR
+    /// reading when it is within `contact_distance`, else ahead or behind by the way the robot
+    /// was translating (`translation`, units per cycle, beyond `min_translation`). `None` with
+    /// no collision, or when neither tells: a disc rotating in place next to a wall collides on
+    /// motor noise, in no particular direction.
+    pub fn contact_bearing(
+        &self,
+        translation: f64,
+        min_translation: f64,
+        contact_distance: f64,
+    ) -> Option<f64> {
+        if !self.colliding() {
+            return None;
+        }
+        let nearest = self
+            .obstacle
+            .iter()
+            .zip(&self.ir_angles)
+            .filter_map(|(r, &angle)| r.filter(|r| r.fresh).map(|r| (r.value, angle)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match nearest {
+            Some((distance, angle)) if distance < contact_distance => Some(angle),
+            _ if translation > min_translation => Some(0.0),
+            _ if translation < -min_translation => Some(std::f64::consts::PI),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -269,5 +297,42 @@ mod tests {
         assert_eq!(p.distance_towards(1.0), 0.5);
         assert_eq!(p.distance_towards(-1.2), 0.25);
         assert_eq!(p.distance_towards(3.0), 2.0);
+    }
+
+    #[test]
+    fn a_contact_is_at_the_nearest_close_reading_else_where_the_robot_was_going() {
+        let mut cache = SensorCache::new();
+        let mut m = Measures {
+            time: 1,
+            collision: Some(true),
+            ..Measures::default()
+        };
+        // IR values are 1/distance: the right sensor (−60°) reads 0.05 units.
+        m.ir = [Some(1.0), Some(0.5), Some(20.0), Some(0.5)];
+        cache.update(&m);
+        let p = percept_of(&cache, &Parameters::default());
+        let right = p.contact_bearing(0.0, 0.01, 0.3).expect("a contact");
+        assert!((right + 60f64.to_radians()).abs() < 1e-9, "{right}");
+
+        // Nothing within reach of the sensors: ahead when driving on, behind when backing,
+        // unknown when rotating in place.
+        m.time = 2;
+        m.ir = [Some(2.0), Some(0.5), Some(2.0), Some(0.5)];
+        cache.update(&m);
+        let p = percept_of(&cache, &Parameters::default());
+        assert_eq!(p.contact_bearing(0.1, 0.01, 0.3), Some(0.0));
+        assert_eq!(
+            p.contact_bearing(-0.1, 0.01, 0.3),
+            Some(std::f64::consts::PI)
+        );
+        assert_eq!(p.contact_bearing(0.005, 0.01, 0.3), None);
+
+        // No collision, no contact.
+        m.time = 3;
+        m.collision = Some(false);
+        m.ir = [Some(100.0); 4];
+        cache.update(&m);
+        let p = percept_of(&cache, &Parameters::default());
+        assert_eq!(p.contact_bearing(0.1, 0.01, 0.3), None);
     }
 }

@@ -40,8 +40,12 @@ pub struct Tuning {
     /// outputs) is stopped; one turning in place is left to turn (measured: labs 98.8 → 99.3 %,
     /// median 595 → 572 cycles, 1380 runs; beacon off 68.6 → 71.3 %).
     pub avoid_min_speed: f64,
-    /// Avoid: cycles it keeps rotating after a collision (the IR cones can miss a wall corner).
+    /// Avoid: cycles it keeps control after a collision, backing away from the contact (or
+    /// rotating, when the contact's side is unknown: the IR cones can miss a wall corner).
     pub avoid_collision_cycles: u32,
+    /// A collision is where the nearest IR reading is, when it is nearer than this (units from
+    /// the sensor); farther, the contact lies between the cones.
+    pub contact_distance: f64,
 
     /// Beacon: the sensor looking towards the beacon must read farther than this for the way to
     /// count as clear.
@@ -204,6 +208,7 @@ impl Default for Tuning {
             avoid_turn_rate: 0.25,
             avoid_min_speed: 0.01,
             avoid_collision_cycles: 6,
+            contact_distance: 0.3,
             clear_distance: 0.7,
             beacon_turn_gain: 0.35,
             beacon_rotate_bearing: 1.2,
