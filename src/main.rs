@@ -37,6 +37,9 @@ enum Command {
     /// Stress-test a simulator's timing with a full team.
     Stress(StressArgs),
     /// Evaluate the agent over labs, start positions and seeds.
+    ///
+    /// The runs are summed up per lab, per group of labs sharing the values of index notes
+    /// (--group-by KEY[,KEY...]), and in total.
     Eval(EvalArgs),
     /// Generate a seeded set of random labs with an INDEX.tsv for `eval --labs`.
     Labgen(LabgenArgs),
@@ -103,7 +106,7 @@ struct RunArgs {
 
 #[derive(Args, Debug)]
 struct EvalArgs {
-    /// An index (INDEX.tsv: lab<TAB>grid lines), a directory of labs, or one lab file.
+    /// An index (INDEX.tsv: lab<TAB>grid[<TAB>notes] lines), a directory of labs, or one lab file.
     #[arg(long)]
     labs: PathBuf,
     /// Start grid for every lab (overrides the index).
@@ -136,6 +139,11 @@ struct EvalArgs {
     /// Write one SVG per run into this directory.
     #[arg(long)]
     svg_dir: Option<PathBuf>,
+    /// Also sum up the labs by these keys of the index's notes (`key=value` tokens, as labgen
+    /// writes them), one line per combination of values, e.g. `--group-by high,radius`; a lab
+    /// without a key counts as `key=-`.
+    #[arg(long, value_name = "KEY[,KEY...]", value_delimiter = ',')]
+    group_by: Vec<String>,
     /// No progress bar and no table.
     #[arg(long)]
     quiet: bool,
@@ -429,8 +437,23 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
         Some(list) => parse_behaviours(list)?,
         None => ciberrato::agent::default_behaviours(),
     };
+    let labs = load_cases(&args.labs, args.grid.as_deref())?;
+    let mut group_by: Vec<String> = Vec::new();
+    for key in args.group_by.iter().map(|k| k.trim()) {
+        if !key.is_empty() && !group_by.iter().any(|k| k == key) {
+            group_by.push(key.to_string());
+        }
+    }
+    for key in &group_by {
+        if !labs.iter().any(|c| c.notes.contains_key(key)) {
+            eprintln!(
+                "warning: no lab of {} has a note `{key}=...`; they all group as `{key}=-`",
+                args.labs.display()
+            );
+        }
+    }
     let config = EvalConfig {
-        labs: load_cases(&args.labs, args.grid.as_deref())?,
+        labs,
         params: eval_parameters(args.param.as_deref(), args.sim_time)?,
         seeds: args.seeds,
         robots: args.robots,
@@ -440,6 +463,7 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         svg_dir: args.svg_dir.clone(),
+        group_by,
     };
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(run_count(&config) as u64);

@@ -1,15 +1,20 @@
 //! `ciberrato eval`: the lower bound on hand-made labs with known answers, the statistics, the
-//! lab loading, and the reproducibility of the whole report for the same seeds.
+//! lab loading, the index notes and the groups they sum up into, and the reproducibility of the
+//! whole report for the same seeds.
 
 mod common;
 
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
 use ciberrato::agent::default_behaviours;
+use ciberrato::protocol::files::{encode_grid, encode_lab};
 use ciberrato::protocol::{Grid, GridPosition, Lab, Target, Wall};
 use ciberrato::sim::geometry::Point;
 use ciberrato::tools::episode::TrajectoryPoint;
 use ciberrato::tools::eval::{
-    EvalConfig, EvalError, Outcome, RobotRun, barely_moved, eval_parameters, load_cases, median,
-    percentile, run_eval, run_seed, summarise,
+    EvalConfig, EvalError, LabCase, Notes, Outcome, RobotRun, barely_moved, eval_parameters,
+    lab_groups, load_cases, median, parse_notes, percentile, run_eval, run_seed, summarise,
 };
 use ciberrato::tools::lower_bound::{LowerBound, TOP_SPEED};
 use common::shared_dir;
@@ -276,8 +281,8 @@ fn the_index_and_a_directory_load_the_competition_labs() {
     ));
 }
 
-fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {
-    let lab = Lab {
+fn tiny_lab() -> Lab {
+    Lab {
         name: "tiny".into(),
         width: 10.0,
         height: 6.0,
@@ -295,26 +300,28 @@ fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {
             height: 1.0,
             corners: vec![(4.5, 2.0), (5.0, 2.0), (5.0, 4.0), (4.5, 4.0)],
         }],
-    };
-    let grid = Grid {
-        positions: vec![
-            GridPosition {
-                x: 1.5,
-                y: 3.0,
-                dir_deg: 0.0,
-            },
-            GridPosition {
-                x: 1.5,
-                y: 1.0,
-                dir_deg: 30.0,
-            },
-        ],
-    };
+    }
+}
+
+/// The tiny lab's first `starts` (1..=3) start positions, left of its wall.
+fn tiny_grid(starts: usize) -> Grid {
+    let all = [(3.0, 0.0), (1.0, 30.0), (5.0, -30.0)];
+    Grid {
+        positions: all
+            .iter()
+            .take(starts)
+            .map(|&(y, dir_deg)| GridPosition { x: 1.5, y, dir_deg })
+            .collect(),
+    }
+}
+
+fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {
     EvalConfig {
-        labs: vec![ciberrato::tools::eval::LabCase {
+        labs: vec![LabCase {
             name: "tiny.xml".into(),
-            lab,
-            grid,
+            lab: tiny_lab(),
+            grid: tiny_grid(2),
+            notes: Notes::new(),
         }],
         params: eval_parameters(None, Some(300)).expect("params"),
         seeds: 2,
@@ -323,6 +330,7 @@ fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {
         base_seed,
         jobs,
         svg_dir: None,
+        group_by: Vec::new(),
     }
 }
 
@@ -357,4 +365,325 @@ fn the_same_seeds_give_the_same_json_whatever_the_threads() {
             .last()
             .is_some_and(|l| l.starts_with("total"))
     );
+}
+
+#[test]
+fn without_group_keys_there_are_no_groups() {
+    let report = run_eval(&tiny_config(1, 5), &|_, _| {}).expect("eval");
+    assert!(report.groups.is_empty());
+    let json: serde_json::Value = serde_json::from_str(&report.to_json()).expect("json");
+    assert_eq!(json["groups"], serde_json::json!([]));
+    assert_eq!(json["config"]["group_by"], serde_json::json!([]));
+    // Header, the lab, one separator, the total.
+    let table = report.table();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 4, "{table}");
+    assert!(lines[1].starts_with("tiny.xml"));
+    assert!(lines[2].chars().all(|c| c == '-'));
+    // Keys that are only blanks are no keys.
+    let blank = vec![String::new(), "  ".into()];
+    assert!(lab_groups(&tiny_config(1, 5).labs, &blank).is_empty());
+}
+
+#[test]
+fn notes_keep_the_key_value_tokens_and_ignore_the_rest() {
+    let notes =
+        parse_notes("28x14 seed=679 cells=9x4 cell=2.9 wall=0.25 high=no radius=1.5 starts=5");
+    let pairs: Vec<(&str, &str)> = notes
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect();
+    assert_eq!(
+        pairs,
+        [
+            ("cell", "2.9"),
+            ("cells", "9x4"),
+            ("high", "no"),
+            ("radius", "1.5"),
+            ("seed", "679"),
+            ("starts", "5"),
+            ("wall", "0.25"),
+        ]
+    );
+    // Junk: bare words, a lone `=`, an empty key, runs of blanks; the value runs to the end of
+    // the token (a second `=` included), may be empty, and the last of a repeated key wins.
+    let junk = parse_notes("  junk = =x \t a=b=c  empty=  k=1 k=2 über=ü ");
+    let pairs: Vec<(&str, &str)> = junk.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+    assert_eq!(
+        pairs,
+        [("a", "b=c"), ("empty", ""), ("k", "2"), ("über", "ü")]
+    );
+    assert!(parse_notes("").is_empty());
+    assert!(parse_notes("17.5x17.5").is_empty());
+}
+
+/// Five copies of the tiny lab with 3, 1, 2, 1 and 2 starts, and an index whose notes are
+/// labgen-like, junk-laden, missing, blank and CRLF-terminated.
+fn write_noted_labs(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ciberrato-eval-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let mut lab_bytes = Vec::new();
+    encode_lab(&tiny_lab(), &mut lab_bytes);
+    for name in ["a", "b", "c", "d", "e"] {
+        std::fs::write(dir.join(format!("{name}_lab.xml")), &lab_bytes).expect("lab");
+    }
+    for starts in 1..=3 {
+        let mut grid_bytes = Vec::new();
+        encode_grid(&tiny_grid(starts), &mut grid_bytes);
+        std::fs::write(dir.join(format!("grid{starts}.xml")), grid_bytes).expect("grid");
+    }
+    let index = "# lab\tgrid\tnotes\n\
+                 a_lab.xml\tgrid3.xml\t10x6 seed=1 high=yes radius=10 junk = =x\n\
+                 b_lab.xml\tgrid1.xml\t high=no  radius=1.5 \textra column\n\
+                 \n\
+                 c_lab.xml\tgrid2.xml\n\
+                 d_lab.xml\tgrid1.xml\thigh=yes radius=2\n\
+                 e_lab.xml\tgrid2.xml\thigh=yes\r\n";
+    std::fs::write(dir.join("INDEX.tsv"), index).expect("index");
+    dir
+}
+
+fn notes_of(case: &LabCase) -> Vec<(&str, &str)> {
+    case.notes
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.as_str()))
+        .collect()
+}
+
+#[test]
+fn an_index_with_odd_notes_loads_and_labs_without_an_index_have_none() {
+    let dir = write_noted_labs("notes");
+    let cases = load_cases(&dir.join("INDEX.tsv"), None).expect("index");
+    let names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "a_lab.xml",
+            "b_lab.xml",
+            "c_lab.xml",
+            "d_lab.xml",
+            "e_lab.xml"
+        ]
+    );
+    let starts: Vec<usize> = cases.iter().map(|c| c.grid.positions.len()).collect();
+    assert_eq!(starts, [3, 1, 2, 1, 2]);
+    assert_eq!(
+        notes_of(&cases[0]),
+        [("high", "yes"), ("radius", "10"), ("seed", "1")]
+    );
+    // Only the third column is notes.
+    assert_eq!(notes_of(&cases[1]), [("high", "no"), ("radius", "1.5")]);
+    assert!(cases[2].notes.is_empty());
+    assert_eq!(notes_of(&cases[3]), [("high", "yes"), ("radius", "2")]);
+    assert_eq!(notes_of(&cases[4]), [("high", "yes")]);
+    // The directory finds the same index; a lab file alone has no notes.
+    let again = load_cases(&dir, None).expect("dir");
+    assert_eq!(again.len(), 5);
+    assert_eq!(notes_of(&again[0]), notes_of(&cases[0]));
+    let single = load_cases(&dir.join("a_lab.xml"), Some(&dir.join("grid3.xml"))).expect("one");
+    assert!(single[0].notes.is_empty());
+    // A line with a lab but no grid is still a typed error, with its line number.
+    std::fs::write(
+        dir.join("bad.tsv"),
+        "a_lab.xml\tgrid1.xml\thigh=yes\nb_lab.xml\n",
+    )
+    .expect("bad index");
+    assert!(matches!(
+        load_cases(&dir.join("bad.tsv"), None),
+        Err(EvalError::Index { line: 2, .. })
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The robot-runs of the labs whose notes have these values (`None`: the key is missing).
+fn runs_where<'a>(
+    report: &'a ciberrato::tools::eval::EvalReport,
+    cases: &[LabCase],
+    want: &[(&str, Option<&str>)],
+) -> Vec<&'a RobotRun> {
+    report
+        .runs
+        .iter()
+        .filter(|r| {
+            want.iter()
+                .all(|(k, v)| cases[r.lab_index].notes.get(*k).map(String::as_str) == *v)
+        })
+        .flat_map(|r| r.robots.iter())
+        .collect()
+}
+
+#[test]
+fn groups_sum_up_the_labs_sharing_note_values() {
+    let dir = write_noted_labs("groups");
+    let cases = load_cases(&dir.join("INDEX.tsv"), None).expect("index");
+    let config = EvalConfig {
+        labs: cases.clone(),
+        seeds: 1,
+        group_by: vec!["high".into(), "radius".into()],
+        ..tiny_config(2, 3)
+    };
+    let report = run_eval(&config, &|_, _| {}).expect("eval");
+    assert_eq!(report.total.runs, 9);
+    // Ordered by value, key by key: text, then missing; numbers numerically (2 before 10).
+    let names: Vec<&str> = report.groups.iter().map(|g| g.lab.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "high=no radius=1.5",
+            "high=yes radius=2",
+            "high=yes radius=10",
+            "high=yes radius=-",
+            "high=- radius=-",
+        ]
+    );
+    let runs: Vec<usize> = report.groups.iter().map(|g| g.runs).collect();
+    assert_eq!(runs, [1, 1, 3, 2, 2]);
+    assert_eq!(runs.iter().sum::<usize>(), report.total.runs);
+    let reached: usize = report.groups.iter().map(|g| g.reached).sum();
+    assert_eq!(reached, report.total.reached);
+    // Each group is exactly the summary of the runs of the labs its notes select.
+    let selections: [&[(&str, Option<&str>)]; 5] = [
+        &[("high", Some("no")), ("radius", Some("1.5"))],
+        &[("high", Some("yes")), ("radius", Some("2"))],
+        &[("high", Some("yes")), ("radius", Some("10"))],
+        &[("high", Some("yes")), ("radius", None)],
+        &[("high", None), ("radius", None)],
+    ];
+    for (group, want) in report.groups.iter().zip(selections) {
+        let expected = summarise(&group.lab, runs_where(&report, &cases, want).into_iter());
+        assert_eq!(
+            serde_json::to_value(group).expect("group"),
+            serde_json::to_value(&expected).expect("expected"),
+            "{}",
+            group.lab
+        );
+    }
+    // The tiny lab is easy: every run reaches the target within 300 cycles.
+    assert_eq!(report.total.reached, 9);
+    assert!(report.groups.iter().all(|g| g.reached_pct == 100.0));
+
+    // In the JSON, and in the table between the labs and the total.
+    let json: serde_json::Value = serde_json::from_str(&report.to_json()).expect("json");
+    assert_eq!(
+        json["config"]["group_by"],
+        serde_json::json!(["high", "radius"])
+    );
+    assert_eq!(json["groups"].as_array().map(Vec::len), Some(5));
+    assert_eq!(json["groups"][2]["lab"], "high=yes radius=10");
+    assert_eq!(json["groups"][2]["runs"], 3);
+    let table = report.table();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 1 + 5 + 1 + 5 + 1 + 1, "{table}");
+    assert!(lines[1].starts_with("a_lab.xml"));
+    assert!(lines[6].chars().all(|c| c == '-'));
+    assert!(lines[7].starts_with("high=no radius=1.5 "));
+    assert!(lines[11].starts_with("high=- radius=- "));
+    assert!(lines[12].chars().all(|c| c == '-'));
+    assert!(lines[13].starts_with("total"));
+    // Every line but the separators is as wide as the header.
+    assert!(
+        lines
+            .iter()
+            .filter(|l| !l.chars().all(|c| c == '-'))
+            .all(|l| l.len() == lines[0].len()),
+        "{table}"
+    );
+
+    // Other keys, without running again: one key; a key repeated and blank keys count once.
+    let by_radius: Vec<(String, Vec<usize>)> = lab_groups(&cases, &["radius".into()]);
+    assert_eq!(
+        by_radius,
+        [
+            ("radius=1.5".to_string(), vec![1]),
+            ("radius=2".to_string(), vec![3]),
+            ("radius=10".to_string(), vec![0]),
+            ("radius=-".to_string(), vec![2, 4]),
+        ]
+    );
+    let keys = vec!["high".into(), " high ".into(), String::new()];
+    let by_high = lab_groups(&cases, &keys);
+    assert_eq!(
+        by_high,
+        [
+            ("high=no".to_string(), vec![1]),
+            ("high=yes".to_string(), vec![0, 3, 4]),
+            ("high=-".to_string(), vec![2]),
+        ]
+    );
+    // A key no lab has puts them all in one group.
+    assert_eq!(
+        lab_groups(&cases, &["nope".into()]),
+        [("nope=-".to_string(), vec![0, 1, 2, 3, 4])]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn eval_cli(index: &Path, json: &Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ciberrato"))
+        .arg("eval")
+        .arg("--labs")
+        .arg(index)
+        .args([
+            "--seeds",
+            "1",
+            "--sim-time",
+            "150",
+            "--jobs",
+            "2",
+            "--quiet",
+        ])
+        .arg("--json")
+        .arg(json)
+        .args(extra)
+        .output()
+        .expect("run ciberrato")
+}
+
+#[test]
+fn cli_group_by_takes_a_comma_separated_list_and_changes_nothing_else() {
+    let dir = write_noted_labs("cli");
+    let index = dir.join("INDEX.tsv");
+    let (grouped, plain) = (dir.join("grouped.json"), dir.join("plain.json"));
+    let out = eval_cli(&index, &grouped, &["--group-by", "radius,high"]);
+    assert!(out.status.success(), "{out:?}");
+    assert!(out.stderr.is_empty(), "{out:?}");
+    let out = eval_cli(&index, &plain, &[]);
+    assert!(out.status.success(), "{out:?}");
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).expect("json")).expect("parse")
+    };
+    let (grouped, plain) = (read(&grouped), read(&plain));
+    let names: Vec<&str> = grouped["groups"]
+        .as_array()
+        .expect("groups")
+        .iter()
+        .filter_map(|g| g["lab"].as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "radius=1.5 high=no",
+            "radius=2 high=yes",
+            "radius=10 high=yes",
+            "radius=- high=yes",
+            "radius=- high=-",
+        ]
+    );
+    assert_eq!(
+        grouped["config"]["group_by"],
+        serde_json::json!(["radius", "high"])
+    );
+    assert_eq!(plain["groups"], serde_json::json!([]));
+    for part in ["labs", "total", "runs"] {
+        assert_eq!(grouped[part], plain[part], "{part}");
+    }
+    // A key no lab has is a warning, not an error.
+    let out = eval_cli(&index, &dir.join("typo.json"), &["--group-by", "hihg"]);
+    assert!(out.status.success(), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("hihg"),
+        "{out:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -527,6 +527,7 @@ fn write_set_files_and_index_feed_eval() {
         base_seed: 1,
         jobs: 2,
         svg_dir: None,
+        group_by: Vec::new(),
     };
     let report = run_eval(&eval, &|_, _| {}).expect("eval");
     assert_eq!(report.runs.len(), starts);

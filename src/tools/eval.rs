@@ -19,8 +19,10 @@
 //! ```text
 //! {
 //!   "config": { "labs": [String], "seeds": u32, "robots": u32, "base_seed": u64,
-//!               "sim_time": u32, "beacon_sensor": bool, "behaviours": [String] },
+//!               "sim_time": u32, "beacon_sensor": bool, "behaviours": [String],
+//!               "group_by": [String] },
 //!   "labs":  [Summary],          // one per lab, in input order
+//!   "groups": [Summary],         // one per combination of the group_by keys' values (see below)
 //!   "total": Summary,            // every robot-run together ("lab": "total")
 //!   "runs":  [{ "lab": String, "lab_index": usize, "seed_index": u32,
 //!               "agent_seed": u64, "sim_seed": u64, "cycles": u32,
@@ -39,7 +41,17 @@
 //! ```
 //! Medians are the mean of the two middle values; p90 is the nearest rank (⌈0.9 n⌉-th value).
 //! The JSON holds no timing, so the same seeds give byte-identical JSON.
+//!
+//! # Groups (`--group-by`)
+//! An index's third column holds notes: whitespace-separated tokens, of which the `key=value`
+//! ones are kept ([`parse_notes`]; `labgen` writes `high=yes radius=1.5 ...`). Grouping by keys
+//! K1..Kn sums up the robot-runs of the labs sharing the same values, under a name like
+//! `K1=v1 K2=v2` (`Ki=-` for a lab without that key, or whose value is `-`). Groups are ordered by
+//! their values, key by key: numbers numerically, before other text, and `-` last. With no keys
+//! there are no groups.
 
+use std::cmp::Ordering as CmpOrdering;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -89,6 +101,9 @@ pub enum EvalError {
     NoRobots,
 }
 
+/// The `key=value` pairs of an index line's notes.
+pub type Notes = BTreeMap<String, String>;
+
 /// One lab to evaluate.
 #[derive(Debug, Clone)]
 pub struct LabCase {
@@ -96,6 +111,20 @@ pub struct LabCase {
     pub name: String,
     pub lab: Lab,
     pub grid: Grid,
+    /// The `key=value` notes of its index line (none for a lab loaded without an index).
+    pub notes: Notes,
+}
+
+/// The `key=value` tokens of a notes column (whitespace-separated). Tokens without `=` or with an
+/// empty key are ignored; the value is everything after the first `=` (possibly empty); a key
+/// given twice keeps its last value.
+pub fn parse_notes(notes: &str) -> Notes {
+    notes
+        .split_whitespace()
+        .filter_map(|token| token.split_once('='))
+        .filter(|(key, _)| !key.is_empty())
+        .map(|(key, value)| (key.to_string(), value.to_string()))
+        .collect()
 }
 
 /// What to evaluate and how.
@@ -112,6 +141,8 @@ pub struct EvalConfig {
     pub jobs: usize,
     /// Write one SVG per run here.
     pub svg_dir: Option<PathBuf>,
+    /// Note keys to sum the labs up by (empty: no groups).
+    pub group_by: Vec<String>,
 }
 
 /// The parameters eval uses unless told otherwise: the reference defaults with the beacon sensor
@@ -164,11 +195,13 @@ fn load_index(index: &Path, grid_override: Option<&Path>) -> Result<Vec<LabCase>
                 line: n + 1,
             });
         }
+        let notes = fields.next().map(parse_notes).unwrap_or_default();
         let grid_path = grid_override.map_or_else(|| dir.join(grid), Path::to_path_buf);
         cases.push(LabCase {
             name: lab.to_string(),
             lab: load_lab(&dir.join(lab))?,
             grid: load_grid(&grid_path)?,
+            notes,
         });
     }
     Ok(cases)
@@ -197,12 +230,14 @@ fn load_single(lab: &Path, name: String, grid: Option<&Path>) -> Result<LabCase,
         name,
         lab: lab_file,
         grid: load_grid(&grid_path)?,
+        notes: Notes::new(),
     })
 }
 
-/// The labs of `--labs`: an index (`.tsv`, lines `lab<TAB>grid` relative to it, `#` comments), a
-/// directory (its `INDEX.tsv` if it has one, else every `.xml` file that decodes as a lab, in
-/// name order) or one lab file. Without an index the grid is `grid` or the lab's sibling grid.
+/// The labs of `--labs`: an index (`.tsv`, lines `lab<TAB>grid[<TAB>notes]` relative to it, `#`
+/// comments; see [`parse_notes`]), a directory (its `INDEX.tsv` if it has one, else every `.xml`
+/// file that decodes as a lab, in name order) or one lab file. Without an index the grid is
+/// `grid` or the lab's sibling grid, and there are no notes.
 pub fn load_cases(spec: &Path, grid: Option<&Path>) -> Result<Vec<LabCase>, EvalError> {
     let cases = if spec.is_dir() {
         let index = spec.join("INDEX.tsv");
@@ -332,6 +367,7 @@ struct ConfigEcho {
     sim_time: u32,
     beacon_sensor: bool,
     behaviours: Vec<String>,
+    group_by: Vec<String>,
 }
 
 /// Everything an evaluation found.
@@ -339,6 +375,8 @@ struct ConfigEcho {
 pub struct EvalReport {
     config: ConfigEcho,
     pub labs: Vec<Summary>,
+    /// One per combination of the `group_by` keys' values, in order (empty without keys).
+    pub groups: Vec<Summary>,
     pub total: Summary,
     pub runs: Vec<RunRecord>,
 }
@@ -413,6 +451,69 @@ pub fn summarise<'a>(name: &str, robots: impl Iterator<Item = &'a RobotRun>) -> 
             _ => None,
         },
     }
+}
+
+/// A note value ordered numerically when both are numbers, numbers before other text, and a
+/// missing value last.
+fn cmp_value(a: Option<&str>, b: Option<&str>) -> CmpOrdering {
+    let number = |v: &str| v.parse::<f64>().ok().filter(|x| x.is_finite());
+    match (a, b) {
+        (None, None) => CmpOrdering::Equal,
+        (None, Some(_)) => CmpOrdering::Greater,
+        (Some(_), None) => CmpOrdering::Less,
+        (Some(a), Some(b)) => match (number(a), number(b)) {
+            (Some(x), Some(y)) => x.total_cmp(&y).then_with(|| a.cmp(b)),
+            (Some(_), None) => CmpOrdering::Less,
+            (None, Some(_)) => CmpOrdering::Greater,
+            (None, None) => a.cmp(b),
+        },
+    }
+}
+
+/// The groups of labs by the values of note keys (trimmed; empty and repeated keys dropped):
+/// each group's name (`k1=v1 k2=-`, `-` for a lab without the key or with the value `-`) and its
+/// labs' indices in input order. Groups are ordered by their values, key by key (see the module
+/// docs); no keys give no groups.
+pub fn lab_groups(labs: &[LabCase], keys: &[String]) -> Vec<(String, Vec<usize>)> {
+    let mut wanted: Vec<&str> = Vec::new();
+    for key in keys.iter().map(|k| k.trim()) {
+        if !key.is_empty() && !wanted.contains(&key) {
+            wanted.push(key);
+        }
+    }
+    if wanted.is_empty() {
+        return Vec::new();
+    }
+    let mut groups: Vec<(Vec<Option<&str>>, Vec<usize>)> = Vec::new();
+    for (i, case) in labs.iter().enumerate() {
+        let values: Vec<Option<&str>> = wanted
+            .iter()
+            .map(|&k| case.notes.get(k).map(String::as_str).filter(|v| *v != "-"))
+            .collect();
+        match groups.iter_mut().find(|(v, _)| *v == values) {
+            Some((_, members)) => members.push(i),
+            None => groups.push((values, vec![i])),
+        }
+    }
+    groups.sort_by(|(a, _), (b, _)| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| cmp_value(*x, *y))
+            .find(|o| o.is_ne())
+            .unwrap_or(CmpOrdering::Equal)
+    });
+    groups
+        .into_iter()
+        .map(|(values, members)| {
+            let name = wanted
+                .iter()
+                .zip(&values)
+                .map(|(k, v)| format!("{k}={}", v.unwrap_or("-")))
+                .collect::<Vec<_>>()
+                .join(" ");
+            (name, members)
+        })
+        .collect()
 }
 
 /// Whether a trajectory stayed within [`STUCK_RADIUS`] of its end over the last
@@ -720,6 +821,17 @@ pub fn run_eval(
             )
         })
         .collect();
+    let groups = lab_groups(&config.labs, &config.group_by)
+        .into_iter()
+        .map(|(name, members)| {
+            summarise(
+                &name,
+                runs.iter()
+                    .filter(|r| members.contains(&r.lab_index))
+                    .flat_map(|r| r.robots.iter()),
+            )
+        })
+        .collect();
     let total = summarise("total", runs.iter().flat_map(|r| r.robots.iter()));
     Ok(EvalReport {
         config: ConfigEcho {
@@ -734,8 +846,10 @@ pub fn run_eval(
                 .iter()
                 .map(|b| b.name().to_string())
                 .collect(),
+            group_by: config.group_by.clone(),
         },
         labs,
+        groups,
         total,
         runs,
     })
@@ -751,12 +865,14 @@ impl EvalReport {
         serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
     }
 
-    /// A fixed-width table: one line per lab, then the total.
+    /// A fixed-width table: one line per lab, then one per group (if any), then the total, each
+    /// part after a separator line.
     pub fn table(&self) -> String {
         let width = self
             .labs
             .iter()
-            .map(|s| s.lab.len())
+            .chain(&self.groups)
+            .map(|s| s.lab.chars().count())
             .max()
             .unwrap_or(5)
             .max(5);
@@ -795,10 +911,17 @@ impl EvalReport {
                 opt(s.ratio, 2),
             );
         };
+        let separator = "-".repeat(width + 74);
         for s in &self.labs {
             line(&mut out, s);
         }
-        let _ = writeln!(out, "{}", "-".repeat(width + 74));
+        if !self.groups.is_empty() {
+            let _ = writeln!(out, "{separator}");
+            for s in &self.groups {
+                line(&mut out, s);
+            }
+        }
+        let _ = writeln!(out, "{separator}");
         line(&mut out, &self.total);
         out
     }
