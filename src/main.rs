@@ -438,13 +438,12 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
         None => ciberrato::agent::default_behaviours(),
     };
     let labs = load_cases(&args.labs, args.grid.as_deref())?;
-    let mut group_by: Vec<String> = Vec::new();
-    for key in args.group_by.iter().map(|k| k.trim()) {
-        if !key.is_empty() && !group_by.iter().any(|k| k == key) {
-            group_by.push(key.to_string());
-        }
-    }
-    for key in &group_by {
+    for key in args
+        .group_by
+        .iter()
+        .map(|k| k.trim())
+        .filter(|k| !k.is_empty())
+    {
         if !labs.iter().any(|c| c.notes.contains_key(key)) {
             eprintln!(
                 "warning: no lab of {} has a note `{key}=...`; they all group as `{key}=-`",
@@ -463,7 +462,7 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         svg_dir: args.svg_dir.clone(),
-        group_by,
+        group_by: args.group_by.clone(),
     };
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(run_count(&config) as u64);
