@@ -6,7 +6,13 @@
 //!
 //! Legend: `#` wall the map holds solid, `x` a weak obstacle on a wall, `+` wall not (yet)
 //! an obstacle in the map, `S`/`s` a solid/weak obstacle where there is no wall, `.` observed
-//! free, `o` the path to the planner's goal (`@` on a wall), `R` the true robot, `O` team-mates (`TEAM=n`), `r` where the agent thinks it is, `T` target.
+//! free, `o` the path to the planner's goal (`@` on a wall), `R` the true robot, `O` team-mates
+//! (`TEAM=n`), `r` where the agent thinks it is, `T` target. A cell is drawn as wall when its
+//! centre lies inside one, so a wall thinner than a cell may not show.
+//!
+//! `LOG_FROM=n`: from cycle n on, one line per cycle with the watched robot's IR values, the
+//! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint and search count,
+//! the agent's pose estimate and the true pose.
 
 use ciberrato::agent::planner::{PlanGoal, Planner};
 use ciberrato::agent::{Agent, AgentConfig};
