@@ -11,8 +11,8 @@
 //! centre lies inside one, so a wall thinner than a cell may not show.
 //!
 //! `LOG_FROM=n`: from cycle n on, one line per cycle with the watched robot's IR values, the
-//! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint and search count,
-//! the agent's pose estimate and the true pose.
+//! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint, the agent's
+//! pose estimate and the true pose.
 
 use ciberrato::agent::planner::{PlanGoal, Planner};
 use ciberrato::agent::{Agent, AgentConfig};
@@ -75,8 +75,7 @@ fn main() -> anyhow::Result<()> {
     // FACTORS=1: print the planner's cost factors instead (`#` solid, `H` within the hard
     // clearance, `w` weak obstacle, digits the soft clearance factor, `o` free path cells).
     let factors = std::env::var("FACTORS").is_ok();
-    // LOG_FROM=n: from cycle n on, one line per cycle: the watched robot's IR values,
-    // collision flag, acting behaviour and wheel powers.
+    // LOG_FROM=n: the per-cycle log described at the top.
     let log_from: Option<u32> = std::env::var("LOG_FROM").ok().and_then(|v| v.parse().ok());
     let geometry = WorldGeometry::from_lab(&lab);
     let mut origin: Option<(f64, f64)> = None;
@@ -96,7 +95,7 @@ fn main() -> anyhow::Result<()> {
                         .map(|v| v.map_or("-".into(), |v| format!("{v:.2}")))
                         .collect();
                     log_line = format!(
-                        "{} ir {} coll {:?} {:?} wheels {:?} {:?} waypoint {:?} plans {} pose ({:.2},{:.2})",
+                        "{} ir {} coll {:?} {:?} wheels {:?} {:?} waypoint {:?} pose ({:.2},{:.2})",
                         measures.time,
                         ir.join(" "),
                         measures.collision,
@@ -107,7 +106,6 @@ fn main() -> anyhow::Result<()> {
                             .memory()
                             .waypoint
                             .map(|(x, y)| (format!("{x:.2}"), format!("{y:.2}"))),
-                        agent.memory().plans,
                         agent.memory().pose.x,
                         agent.memory().pose.y,
                     );

@@ -5,8 +5,8 @@
 //! `cargo run --release --example measure_agent` — environment knobs:
 //! `SET=labs|maps|team` (default labs), `LABS=dir` (with `SET=labs`: the `INDEX.tsv` of `dir`,
 //! e.g. a `ciberrato labgen` set, instead of the shared labs), `BEACON=0` (beacon sensor off),
-//! `SEEDS=n` (default 3), `ONLY=substring` (labs to run), `DETAIL=1` (one line per run), `THREADS=n` (default 2),
-//! `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared),
+//! `SEEDS=n` (default 3), `ONLY=substring` (labs to run), `DETAIL=1` (one line per run),
+//! `THREADS=n` (default 2), `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared),
 //! `BEHAVIOURS=list` (default: the default priority list). The last line is the time per
 //! robot-cycle (simulator step share + decision), for comparing agent costs with `THREADS=1`.
 

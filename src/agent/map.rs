@@ -528,9 +528,9 @@ impl OccupancyMap {
         }
     }
 
-    /// A collision while moving in `direction` (radians, agent frame): the obstacle is just
-    /// beyond the robot's edge that way.
-    /// Straight ahead is certain (the cell becomes fully solid), either side of it less so.
+    /// A collision whose contact lies in `direction` (radians, agent frame): the obstacle is just
+    /// beyond the robot's edge that way. That way is certain (the cell becomes fully solid),
+    /// either side of it less so.
     pub fn integrate_collision(&mut self, pose: Pose, direction: f64) {
         let hit = self.tuning.hit.saturating_mul(2);
         for (spread, delta) in [(-0.4, hit), (0.0, self.tuning.clamp), (0.4, hit)] {

@@ -215,10 +215,8 @@ pub struct Memory {
     pub finished_heard_at: Option<u32>,
     /// Name of the behaviour that acted last cycle.
     pub last_behaviour: Option<&'static str>,
-    /// The waypoint FollowPlan steered to when it last acted (agent frame), and how many
-    /// searches it has run: for inspecting a run.
+    /// The waypoint FollowPlan steered to when it last acted (agent frame), for inspecting a run.
     pub waypoint: Option<(f64, f64)>,
-    pub plans: u64,
     /// Where this cycle's collision touched (radians, robot frame), when the sensors tell.
     pub contact_bearing: Option<f64>,
 }
@@ -252,7 +250,6 @@ impl Memory {
             last_behaviour: None,
             contact_bearing: None,
             waypoint: None,
-            plans: 0,
         }
     }
 

@@ -216,7 +216,6 @@ impl Behaviour for FollowPlan {
         };
         m.wall_error = None;
         m.waypoint = Some((x, y));
-        m.plans = self.plans;
         let t = &m.tuning;
         let bearing = m.pose.bearing_to(x, y);
         // The path keeps clear of the walls it knows: full speed unless something is close ahead.
