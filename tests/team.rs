@@ -204,7 +204,11 @@ async fn a_killed_simulator_ends_the_run_with_partial_scores() {
 
 #[tokio::test]
 async fn cancellation_stops_every_task_and_the_motors() {
-    let handle = embedded(map("open", 1800), 20, 2).await;
+    // maps/default, not open: lockstep runs as fast as the robots answer, so between the
+    // simulator reaching time 40 and this task cancelling it can step on; on open two robots
+    // finish in about 140 cycles, which a loaded machine could reach first (seen once in CI),
+    // on default they need several hundred.
+    let handle = embedded(map("default", 1800), 20, 2).await;
     let scores = ScoreSource::Embedded(handle.watch());
     let stop = CancellationToken::new();
     let run = tokio::spawn(team::run_team(
