@@ -161,6 +161,7 @@ fn main() -> anyhow::Result<()> {
                 }
                 (None, None) => PlanGoal::Frontier {
                     min_distance: t.plan_frontier_distance,
+                    heading: Some(pose.heading),
                 },
             };
             println!("goal {goal:?}");
@@ -170,10 +171,16 @@ fn main() -> anyhow::Result<()> {
                 .into_iter()
                 .map(|(x, y)| map.cell_of(x, y))
                 .collect();
+            // A frontier goal that leads nowhere is a pocket (`PlanTuning::frontier_min_unknown`).
+            let pocket = matches!(goal, PlanGoal::Frontier { .. })
+                && path_cells.last().is_some_and(|&c| {
+                    !planner.leads_somewhere(map, c, t.plan.frontier_min_unknown)
+                });
             println!(
-                "estimate {:?} path {} cells",
+                "estimate {:?} path {} cells{}",
                 memory.beacon_estimate(),
-                path_cells.len()
+                path_cells.len(),
+                if pocket { " to a pocket" } else { "" }
             );
             println!(
                 "cycle {} behaviour {:?} true ({:.2},{:.2}) estimate ({:.2},{:.2}) dir {:.0}° est {:.0}°",

@@ -18,8 +18,15 @@ use super::map::{Cell, OccupancyMap};
 pub enum PlanGoal {
     /// A point (agent frame); reaching within `goal_tolerance` of it is enough.
     Point { x: f64, y: f64 },
-    /// The nearest frontier cell at least `min_distance` away from the start.
-    Frontier { min_distance: f64 },
+    /// The nearest frontier cell at least `min_distance` away from the start. With the robot's
+    /// `heading` (agent frame, radians), a frontier costs `PlanTuning::frontier_turn_cost` more
+    /// per radian the path's first unit turns away from it: the nearest frontier in time, not
+    /// in distance, which also keeps a robot that turned towards one frontier from flipping to
+    /// another about as near behind it.
+    Frontier {
+        min_distance: f64,
+        heading: Option<f64>,
+    },
 }
 
 /// How paths are costed.
@@ -37,6 +44,17 @@ pub struct PlanTuning {
     pub weak_weight: f64,
     /// A point goal counts as reached within this distance.
     pub goal_tolerance: f64,
+    /// Frontier search with a heading: extra cost (cells) per radian between the heading and
+    /// the direction in which the path leaves the robot's first unit (0 = nearest frontier).
+    pub frontier_turn_cost: f64,
+    /// A frontier cell leads somewhere only if at least this many unknown cells can be reached
+    /// from it through unknown cells that touch no solid obstacle; smaller pockets (the strip
+    /// the IR cones missed along a wall, a corner) are goals only when no frontier leads
+    /// anywhere (0 = every frontier leads somewhere).
+    pub frontier_min_unknown: usize,
+    /// Extra cost (cells) of a frontier that leads nowhere (infinite: only when none leads
+    /// anywhere).
+    pub frontier_pocket_cost: f64,
     /// A frontier cell is a goal only if its cost factor is at most this: far enough from
     /// obstacles for the robot's centre (not just behind a gap in a half-painted wall).
     pub frontier_max_factor: f64,
@@ -60,7 +78,10 @@ impl Default for PlanTuning {
             hard_weight: 40.0,
             weak_weight: 30.0,
             goal_tolerance: 0.5,
-            frontier_max_factor: 1.5,
+            frontier_max_factor: 4.0,
+            frontier_turn_cost: 5.0,
+            frontier_min_unknown: 320,
+            frontier_pocket_cost: 150.0,
             window_margin: 6,
             heuristic_weight: 1.0,
             nearest_fallback: true,
@@ -106,15 +127,22 @@ pub struct Planner {
     reach: i32,
     g: Vec<f32>,
     parent: Vec<u32>,
+    /// Per cell: the direction (radians) in which its path leaves the robot's first unit, NaN
+    /// within that unit (frontier search with a heading only).
+    branch: Vec<f32>,
     closed: Vec<bool>,
     open: BinaryHeap<Open>,
     /// Clearance cost offsets (see `prepare`).
     kernel: Vec<(i32, i32, f32, f32)>,
     /// The window of the latest search (its cost factors stay valid until the next one).
     window: Option<Window>,
+    flood: Flood,
 }
 
 const NO_PARENT: u32 = u32::MAX;
+
+/// The stretch (units) of a path whose direction counts as where it leaves the robot.
+const FIRST_UNIT: f64 = 1.0;
 
 /// The rectangle of cells a search runs on.
 #[derive(Debug, Clone, Copy)]
@@ -164,6 +192,7 @@ impl Planner {
         self.window = Some(window);
         let start_index = window.index(start_cell)?;
         self.prepare(map, &window, t);
+        self.flood.reset(map);
 
         let weight = t.heuristic_weight.max(1.0) as f32;
         // Ties (many 8-connected paths are equally short) go to cells nearer the straight line
@@ -193,7 +222,7 @@ impl Planner {
             PlanGoal::Point { x, y } => {
                 Some(c) == goal_cell || distance2(c, (x, y)) <= t.goal_tolerance.powi(2)
             }
-            PlanGoal::Frontier { min_distance } => {
+            PlanGoal::Frontier { min_distance, .. } => {
                 !map.observed(c)
                     && distance2(c, start) >= min_distance * min_distance.abs()
                     && NEIGHBOURS.iter().any(|&(dx, dy, _)| {
@@ -207,6 +236,22 @@ impl Planner {
         self.open
             .push(Open::new(heuristic(start_cell), start_index as u32));
         let mut found = None;
+        // Frontier search: a frontier costs its path plus its turn (with a heading) plus
+        // `frontier_pocket_cost` when it leads nowhere; the best so far and its cost.
+        let (heading, turn_cost) = match goal {
+            PlanGoal::Frontier {
+                heading: Some(heading),
+                ..
+            } => (heading, t.frontier_turn_cost.max(0.0) as f32),
+            _ => (0.0, 0.0),
+        };
+        let pocket_cost = t.frontier_pocket_cost.max(0.0) as f32;
+        let scored = matches!(goal, PlanGoal::Frontier { .. })
+            && (turn_cost > 0.0 || (t.frontier_min_unknown > 0 && pocket_cost > 0.0));
+        let mut best = (f32::INFINITY, None);
+        // The nearest frontier that leads nowhere, for when none leads anywhere.
+        let mut pocket = None;
+        let branch_radius2 = (FIRST_UNIT / map.cell_size()).powi(2) as i32;
         // The reached cell nearest a point goal, for when the goal itself cannot be reached
         // (robots parked on the target, painted as obstacles): a path there still gets close.
         let mut nearest = (start_index, f32::INFINITY);
@@ -228,11 +273,32 @@ impl Planner {
                 PlanGoal::Point { .. } => true,
                 PlanGoal::Frontier { .. } => f64::from(self.factor[i]) <= t.frontier_max_factor,
             };
-            if roomy && is_goal(c) {
+            let g_here = self.g[i];
+            if scored {
+                if g_here >= best.0 {
+                    break;
+                }
+                if roomy && is_goal(c) {
+                    let mut total = g_here;
+                    if turn_cost > 0.0 {
+                        let turn =
+                            crate::agent::percept::wrap_angle(f64::from(self.branch[i]) - heading)
+                                .abs() as f32;
+                        total += turn_cost * if turn.is_nan() { 0.0 } else { turn };
+                    }
+                    if !self.flood.leads_somewhere(map, c, t.frontier_min_unknown) {
+                        pocket = pocket.or(Some(i));
+                        total += pocket_cost;
+                    }
+                    if total < best.0 {
+                        best = (total, Some(i));
+                    }
+                    continue;
+                }
+            } else if roomy && is_goal(c) {
                 found = Some(i);
                 break;
             }
-            let g_here = self.g[i];
             let factor_here = self.factor[i];
             let (w, h) = (window.width, window.height);
             let (x, y) = (c.0 - window.lo.0, c.1 - window.lo.1);
@@ -259,11 +325,24 @@ impl Planner {
                 if g_new < self.g[j] {
                     self.g[j] = g_new;
                     self.parent[j] = index;
+                    if turn_cost > 0.0 {
+                        let (ox, oy) = (c.0 + dx - start_cell.0, c.1 + dy - start_cell.1);
+                        self.branch[j] = if self.branch[i].is_nan() {
+                            if ox * ox + oy * oy >= branch_radius2 {
+                                (oy as f32).atan2(ox as f32)
+                            } else {
+                                f32::NAN
+                            }
+                        } else {
+                            self.branch[i]
+                        };
+                    }
                     self.open
                         .push(Open::new(g_new + heuristic((c.0 + dx, c.1 + dy)), j as u32));
                 }
             }
         }
+        let found = found.or(best.1).or(pocket);
         let fallback = (t.nearest_fallback && nearest.0 != start_index).then_some(nearest.0);
         let mut at = found.or(fallback)?;
         let mut path = Vec::new();
@@ -277,6 +356,12 @@ impl Planner {
         }
         path.reverse();
         Some(path)
+    }
+
+    /// Whether a frontier cell leads somewhere (see `PlanTuning::frontier_min_unknown`).
+    pub fn leads_somewhere(&mut self, map: &OccupancyMap, cell: Cell, limit: usize) -> bool {
+        self.flood.reset(map);
+        self.flood.leads_somewhere(map, cell, limit)
     }
 
     /// The cost factor of a cell in the latest search's window (1 = free, infinite = solid), for
@@ -348,6 +433,8 @@ impl Planner {
         self.g.resize(n, f32::INFINITY);
         self.parent.clear();
         self.parent.resize(n, NO_PARENT);
+        self.branch.clear();
+        self.branch.resize(n, f32::NAN);
         self.closed.clear();
         self.closed.resize(n, false);
         self.update_field(map, t);
@@ -526,6 +613,86 @@ const NEIGHBOURS: [(i32, i32, f32); 8] = [
     (-1, 1, std::f32::consts::SQRT_2),
     (-1, -1, std::f32::consts::SQRT_2),
 ];
+
+/// Scratch space of the frontier check: which unknown cells have been classified, per search.
+#[derive(Debug, Clone, Default)]
+struct Flood {
+    /// Per map cell: the search generation that classified it, shifted left once, plus 1 when
+    /// it leads somewhere.
+    stamp: Vec<u32>,
+    generation: u32,
+    queue: Vec<(Cell, usize)>,
+}
+
+impl Flood {
+    /// Start a new search: every earlier classification is forgotten.
+    fn reset(&mut self, map: &OccupancyMap) {
+        let n = (map.side() * map.side()) as usize;
+        if self.stamp.len() != n || self.generation >= u32::MAX / 2 - 1 {
+            self.stamp.clear();
+            self.stamp.resize(n, 0);
+            self.generation = 0;
+        }
+        self.generation += 1;
+    }
+
+    /// Whether at least `limit` unknown cells are reachable from `frontier` through unknown
+    /// cells that touch no solid obstacle (a bounded 4-connected flood fill; its verdict holds
+    /// for every cell it visited, so each pocket is filled once per search).
+    fn leads_somewhere(&mut self, map: &OccupancyMap, frontier: Cell, limit: usize) -> bool {
+        if limit == 0 {
+            return true;
+        }
+        let (side, half) = (map.side(), map.side() / 2);
+        let slot = |(cx, cy): Cell| {
+            let (gx, gy) = (cx + half, cy + half);
+            ((0..side).contains(&gx) && (0..side).contains(&gy)).then(|| (gy * side + gx) as usize)
+        };
+        let Some(first) = slot(frontier) else {
+            return false;
+        };
+        let mark = self.generation << 1;
+        if let Some(&stamp) = self.stamp.get(first)
+            && stamp & !1 == mark
+        {
+            return stamp & 1 == 1;
+        }
+        let solid_at = map.tuning().solid_at;
+        let passable = |c: Cell| {
+            !map.observed(c)
+                && NEIGHBOURS
+                    .iter()
+                    .all(|&(dx, dy, _)| map.evidence((c.0 + dx, c.1 + dy)) < solid_at)
+        };
+        self.queue.clear();
+        self.queue.push((frontier, first));
+        self.stamp[first] = mark;
+        let mut next = 0;
+        let mut open = false;
+        'flood: while let Some(&(c, _)) = self.queue.get(next) {
+            next += 1;
+            for &(dx, dy, _) in NEIGHBOURS.iter().take(4) {
+                let n = (c.0 + dx, c.1 + dy);
+                let Some(k) = slot(n) else { continue };
+                if self.stamp[k] & !1 == mark || !passable(n) {
+                    continue;
+                }
+                self.stamp[k] = mark;
+                self.queue.push((n, k));
+                if self.queue.len() >= limit {
+                    open = true;
+                    break 'flood;
+                }
+            }
+        }
+        if open {
+            for &(_, k) in &self.queue {
+                self.stamp[k] = mark | 1;
+            }
+        }
+        open
+    }
+}
 
 /// The observed area, the start and the goal, with a margin, clipped to the grid.
 fn window(map: &OccupancyMap, start: Cell, goal: Option<Cell>, margin: i32) -> Option<Window> {
@@ -820,9 +987,91 @@ mod tests {
             "#####",  // row 0
         ]);
         let mut p = Planner::new();
-        let goal = PlanGoal::Frontier { min_distance: 1.0 };
+        let goal = PlanGoal::Frontier {
+            min_distance: 1.0,
+            heading: None,
+        };
         let path = p.plan(&m, (1.5, 1.5), goal, &bare()).expect("a frontier");
         assert_eq!(cells(&m, &path).last(), Some(&(5, 1)));
         assert_eq!(path.len(), 4);
+    }
+
+    #[test]
+    fn with_a_heading_a_frontier_behind_costs_the_turn_towards_it() {
+        let m = grid(&[
+            "  ########", // row 2
+            "  ........", // row 1: unknown at column 1 (behind) and 10 (ahead)
+            "  ########", // row 0
+        ]);
+        let frontier = |heading| PlanGoal::Frontier {
+            min_distance: 1.0,
+            heading,
+        };
+        let mut p = Planner::new();
+        // From column 5: the frontier behind is 4 steps away, the one ahead 5.
+        let nearest = p.plan(&m, (5.5, 1.5), frontier(None), &bare());
+        assert_eq!(
+            cells(&m, &nearest.expect("a frontier")).last(),
+            Some(&(1, 1))
+        );
+        // Facing east, turning round costs more than the extra step.
+        let east = p.plan(&m, (5.5, 1.5), frontier(Some(0.0)), &bare());
+        assert_eq!(cells(&m, &east.expect("a frontier")).last(), Some(&(10, 1)));
+        // Facing west, the nearer one is ahead too.
+        let west = p.plan(&m, (5.5, 1.5), frontier(Some(3.0)), &bare());
+        assert_eq!(cells(&m, &west.expect("a frontier")).last(), Some(&(1, 1)));
+        // Without a turn cost the heading changes nothing.
+        let no_turn_cost = PlanTuning {
+            frontier_turn_cost: 0.0,
+            ..bare()
+        };
+        let east = p.plan(&m, (5.5, 1.5), frontier(Some(0.0)), &no_turn_cost);
+        assert_eq!(cells(&m, &east.expect("a frontier")).last(), Some(&(1, 1)));
+    }
+
+    #[test]
+    fn a_pocket_walled_in_is_a_goal_only_when_no_frontier_leads_anywhere() {
+        let rows = [
+            "#######", // row 4
+            "# #....", // row 3: the unknown cell (1, 3) is walled in on three sides
+            "#......", // row 2
+            "#......", // row 1: unknown to the east of column 6
+            "#######", // row 0
+        ];
+        let t = PlanTuning {
+            frontier_min_unknown: 10,
+            ..bare()
+        };
+        let goal = PlanGoal::Frontier {
+            min_distance: 1.0,
+            heading: None,
+        };
+        let m = grid(&rows);
+        let mut p = Planner::new();
+        assert!(!p.leads_somewhere(&m, (1, 3), 10));
+        assert!(p.leads_somewhere(&m, (7, 2), 10));
+        // Every frontier counts: the pocket is nearer than the way east.
+        let all = PlanTuning {
+            frontier_min_unknown: 0,
+            ..t.clone()
+        };
+        let path = p.plan(&m, (3.5, 1.5), goal, &all).expect("a frontier");
+        assert_eq!(cells(&m, &path).last(), Some(&(1, 3)));
+        // The pocket leads nowhere: east first.
+        let path = p.plan(&m, (3.5, 1.5), goal, &t).expect("a frontier");
+        assert_eq!(cells(&m, &path).last().map(|c| c.0), Some(7));
+        // A pocket cost below the difference lets the nearer pocket win again.
+        let cheap = PlanTuning {
+            frontier_pocket_cost: 0.1,
+            ..t.clone()
+        };
+        let path = p.plan(&m, (3.5, 1.5), goal, &cheap).expect("a frontier");
+        assert_eq!(cells(&m, &path).last(), Some(&(1, 3)));
+        // The east walled off: the pocket is all that is left.
+        let closed: Vec<String> = rows.iter().map(|r| format!("{r}#")).collect();
+        let closed: Vec<&str> = closed.iter().map(String::as_str).collect();
+        let m = grid(&closed);
+        let path = p.plan(&m, (3.5, 1.5), goal, &t).expect("the pocket");
+        assert_eq!(cells(&m, &path).last(), Some(&(1, 3)));
     }
 }

@@ -86,6 +86,7 @@ impl FollowPlan {
         }
         PlanGoal::Frontier {
             min_distance: t.plan_frontier_distance,
+            heading: Some(m.pose.heading),
         }
     }
 
