@@ -162,6 +162,7 @@ fn main() -> anyhow::Result<()> {
                 (None, None) => PlanGoal::Frontier {
                     min_distance: t.plan_frontier_distance,
                     heading: Some(pose.heading),
+                    skip_pockets: memory.beacon_reporting,
                 },
             };
             println!("goal {goal:?}");

@@ -191,6 +191,9 @@ pub struct Memory {
     pub beacon: Triangulator,
     /// Bearing of the beacon if seen recently, corrected for turning since it was measured.
     pub beacon_bearing: Option<f64>,
+    /// The beacon sensor reported this cycle or within `beacon_max_age` (visible or not): a
+    /// beacon in sight would show, so a walled-in pocket cannot hide it (see `PlanGoal`).
+    pub beacon_reporting: bool,
     pub visited: VisitedGrid,
     /// What the IR sensors, the footprint and collisions showed of the lab.
     pub map: OccupancyMap,
@@ -238,6 +241,7 @@ impl Memory {
             wheel_outputs: (0.0, 0.0),
             odometer: 0.0,
             beacon_bearing: None,
+            beacon_reporting: false,
             side_bias: Side::Left,
             loops_detected: 0,
             explore_until: 0,

@@ -346,6 +346,7 @@ impl Agent {
         m.wheel_outputs = self.pose.outputs();
         m.odometer = self.pose.odometer();
         m.beacon_bearing = None;
+        m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);
         if let Some(b) = p.beacon
             && b.age <= m.tuning.beacon_max_age
             && let Some(bearing) = b.value

@@ -23,9 +23,15 @@ pub enum PlanGoal {
     /// per radian the path's first unit turns away from it: the nearest frontier in time, not
     /// in distance, which also keeps a robot that turned towards one frontier from flipping to
     /// another about as near behind it.
+    ///
+    /// With `skip_pockets`, a frontier that leads nowhere (`PlanTuning::frontier_min_unknown`)
+    /// costs `PlanTuning::frontier_pocket_cost` more: for a robot whose beacon sensor reports,
+    /// since a beacon in a small walled-in pocket would have shown from its mouth. Without the
+    /// beacon, the target can be anywhere, pockets included.
     Frontier {
         min_distance: f64,
         heading: Option<f64>,
+        skip_pockets: bool,
     },
 }
 
@@ -245,9 +251,15 @@ impl Planner {
             } => (heading, t.frontier_turn_cost.max(0.0) as f32),
             _ => (0.0, 0.0),
         };
+        let min_unknown = match goal {
+            PlanGoal::Frontier {
+                skip_pockets: true, ..
+            } => t.frontier_min_unknown,
+            _ => 0,
+        };
         let pocket_cost = t.frontier_pocket_cost.max(0.0) as f32;
         let scored = matches!(goal, PlanGoal::Frontier { .. })
-            && (turn_cost > 0.0 || (t.frontier_min_unknown > 0 && pocket_cost > 0.0));
+            && (turn_cost > 0.0 || (min_unknown > 0 && pocket_cost > 0.0));
         let mut best = (f32::INFINITY, None);
         // The nearest frontier that leads nowhere, for when none leads anywhere.
         let mut pocket = None;
@@ -286,7 +298,7 @@ impl Planner {
                                 .abs() as f32;
                         total += turn_cost * if turn.is_nan() { 0.0 } else { turn };
                     }
-                    if !self.flood.leads_somewhere(map, c, t.frontier_min_unknown) {
+                    if !self.flood.leads_somewhere(map, c, min_unknown) {
                         pocket = pocket.or(Some(i));
                         total += pocket_cost;
                     }
@@ -990,6 +1002,7 @@ mod tests {
         let goal = PlanGoal::Frontier {
             min_distance: 1.0,
             heading: None,
+            skip_pockets: true,
         };
         let path = p.plan(&m, (1.5, 1.5), goal, &bare()).expect("a frontier");
         assert_eq!(cells(&m, &path).last(), Some(&(5, 1)));
@@ -1006,6 +1019,7 @@ mod tests {
         let frontier = |heading| PlanGoal::Frontier {
             min_distance: 1.0,
             heading,
+            skip_pockets: false,
         };
         let mut p = Planner::new();
         // From column 5: the frontier behind is 4 steps away, the one ahead 5.
@@ -1045,6 +1059,7 @@ mod tests {
         let goal = PlanGoal::Frontier {
             min_distance: 1.0,
             heading: None,
+            skip_pockets: true,
         };
         let m = grid(&rows);
         let mut p = Planner::new();
@@ -1066,6 +1081,14 @@ mod tests {
             ..t.clone()
         };
         let path = p.plan(&m, (3.5, 1.5), goal, &cheap).expect("a frontier");
+        assert_eq!(cells(&m, &path).last(), Some(&(1, 3)));
+        // Without the beacon sensor a pocket can hide the target: nearest first again.
+        let blind = PlanGoal::Frontier {
+            min_distance: 1.0,
+            heading: None,
+            skip_pockets: false,
+        };
+        let path = p.plan(&m, (3.5, 1.5), blind, &t).expect("a frontier");
         assert_eq!(cells(&m, &path).last(), Some(&(1, 3)));
         // The east walled off: the pocket is all that is left.
         let closed: Vec<String> = rows.iter().map(|r| format!("{r}#")).collect();

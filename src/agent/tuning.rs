@@ -182,7 +182,10 @@ pub struct Tuning {
     /// FollowPlan: the beacon estimate is the goal only while its bearing is within this of the
     /// beacon sensor's (radians).
     pub plan_estimate_agreement: f64,
-    /// FollowPlan, no beacon: frontiers nearer than this are not goals.
+    /// FollowPlan, no beacon: frontiers nearer than this are not goals (the robot sees them as
+    /// it goes). It must stay below the reach of the free evidence, 0.5 + `map.free_range`
+    /// (2.1), or the frontiers at the edge of what the sensors show are never goals: measured
+    /// on generated sets, 1.5 → 2.0 gave +0.4 %, 2.5 lost 4–15 %.
     pub plan_frontier_distance: f64,
     /// FollowPlan: a new obstacle on one of this many legs ahead forces a replan at once.
     pub plan_checked_legs: usize,
@@ -265,7 +268,7 @@ impl Default for Tuning {
             plan_bearing_distance: 20.0,
             plan_bearing_memory: 100,
             plan_estimate_agreement: 0.35,
-            plan_frontier_distance: 1.5,
+            plan_frontier_distance: 2.0,
             plan_off_path: 1.0,
             plan_slow_distance: 0.6,
             plan_checked_legs: 3,

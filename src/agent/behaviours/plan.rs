@@ -87,6 +87,7 @@ impl FollowPlan {
         PlanGoal::Frontier {
             min_distance: t.plan_frontier_distance,
             heading: Some(m.pose.heading),
+            skip_pockets: m.beacon_reporting,
         }
     }
 
