@@ -198,7 +198,7 @@ impl Planner {
         self.window = Some(window);
         let start_index = window.index(start_cell)?;
         self.prepare(map, &window, t);
-        self.flood.reset(map);
+        self.flood.reset();
 
         let weight = t.heuristic_weight.max(1.0) as f32;
         // Ties (many 8-connected paths are equally short) go to cells nearer the straight line
@@ -257,6 +257,10 @@ impl Planner {
             } => t.frontier_min_unknown,
             _ => 0,
         };
+        if turn_cost > 0.0 {
+            self.branch.clear();
+            self.branch.resize(window.len(), f32::NAN);
+        }
         let pocket_cost = t.frontier_pocket_cost.max(0.0) as f32;
         let scored = matches!(goal, PlanGoal::Frontier { .. })
             && (turn_cost > 0.0 || (min_unknown > 0 && pocket_cost > 0.0));
@@ -372,7 +376,7 @@ impl Planner {
 
     /// Whether a frontier cell leads somewhere (see `PlanTuning::frontier_min_unknown`).
     pub fn leads_somewhere(&mut self, map: &OccupancyMap, cell: Cell, limit: usize) -> bool {
-        self.flood.reset(map);
+        self.flood.reset();
         self.flood.leads_somewhere(map, cell, limit)
     }
 
@@ -445,8 +449,6 @@ impl Planner {
         self.g.resize(n, f32::INFINITY);
         self.parent.clear();
         self.parent.resize(n, NO_PARENT);
-        self.branch.clear();
-        self.branch.resize(n, f32::NAN);
         self.closed.clear();
         self.closed.resize(n, false);
         self.update_field(map, t);
@@ -638,14 +640,8 @@ struct Flood {
 
 impl Flood {
     /// Start a new search: every earlier classification is forgotten.
-    fn reset(&mut self, map: &OccupancyMap) {
-        let n = (map.side() * map.side()) as usize;
-        if self.stamp.len() != n || self.generation >= u32::MAX / 2 - 1 {
-            self.stamp.clear();
-            self.stamp.resize(n, 0);
-            self.generation = 0;
-        }
-        self.generation += 1;
+    fn reset(&mut self) {
+        self.generation = self.generation.wrapping_add(1);
     }
 
     /// Whether at least `limit` unknown cells are reachable from `frontier` through unknown
@@ -663,6 +659,14 @@ impl Flood {
         let Some(first) = slot(frontier) else {
             return false;
         };
+        // Sized on first use (searches that never ask cost nothing); a wrapped generation
+        // starts the stamps afresh.
+        let n = (side * side) as usize;
+        if self.stamp.len() != n || self.generation == 0 || self.generation > u32::MAX / 2 {
+            self.stamp.clear();
+            self.stamp.resize(n, 0);
+            self.generation = 1;
+        }
         let mark = self.generation << 1;
         if let Some(&stamp) = self.stamp.get(first)
             && stamp & !1 == mark
