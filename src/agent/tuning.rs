@@ -163,7 +163,10 @@ pub struct Tuning {
     pub map_sensor_stride: u32,
     /// The planner's clearance costs and search window.
     pub plan: PlanTuning,
-    /// FollowPlan: replan at least every this many cycles.
+    /// FollowPlan: replan at least every this many cycles. 10 → 6 measured: generated sets
+    /// 98.1 / 97.0 → 98.4 / 97.3 % (gen1 / gen3, 4000 runs each), medians 7 % faster,
+    /// competition labs 99.9 → 100 % (1380 runs), beacon off 73.9 → 75.8 %; 4 was better on
+    /// generated sets (98.6 / 97.3) but lost competition labs (99.7 %, 2760 runs).
     pub plan_period: u32,
     /// FollowPlan: a leg heads for the farthest of this many path cells ahead that the robot can
     /// reach in a straight line...
@@ -261,7 +264,7 @@ impl Default for Tuning {
             map: MapTuning::default(),
             map_sensor_stride: 1,
             plan: PlanTuning::default(),
-            plan_period: 10,
+            plan_period: 6,
             plan_scan_cells: 8,
             plan_max_leg: 3.0,
             plan_reach: 0.4,
