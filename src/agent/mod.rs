@@ -347,8 +347,8 @@ impl Agent {
         m.odometer = self.pose.odometer();
         m.beacon_bearing = None;
         m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);
-        if let Some(b) = p.beacon
-            && b.age <= m.tuning.beacon_max_age
+        if m.beacon_reporting
+            && let Some(b) = p.beacon
             && let Some(bearing) = b.value
         {
             let then = self.pose.pose_at(b.measured_at);

@@ -62,7 +62,9 @@ pub struct PlanTuning {
     /// anywhere).
     pub frontier_pocket_cost: f64,
     /// A frontier cell is a goal only if its cost factor is at most this: far enough from
-    /// obstacles for the robot's centre (not just behind a gap in a half-painted wall).
+    /// obstacles for the robot's centre (not just behind a gap in a half-painted wall). The
+    /// default, `soft_weight`, admits any cell outside the hard clearance: 1.5 (only roomy
+    /// cells) left no goal in narrow corridors, and robots turned back from them.
     pub frontier_max_factor: f64,
     /// Cells of margin around the observed area, start and goal.
     pub window_margin: i32,
@@ -244,18 +246,21 @@ impl Planner {
         let mut found = None;
         // Frontier search: a frontier costs its path plus its turn (with a heading) plus
         // `frontier_pocket_cost` when it leads nowhere; the best so far and its cost.
-        let (heading, turn_cost) = match goal {
+        let (heading, turn_cost, min_unknown) = match goal {
             PlanGoal::Frontier {
-                heading: Some(heading),
+                heading,
+                skip_pockets,
                 ..
-            } => (heading, t.frontier_turn_cost.max(0.0) as f32),
-            _ => (0.0, 0.0),
-        };
-        let min_unknown = match goal {
-            PlanGoal::Frontier {
-                skip_pockets: true, ..
-            } => t.frontier_min_unknown,
-            _ => 0,
+            } => (
+                heading.unwrap_or(0.0),
+                heading.map_or(0.0, |_| t.frontier_turn_cost.max(0.0) as f32),
+                if skip_pockets {
+                    t.frontier_min_unknown
+                } else {
+                    0
+                },
+            ),
+            PlanGoal::Point { .. } => (0.0, 0.0, 0),
         };
         if turn_cost > 0.0 {
             self.branch.clear();
@@ -290,30 +295,30 @@ impl Planner {
                 PlanGoal::Frontier { .. } => f64::from(self.factor[i]) <= t.frontier_max_factor,
             };
             let g_here = self.g[i];
-            if scored {
-                if g_here >= best.0 {
+            if scored && g_here >= best.0 {
+                break;
+            }
+            if roomy && is_goal(c) {
+                if !scored {
+                    found = Some(i);
                     break;
                 }
-                if roomy && is_goal(c) {
-                    let mut total = g_here;
-                    if turn_cost > 0.0 {
-                        let turn =
-                            crate::agent::percept::wrap_angle(f64::from(self.branch[i]) - heading)
-                                .abs() as f32;
-                        total += turn_cost * if turn.is_nan() { 0.0 } else { turn };
-                    }
-                    if !self.flood.leads_somewhere(map, c, min_unknown) {
-                        pocket = pocket.or(Some(i));
-                        total += pocket_cost;
-                    }
-                    if total < best.0 {
-                        best = (total, Some(i));
-                    }
-                    continue;
+                let mut total = g_here;
+                if turn_cost > 0.0 {
+                    let turn = crate::agent::percept::wrap_angle(
+                        f64::from(self.branch[i]) - heading,
+                    )
+                    .abs() as f32;
+                    total += turn_cost * if turn.is_nan() { 0.0 } else { turn };
                 }
-            } else if roomy && is_goal(c) {
-                found = Some(i);
-                break;
+                if !self.flood.leads_somewhere(map, c, min_unknown) {
+                    pocket = pocket.or(Some(i));
+                    total += pocket_cost;
+                }
+                if total < best.0 {
+                    best = (total, Some(i));
+                }
+                continue;
             }
             let factor_here = self.factor[i];
             let (w, h) = (window.width, window.height);
