@@ -651,7 +651,8 @@ impl Flood {
 
     /// Whether at least `limit` unknown cells are reachable from `frontier` through unknown
     /// cells that touch no solid obstacle (a bounded 4-connected flood fill; its verdict holds
-    /// for every cell it visited, so each pocket is filled once per search).
+    /// for every cell it visited, so each pocket is filled once per search, and `limit` must
+    /// stay the same within one).
     fn leads_somewhere(&mut self, map: &OccupancyMap, frontier: Cell, limit: usize) -> bool {
         if limit == 0 {
             return true;
@@ -695,6 +696,11 @@ impl Flood {
             for &(dx, dy, _) in NEIGHBOURS.iter().take(4) {
                 let n = (c.0 + dx, c.1 + dy);
                 let Some(k) = slot(n) else { continue };
+                // A cell an earlier flood of this search found open: so is this one's region.
+                if self.stamp[k] == mark | 1 {
+                    open = true;
+                    break 'flood;
+                }
                 if self.stamp[k] & !1 == mark || !passable(n) {
                     continue;
                 }
@@ -1105,5 +1111,29 @@ mod tests {
         let m = grid(&closed);
         let path = p.plan(&m, (3.5, 1.5), goal, &t).expect("the pocket");
         assert_eq!(cells(&m, &path).last(), Some(&(1, 3)));
+    }
+
+    #[test]
+    fn a_flood_that_meets_cells_already_found_open_leads_somewhere_too() {
+        // 15 unknown cells touch no wall (columns 2-6, rows 2-4). From the centre a limit of 10
+        // is reached before the corner (2, 2); a flood from that corner runs into them.
+        let m = grid(&[
+            "#########",
+            "#       #",
+            "#       #",
+            "#       #",
+            "#       #",
+            "#       #",
+            "#########",
+        ]);
+        let mut flood = Flood::default();
+        flood.reset();
+        assert!(flood.leads_somewhere(&m, (4, 3), 10));
+        assert!(flood.leads_somewhere(&m, (2, 2), 10));
+        // A fresh search agrees.
+        flood.reset();
+        assert!(flood.leads_somewhere(&m, (2, 2), 10));
+        flood.reset();
+        assert!(!flood.leads_somewhere(&m, (2, 2), 16));
     }
 }
