@@ -161,13 +161,18 @@ impl<'a> Percept<'a> {
     }
 
     /// Distance to the nearest obstacle seen in direction `bearing` (radians, robot frame): the
-    /// reading of the sensor whose 60° cone is nearest that direction.
+    /// reading of the sensor whose 60° cone is nearest that direction; of two equally near (a
+    /// beacon bearing of exactly 30°, which the simulator's whole degrees allow, lies midway
+    /// between sensors at 0° and 60°), the shorter reading, not whichever rounding favours.
     pub fn distance_towards(&self, bearing: f64) -> f64 {
+        const TIE: f64 = 1e-9;
         let mut best = (f64::INFINITY, self.max_range);
         for (i, angle) in self.ir_angles.iter().enumerate() {
             let off = wrap_angle(bearing - angle).abs();
-            if off < best.0 {
+            if off < best.0 - TIE {
                 best = (off, self.distance(i));
+            } else if off <= best.0 + TIE {
+                best.1 = best.1.min(self.distance(i));
             }
         }
         best.1
@@ -297,6 +302,17 @@ mod tests {
         assert_eq!(p.distance_towards(1.0), 0.5);
         assert_eq!(p.distance_towards(-1.2), 0.25);
         assert_eq!(p.distance_towards(3.0), 2.0);
+        // Sensors at 60° and 120°: straight left lies on the edge of both cones, and the nearer
+        // of their two readings counts, whichever sensor has it.
+        let placement = [0.0, 60.0, -60.0, 120.0];
+        let (params, tuning) = (Parameters::default(), Tuning::default());
+        let left = std::f64::consts::FRAC_PI_2;
+        let p = Percept::from_cache(&cache, &params, &tuning, placement);
+        assert_eq!(p.distance_towards(left), 0.5);
+        m.ir = [Some(1.0), Some(0.5), Some(4.0), Some(2.0)];
+        cache.update(&m);
+        let p = Percept::from_cache(&cache, &params, &tuning, placement);
+        assert_eq!(p.distance_towards(left), 0.5);
     }
 
     #[test]
