@@ -265,8 +265,9 @@ impl OccupancyMap {
         ((-half, -half), (self.side - half - 1, self.side - half - 1))
     }
 
+    /// The grid slot of a cell (see `side`), `None` off the grid.
     #[inline]
-    fn slot(&self, (cx, cy): Cell) -> Option<usize> {
+    pub fn slot(&self, (cx, cy): Cell) -> Option<usize> {
         let half = self.side / 2;
         // Wrapping: a cell far off the grid wraps to a negative, i.e. huge unsigned, index.
         let (gx, gy) = (cx.wrapping_add(half) as u32, cy.wrapping_add(half) as u32);

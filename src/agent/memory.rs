@@ -192,7 +192,8 @@ pub struct Memory {
     /// Bearing of the beacon if seen recently, corrected for turning since it was measured.
     pub beacon_bearing: Option<f64>,
     /// The beacon sensor reported this cycle or within `beacon_max_age` (visible or not): a
-    /// beacon in sight would show, so a walled-in pocket cannot hide it (see `PlanGoal`).
+    /// beacon in sight would show, so frontier search lets walled-in pockets wait (see
+    /// `PlanGoal::Frontier`).
     pub beacon_reporting: bool,
     pub visited: VisitedGrid,
     /// What the IR sensors, the footprint and collisions showed of the lab.

@@ -26,8 +26,11 @@ pub enum PlanGoal {
     ///
     /// With `skip_pockets`, a frontier that leads nowhere (`PlanTuning::frontier_min_unknown`)
     /// costs `PlanTuning::frontier_pocket_cost` more: for a robot whose beacon sensor reports,
-    /// since a beacon in a small walled-in pocket would have shown from its mouth. Without the
-    /// beacon, the target can be anywhere, pockets included.
+    /// on the bet that a beacon in a small walled-in pocket would have shown from its mouth.
+    /// The bet loses when walls above the beacon hide the pocket from everywhere the robot has
+    /// been (a small room entered through a side gap); on balance it wins about a point
+    /// (generated sets gen1 / gen3: 97.7 / 96.2 % without it). Without the beacon, the target
+    /// can be anywhere, pockets included.
     Frontier {
         min_distance: f64,
         heading: Option<f64>,
@@ -657,17 +660,12 @@ impl Flood {
         if limit == 0 {
             return true;
         }
-        let (side, half) = (map.side(), map.side() / 2);
-        let slot = |(cx, cy): Cell| {
-            let (gx, gy) = (cx + half, cy + half);
-            ((0..side).contains(&gx) && (0..side).contains(&gy)).then(|| (gy * side + gx) as usize)
-        };
-        let Some(first) = slot(frontier) else {
+        let Some(first) = map.slot(frontier) else {
             return false;
         };
         // Sized on first use (searches that never ask cost nothing); a wrapped generation
         // starts the stamps afresh.
-        let n = (side * side) as usize;
+        let n = (map.side() * map.side()) as usize;
         if self.stamp.len() != n || self.generation == 0 || self.generation > u32::MAX / 2 {
             self.stamp.clear();
             self.stamp.resize(n, 0);
@@ -695,7 +693,7 @@ impl Flood {
             next += 1;
             for &(dx, dy, _) in NEIGHBOURS.iter().take(4) {
                 let n = (c.0 + dx, c.1 + dy);
-                let Some(k) = slot(n) else { continue };
+                let Some(k) = map.slot(n) else { continue };
                 // A cell an earlier flood of this search found open: so is this one's region.
                 if self.stamp[k] == mark | 1 {
                     open = true;
