@@ -12,7 +12,7 @@
 //!
 //! `LOG_FROM=n`: from cycle n on, one line per cycle with the watched robot's IR values, the
 //! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint, the agent's
-//! pose estimate and the true pose.
+//! pose estimate, the end of FollowPlan's path (`end`: its goal) and the true pose.
 
 use ciberrato::agent::planner::{PlanGoal, Planner};
 use ciberrato::agent::{Agent, AgentConfig};
@@ -95,7 +95,7 @@ fn main() -> anyhow::Result<()> {
                         .map(|v| v.map_or("-".into(), |v| format!("{v:.2}")))
                         .collect();
                     log_line = format!(
-                        "{} ir {} coll {:?} {:?} wheels {:?} {:?} waypoint {:?} pose ({:.2},{:.2})",
+                        "{} ir {} coll {:?} {:?} wheels {:?} {:?} waypoint {:?} pose ({:.2},{:.2}) end {:?}",
                         measures.time,
                         ir.join(" "),
                         measures.collision,
@@ -108,6 +108,10 @@ fn main() -> anyhow::Result<()> {
                             .map(|(x, y)| (format!("{x:.2}"), format!("{y:.2}"))),
                         agent.memory().pose.x,
                         agent.memory().pose.y,
+                        agent
+                            .memory()
+                            .plan_end
+                            .map(|(x, y)| (format!("{x:.2}"), format!("{y:.2}"))),
                     );
                 }
                 answers.push((*robot_id, actions));

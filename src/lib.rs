@@ -13,7 +13,7 @@
 //! | [`link`] | one robot's async UDP link to a simulator: registration, the port switch, timeouts |
 //! | [`sim`] | the embedded simulator: world, physics, sensors, scoring, step engine, UDP server; knows no agent |
 //! | [`team`] | the supervisor: one task per robot wiring link + cache + agent, timeouts, the final report |
-//! | [`tools`] | what sits on top: timing stress test, batch evaluation, seeded random labs, SVG pictures |
+//! | [`tools`] | what sits on top: timing stress test, batch evaluation, seeded random labs, variants of existing labs, SVG pictures |
 
 pub mod agent;
 pub mod link;

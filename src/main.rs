@@ -43,6 +43,9 @@ enum Command {
     Eval(EvalArgs),
     /// Generate a seeded set of random labs with an INDEX.tsv for `eval --labs`.
     Labgen(LabgenArgs),
+    /// Write variants of the labs of an index (mirrored, with fresh start poses) and their
+    /// INDEX.tsv for `eval --labs`.
+    Variants(VariantsArgs),
 }
 
 /// Lab, grid and parameter files, as the reference simulator takes them.
@@ -147,6 +150,22 @@ struct EvalArgs {
     /// No progress bar and no table.
     #[arg(long)]
     quiet: bool,
+}
+
+#[derive(Args, Debug)]
+struct VariantsArgs {
+    /// The index of the labs to vary (`lab<TAB>grid` per line, paths relative to it).
+    #[arg(long)]
+    labs: PathBuf,
+    /// Variants per lab.
+    #[arg(long, default_value_t = 4)]
+    count: usize,
+    /// Seed of the set (variant k of lab n derives its seed from it, n and k).
+    #[arg(long)]
+    seed: u64,
+    /// Directory to write the labs, grids and INDEX.tsv into (created if missing).
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -509,6 +528,19 @@ fn labgen(args: LabgenArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn variants(args: VariantsArgs) -> Result<ExitCode> {
+    use ciberrato::tools::variants::{VariantConfig, write_variants};
+    let index = write_variants(
+        &args.labs,
+        &args.out,
+        args.count,
+        args.seed,
+        &VariantConfig::default(),
+    )?;
+    println!("{}", index.display());
+    Ok(ExitCode::SUCCESS)
+}
+
 async fn show_progress(mut rx: tokio::sync::mpsc::UnboundedReceiver<team::RobotProgress>) {
     use std::collections::BTreeMap;
     use std::io::Write;
@@ -675,6 +707,7 @@ fn main() -> ExitCode {
             // CPU-bound on its own threads; blocking the main future is harmless here.
             Command::Eval(args) => eval(args),
             Command::Labgen(args) => labgen(args),
+            Command::Variants(args) => variants(args),
         }
     });
     match result {

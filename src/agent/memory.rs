@@ -221,6 +221,8 @@ pub struct Memory {
     pub last_behaviour: Option<&'static str>,
     /// The waypoint FollowPlan steered to when it last acted (agent frame), for inspecting a run.
     pub waypoint: Option<(f64, f64)>,
+    /// The end of FollowPlan's path when it last acted (agent frame), for inspecting a run.
+    pub plan_end: Option<(f64, f64)>,
     /// Where this cycle's collision touched (radians, robot frame), when the sensors tell.
     pub contact_bearing: Option<f64>,
 }
@@ -255,6 +257,7 @@ impl Memory {
             last_behaviour: None,
             contact_bearing: None,
             waypoint: None,
+            plan_end: None,
         }
     }
 

@@ -1,4 +1,5 @@
-//! Tools on top of the team and the simulator: stress, eval, seeded lab generation, SVG.
+//! Tools on top of the team and the simulator: stress, eval, seeded lab generation, variants of
+//! existing labs, SVG.
 
 pub mod episode;
 pub mod eval;
@@ -7,3 +8,4 @@ pub mod lossy;
 pub mod lower_bound;
 pub mod stress;
 pub mod svg;
+pub mod variants;

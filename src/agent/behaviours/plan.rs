@@ -218,6 +218,7 @@ impl Behaviour for FollowPlan {
         };
         m.wall_error = None;
         m.waypoint = Some((x, y));
+        m.plan_end = self.path.last().copied();
         let t = &m.tuning;
         let bearing = m.pose.bearing_to(x, y);
         // The path keeps clear of the walls it knows: full speed unless something is close ahead.
@@ -274,6 +275,11 @@ mod tests {
         let command = b.command(&scene.percept(), &mut m);
         let (l, r) = wheels(&command);
         assert!((l - r).abs() > 0.01, "turns: {l} {r}");
+        assert_eq!(
+            m.plan_end,
+            Some((gx, gy)),
+            "the path's end, for inspecting a run"
+        );
         assert_eq!(b.plans, 1);
         // Next cycle: no replanning (same goal, same map, on the path).
         m.cycle = 6;
