@@ -50,7 +50,11 @@ pub struct Tuning {
     /// Beacon: the sensor looking towards the beacon must read farther than this for the way to
     /// count as clear.
     pub clear_distance: f64,
-    /// Beacon: steering gain, turn (rad/cycle) per radian of bearing.
+    /// Beacon and FollowPlan: steering gain, turn (rad/cycle) per radian of bearing. 0.35 →
+    /// 0.25 measured (with `PlanTuning::gap_reach`): generated sets gen1–gen5, mean over the
+    /// five, 98.42 → 98.70 % (`measure_agent SEEDS=8`, 20000 runs) and 98.46 → 98.68 %
+    /// (`eval --seeds 4`, other seeds), medians 2 % faster; 0.18 / 0.22 / 0.3 were no better
+    /// than 0.35. Competition labs 100 % of 1380 either way (median 515 → 503).
     pub beacon_turn_gain: f64,
     /// Beacon: above this |bearing| the robot rotates in place instead of arcing.
     pub beacon_rotate_bearing: f64,
@@ -216,7 +220,7 @@ impl Default for Tuning {
             avoid_collision_cycles: 6,
             contact_distance: 0.3,
             clear_distance: 0.7,
-            beacon_turn_gain: 0.35,
+            beacon_turn_gain: 0.25,
             beacon_rotate_bearing: 1.2,
             beacon_max_age: 3,
             target_beacon: 0,

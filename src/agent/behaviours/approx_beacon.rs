@@ -64,7 +64,7 @@ mod tests {
         assert!(b.wants_control(&scene.percept(), &m));
         // Estimate at 45° to the left: arc left.
         let (l, r) = wheels(&b.command(&scene.percept(), &mut m));
-        assert!((r - l - 0.35 * std::f64::consts::FRAC_PI_4).abs() < 1e-9);
+        assert!((r - l - m.tuning.beacon_turn_gain * std::f64::consts::FRAC_PI_4).abs() < 1e-9);
     }
 
     #[test]

@@ -52,7 +52,7 @@ mod tests {
         let (l, r) = wheels(&b.command(&scene.percept(), &mut m));
         let bearing = 20f64.to_radians();
         assert!(
-            (r - l - 0.35 * bearing).abs() < 1e-12,
+            (r - l - m.tuning.beacon_turn_gain * bearing).abs() < 1e-12,
             "turns left by gain·bearing"
         );
         assert!((l + r) / 2.0 > 0.08, "drives on");
