@@ -1,17 +1,16 @@
 //! `ciberrato variants` on the real competition labs: every variant is the original lab mirrored
-//! as its index says, its starts are where a robot fits, away from the target and connected to
-//! it (checked here on a finer grid than the tool's), the set is reproducible from its seed,
-//! and `eval` takes its index.
+//! as its index says, its starts are where a robot fits, away from the target, connected to it
+//! and far along the way from it (checked here on a finer grid than the tool's), the set is
+//! reproducible from its seed, and `eval` takes its index.
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
 use ciberrato::agent::default_behaviours;
 use ciberrato::protocol::Lab;
-use ciberrato::protocol::files::{load_grid, load_lab};
 use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::tools::eval::{EvalConfig, eval_parameters, load_cases, run_eval};
-use ciberrato::tools::variants::{Mirror, VariantConfig, mirror_lab, read_index, write_variants};
+use ciberrato::tools::variants::{Mirror, VariantConfig, mirror_lab, write_variants};
 
 mod common;
 
@@ -25,9 +24,9 @@ fn shared_index() -> PathBuf {
     common::shared_dir().join("labs").join("INDEX.tsv")
 }
 
-/// Where a disc of radius 0.5 can roll to from within `reach` of `from` (grid of 0.2): a
-/// predicate on points.
-fn reachable_from(lab: &Lab, from: Point, reach: f64) -> impl Fn(Point) -> bool {
+/// How far (steps of 0.2) a disc of radius 0.5 rolls from within `reach` of `from`, by point
+/// (`None`: it never gets there), and the farthest it gets.
+fn rolling_distance(lab: &Lab, from: Point, reach: f64) -> (impl Fn(Point) -> Option<u32>, u32) {
     let geometry = WorldGeometry::from_lab(lab);
     let step = 0.2;
     let (cols, rows) = (
@@ -41,45 +40,38 @@ fn reachable_from(lab: &Lab, from: Point, reach: f64) -> impl Fn(Point) -> bool 
                 .solid_walls()
                 .any(|w| !w.is_border && w.contains(p))
     };
-    let mut seen = vec![false; (cols * rows) as usize];
-    let mut queue: VecDeque<(i64, i64)> = (0..rows)
-        .flat_map(|j| (0..cols).map(move |i| (i, j)))
-        .filter(|&(i, j)| centre(i, j).dist(from) <= reach && fits(centre(i, j)))
-        .collect();
+    let mut steps: Vec<Option<u32>> = vec![None; (cols * rows) as usize];
+    let mut queue = VecDeque::new();
+    for j in 0..rows {
+        for i in 0..cols {
+            if centre(i, j).dist(from) <= reach && fits(centre(i, j)) {
+                steps[(j * cols + i) as usize] = Some(0);
+                queue.push_back((i, j));
+            }
+        }
+    }
+    let mut farthest = 0;
     while let Some((i, j)) = queue.pop_front() {
-        if i < 0 || j < 0 || i >= cols || j >= rows || seen[(j * cols + i) as usize] {
-            continue;
+        let here = steps[(j * cols + i) as usize].unwrap_or(0);
+        farthest = farthest.max(here);
+        for (ni, nj) in [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)] {
+            if ni < 0 || nj < 0 || ni >= cols || nj >= rows {
+                continue;
+            }
+            let k = (nj * cols + ni) as usize;
+            if steps[k].is_none() && fits(centre(ni, nj)) {
+                steps[k] = Some(here + 1);
+                queue.push_back((ni, nj));
+            }
         }
-        if !fits(centre(i, j)) {
-            continue;
-        }
-        seen[(j * cols + i) as usize] = true;
-        queue.extend([(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)]);
     }
-    move |p: Point| {
+    let at = move |p: Point| {
         let (i, j) = ((p.x / step).round() as i64, (p.y / step).round() as i64);
-        (0..cols).contains(&i) && (0..rows).contains(&j) && seen[(j * cols + i) as usize]
-    }
-}
-
-fn mirror_named(notes: &str) -> Mirror {
-    let name = notes
-        .split_whitespace()
-        .find_map(|t| t.strip_prefix("mirror="))
-        .expect("a mirror note");
-    Mirror::ALL
-        .into_iter()
-        .find(|m| m.name() == name)
-        .expect("a known mirror")
-}
-
-fn original_named(notes: &str) -> PathBuf {
-    PathBuf::from(
-        notes
-            .split_whitespace()
-            .find_map(|t| t.strip_prefix("of="))
-            .expect("an of= note"),
-    )
+        ((0..cols).contains(&i) && (0..rows).contains(&j))
+            .then(|| steps[(j * cols + i) as usize])
+            .flatten()
+    };
+    (at, farthest)
 }
 
 #[test]
@@ -87,26 +79,22 @@ fn variants_of_the_competition_labs_are_mirrors_with_sound_starts() {
     let dir = temp_dir("sound");
     let index = write_variants(&shared_index(), &dir, 2, 5, &VariantConfig::default())
         .expect("variants of the shared labs");
-    let originals = read_index(&shared_index()).expect("shared index");
-    let text = std::fs::read_to_string(&index).expect("index");
-    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
-    assert_eq!(rows.len(), 2 * originals.len());
+    let originals = load_cases(&shared_index(), None).expect("shared labs");
+    let variants = load_cases(&index, None).expect("the variants load as eval loads them");
+    assert_eq!(variants.len(), 2 * originals.len());
     let mut mirrors = std::collections::BTreeSet::new();
-    for row in rows {
-        let cols: Vec<&str> = row.split('\t').collect();
-        let (lab, grid, notes) = (cols[0], cols[1], cols[2]);
-        let variant = load_lab(&dir.join(lab)).expect("variant lab decodes");
-        let starts = load_grid(&dir.join(grid)).expect("variant grid decodes");
-        let original_path = original_named(notes);
-        let original = load_lab(&original_path).expect("original");
-        let original_grid = originals
+    for case in &variants {
+        let (lab, variant) = (&case.name, &case.lab);
+        let original = originals
             .iter()
-            .find(|(l, _)| *l == original_path)
-            .map(|(_, g)| load_grid(g).expect("original grid"))
-            .expect("the original is in the index");
-        let mirror = mirror_named(notes);
+            .find(|o| Some(&o.name) == case.notes.get("of"))
+            .expect("the of= note names a lab of the index");
+        let mirror = Mirror::ALL
+            .into_iter()
+            .find(|m| case.notes.get("mirror").map(String::as_str) == Some(m.name()))
+            .expect("a known mirror= note");
         mirrors.insert(mirror.name());
-        let expected = mirror_lab(&original, mirror);
+        let expected = mirror_lab(&original.lab, mirror);
         // The files hold 6 significant digits.
         assert_eq!(variant.walls.len(), expected.walls.len(), "{lab}");
         for (a, b) in variant.walls.iter().zip(&expected.walls) {
@@ -119,19 +107,20 @@ fn variants_of_the_competition_labs_are_mirrors_with_sound_starts() {
         }
         let target = &variant.targets[0];
         assert!((target.x - expected.targets[0].x).abs() < 1e-3, "{lab}");
-        assert_eq!(
-            starts.positions.len(),
-            original_grid.positions.len(),
-            "{lab}"
-        );
-        let geometry = WorldGeometry::from_lab(&variant);
-        let reaches_target =
-            reachable_from(&variant, Point::new(target.x, target.y), target.radius);
-        for p in &starts.positions {
+        assert!((target.y - expected.targets[0].y).abs() < 1e-3, "{lab}");
+        let starts = &case.grid.positions;
+        assert_eq!(starts.len(), original.grid.positions.len(), "{lab}");
+        let geometry = WorldGeometry::from_lab(variant);
+        let (from_target, farthest) =
+            rolling_distance(variant, Point::new(target.x, target.y), target.radius);
+        for p in starts {
             let at = Point::new(p.x, p.y);
             assert!(geometry.distance_to_solid(at) >= 0.8 - 1e-9, "{lab} {p:?}");
             assert!(at.dist(Point::new(target.x, target.y)) > target.radius + 1.0);
-            assert!(reaches_target(at), "{lab}: {p:?} cannot reach the target");
+            let steps =
+                from_target(at).unwrap_or_else(|| panic!("{lab}: {p:?} cannot reach the target"));
+            // At least half the longest way on the tool's coarser lattice; some slack here.
+            assert!(4 * steps >= farthest, "{lab}: {p:?} {steps} of {farthest}");
         }
     }
     assert!(mirrors.len() >= 3, "mirrors drawn: {mirrors:?}");

@@ -156,6 +156,10 @@ pub struct Planner {
     /// The window of the latest search (its cost factors stay valid until the next one).
     window: Option<Window>,
     flood: Flood,
+    /// The latest search kept out of a narrow gap at least once...
+    gap_closed: bool,
+    /// ...and reached its goal (not just the reachable cell nearest a point goal).
+    goal_reached: bool,
 }
 
 const NO_PARENT: u32 = u32::MAX;
@@ -205,12 +209,12 @@ impl Planner {
         t: &PlanTuning,
     ) -> Option<Vec<(f64, f64)>> {
         let gap_cells = (t.gap_reach / map.cell_size()).round() as i32;
-        if gap_cells > 0
-            && let Some(path) = self.search(map, start, goal, t, gap_cells, false)
-        {
-            return Some(path);
+        let path = self.search(map, start, goal, t, gap_cells);
+        // A search that closed no gap went exactly as one without the rule would.
+        if self.goal_reached || !self.gap_closed {
+            return path;
         }
-        self.search(map, start, goal, t, 0, t.nearest_fallback)
+        self.search(map, start, goal, t, 0)
     }
 
     fn search(
@@ -220,8 +224,9 @@ impl Planner {
         goal: PlanGoal,
         t: &PlanTuning,
         gap_cells: i32,
-        nearest_fallback: bool,
     ) -> Option<Vec<(f64, f64)>> {
+        self.gap_closed = false;
+        self.goal_reached = false;
         let start_cell = map.cell_of(start.0, start.1);
         let goal_cell = match goal {
             PlanGoal::Point { x, y } => Some(map.cell_of(x, y)),
@@ -366,6 +371,7 @@ impl Planner {
                     continue;
                 }
                 if factor_there >= weak_factor && narrow_gap(map, (c.0 + dx, c.1 + dy), gap_cells) {
+                    self.gap_closed = true;
                     continue;
                 }
                 // A diagonal step may not cut the corner of a solid obstacle (the only cells
@@ -399,7 +405,8 @@ impl Planner {
             }
         }
         let found = found.or(best.1).or(pocket);
-        let fallback = (nearest_fallback && nearest.0 != start_index).then_some(nearest.0);
+        self.goal_reached = found.is_some();
+        let fallback = (t.nearest_fallback && nearest.0 != start_index).then_some(nearest.0);
         let mut at = found.or(fallback)?;
         let mut path = Vec::new();
         while at != start_index {
@@ -656,7 +663,6 @@ struct FieldKey {
     clearance: [f64; 5],
 }
 
-/// Neighbour offsets with their step lengths (cells).
 /// A cell in a gap too narrow for the robot: not solid itself, solid cells within `reach`
 /// cells on both sides of it, along a row, a column or a diagonal.
 fn narrow_gap(map: &OccupancyMap, c: Cell, reach: i32) -> bool {
@@ -672,6 +678,7 @@ fn narrow_gap(map: &OccupancyMap, c: Cell, reach: i32) -> bool {
         .any(|&(dx, dy)| solid_within(dx, dy) && solid_within(-dx, -dy))
 }
 
+/// Neighbour offsets with their step lengths (cells).
 const NEIGHBOURS: [(i32, i32, f32); 8] = [
     (1, 0, 1.0),
     (-1, 0, 1.0),

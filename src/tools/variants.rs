@@ -17,9 +17,10 @@ use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::protocol::files::{FileError, encode_grid, encode_lab, load_grid, load_lab};
+use crate::protocol::files::{encode_grid, encode_lab};
 use crate::protocol::{Grid, GridPosition, Lab};
 use crate::sim::geometry::{Point, WorldGeometry};
+use crate::tools::eval::{EvalError, load_cases};
 use crate::tools::labgen::lab_seed;
 
 /// How starts are drawn.
@@ -99,10 +100,9 @@ pub enum VariantError {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// The index or one of its labs or grids could not be read.
     #[error(transparent)]
-    File(#[from] FileError),
-    #[error("{index}:{line}: expected `lab<TAB>grid`")]
-    Index { index: PathBuf, line: usize },
+    Labs(#[from] EvalError),
     #[error("lab {lab}: room for only {found} of {wanted} starts")]
     NoRoom {
         lab: String,
@@ -260,38 +260,14 @@ pub fn variant(
     Ok((lab, grid, mirror))
 }
 
-/// The (lab, grid) pairs of an index (`lab<TAB>grid<TAB>notes`, `#` comments; paths relative to
-/// the index's directory).
-pub fn read_index(index: &Path) -> Result<Vec<(PathBuf, PathBuf)>, VariantError> {
-    let text = std::fs::read_to_string(index).map_err(|source| VariantError::Io {
-        path: index.to_path_buf(),
-        source,
-    })?;
-    let dir = index.parent().unwrap_or(Path::new("."));
-    let mut pairs = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        if line.trim().is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let mut cols = line.split('\t');
-        let (Some(lab), Some(grid)) = (cols.next(), cols.next()) else {
-            return Err(VariantError::Index {
-                index: index.to_path_buf(),
-                line: n + 1,
-            });
-        };
-        pairs.push((dir.join(lab), dir.join(grid)));
-    }
-    Ok(pairs)
-}
-
 fn write_file(path: PathBuf, bytes: &[u8]) -> Result<(), VariantError> {
     std::fs::write(&path, bytes).map_err(|source| VariantError::Io { path, source })
 }
 
-/// Write `count` variants of every lab of `index` into `dir` (created if missing), named
-/// `<lab file stem>_v<k>_lab.xml` / `_grid.xml`, with an `INDEX.tsv` whose notes say which
-/// lab each came from and how it was mirrored; returns the index's path.
+/// Write `count` variants of every lab of `index` (read as `eval --labs` reads it) into `dir`
+/// (created if missing), named `<lab file stem>_v<k>_lab.xml` / `_grid.xml`, with an
+/// `INDEX.tsv` whose notes say which lab each came from (its name in `index`) and how it was
+/// mirrored; returns the index's path.
 pub fn write_variants(
     index: &Path,
     dir: &Path,
@@ -302,20 +278,20 @@ pub fn write_variants(
     if count == 0 {
         return Err(VariantError::NoVariants);
     }
-    let pairs = read_index(index)?;
+    let cases = load_cases(index, None)?;
     std::fs::create_dir_all(dir).map_err(|source| VariantError::Io {
         path: dir.to_path_buf(),
         source,
     })?;
     let mut out = String::from("# lab\tgrid\tnotes\n");
-    for (n, (lab_path, grid_path)) in pairs.iter().enumerate() {
-        let lab = load_lab(lab_path)?;
-        let starts = load_grid(grid_path)?.positions.len().max(1);
-        let stem = lab_path
+    for (n, case) in cases.iter().enumerate() {
+        let starts = case.grid.positions.len().max(1);
+        let stem = Path::new(&case.name)
             .file_stem()
             .map_or_else(|| format!("lab{n}"), |s| s.to_string_lossy().into_owned());
         for k in 0..count {
-            let (lab, grid, mirror) = variant(&lab, starts, lab_seed(seed, n * count + k), config)?;
+            let (lab, grid, mirror) =
+                variant(&case.lab, starts, lab_seed(seed, n * count + k), config)?;
             let (lab_name, grid_name) = (
                 format!("{stem}_v{k}_lab.xml"),
                 format!("{stem}_v{k}_grid.xml"),
@@ -328,7 +304,7 @@ pub fn write_variants(
             write_file(dir.join(&grid_name), &bytes)?;
             out.push_str(&format!(
                 "{lab_name}\t{grid_name}\tof={} mirror={}\n",
-                lab_path.display(),
+                case.name,
                 mirror.name()
             ));
         }
