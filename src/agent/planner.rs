@@ -22,7 +22,8 @@ pub enum PlanGoal {
     /// `heading` (agent frame, radians), a frontier costs `PlanTuning::frontier_turn_cost` more
     /// per radian the path's first unit turns away from it: the nearest frontier in time, not
     /// in distance, which also keeps a robot that turned towards one frontier from flipping to
-    /// another about as near behind it.
+    /// another about as near behind it. Frontiers farther from the frame's origin (where the
+    /// robot started) cost less (`PlanTuning::frontier_away_weight`).
     ///
     /// With `skip_pockets`, a frontier that leads nowhere (`PlanTuning::frontier_min_unknown`)
     /// costs `PlanTuning::frontier_pocket_cost` more: for a robot whose beacon sensor reports,
@@ -71,6 +72,14 @@ pub struct PlanTuning {
     /// Extra cost (cells) of a frontier that leads nowhere (infinite: only when none leads
     /// anywhere).
     pub frontier_pocket_cost: f64,
+    /// A frontier costs this much less per cell it lies farther from the origin of the agent's
+    /// frame (the robot's start pose) than the robot does: the search spreads outwards and leaves the
+    /// corners left behind near the start for later, on the bet that the beacon lies far
+    /// from the start, as lab designers put it. 0 = nearest frontier; at most 1, so that no
+    /// step costs less than nothing. Measured, 0 → 1: generated sets gen1–gen5, mean over
+    /// the five, 98.70 → 99.04 % (`measure_agent SEEDS=8`, 20000 runs) and 98.68 → 99.04 %
+    /// (`eval --seeds 4`), medians 8 % faster; 0.3 / 0.6 gave 98.90 / 98.98 %.
+    pub frontier_away_weight: f64,
     /// A frontier cell is a goal only if its cost factor is at most this: far enough from
     /// obstacles for the robot's centre (not just behind a gap in a half-painted wall). The
     /// default, `soft_weight`, admits any cell outside the hard clearance: 1.5 (only roomy
@@ -101,6 +110,7 @@ impl Default for PlanTuning {
             frontier_turn_cost: 5.0,
             frontier_min_unknown: 320,
             frontier_pocket_cost: 150.0,
+            frontier_away_weight: 1.0,
             window_margin: 6,
             heuristic_weight: 1.0,
             nearest_fallback: true,
@@ -307,6 +317,15 @@ impl Planner {
         let scored = matches!(goal, PlanGoal::Frontier { .. })
             && (turn_cost > 0.0 || (min_unknown > 0 && pocket_cost > 0.0));
         let mut best = (f32::INFINITY, None);
+        // Frontier search: step costs shaped by the potential −away·|c| (c in cells from the
+        // origin), so a path costs its length less `away` times how far out it got. A step is
+        // at least as long as it moves out, so with away ≤ 1 no step costs less than nothing:
+        // the search stays a Dijkstra, and the first frontier it closes is still the best.
+        let away = match goal {
+            PlanGoal::Frontier { .. } => t.frontier_away_weight.clamp(0.0, 1.0) as f32,
+            PlanGoal::Point { .. } => 0.0,
+        };
+        let reach = |c: Cell| (c.0 as f32).hypot(c.1 as f32);
         // The nearest frontier that leads nowhere, for when none leads anywhere.
         let mut pocket = None;
         let branch_radius2 = (FIRST_UNIT / map.cell_size()).powi(2) as i32;
@@ -358,6 +377,7 @@ impl Planner {
                 continue;
             }
             let factor_here = self.factor[i];
+            let reach_here = if away > 0.0 { reach(c) } else { 0.0 };
             let (w, h) = (window.width, window.height);
             let (x, y) = (c.0 - window.lo.0, c.1 - window.lo.1);
             for &(dx, dy, step) in &NEIGHBOURS {
@@ -383,7 +403,10 @@ impl Planner {
                 {
                     continue;
                 }
-                let g_new = g_here + step * 0.5 * (factor_here + factor_there);
+                let mut g_new = g_here + step * 0.5 * (factor_here + factor_there);
+                if away > 0.0 {
+                    g_new -= away * (reach((c.0 + dx, c.1 + dy)) - reach_here);
+                }
                 if g_new < self.g[j] {
                     self.g[j] = g_new;
                     self.parent[j] = index;
@@ -837,12 +860,13 @@ mod tests {
         path.iter().map(|&(x, y)| m.cell_of(x, y)).collect()
     }
 
-    /// No clearance costs: the bare grid search.
+    /// No clearance costs and no pull outwards: the bare grid search.
     fn bare() -> PlanTuning {
         PlanTuning {
             hard_clearance: 0.0,
             soft_clearance: 0.0,
             goal_tolerance: 0.0,
+            frontier_away_weight: 0.0,
             window_margin: 1,
             ..PlanTuning::default()
         }
@@ -1149,6 +1173,49 @@ mod tests {
         };
         let east = p.plan(&m, (5.5, 1.5), frontier(Some(0.0)), &no_turn_cost);
         assert_eq!(cells(&m, &east.expect("a frontier")).last(), Some(&(1, 1)));
+    }
+
+    #[test]
+    fn the_away_weight_prefers_the_frontier_farther_from_the_start() {
+        let m = grid(&[
+            "#############", // row 2
+            "#  .......   ", // row 1: unknown at columns 1-2 (near the origin) and 10-12
+            "#############", // row 0
+        ]);
+        let goal = PlanGoal::Frontier {
+            min_distance: 1.0,
+            heading: None,
+            skip_pockets: false,
+        };
+        let mut p = Planner::new();
+        let last = |p: &mut Planner, t: &PlanTuning| {
+            let path = p.plan(&m, (5.5, 1.5), goal, t).expect("a frontier");
+            cells(&m, &path).last().copied()
+        };
+        // From column 5 the frontier at column 2 is 3 steps away, the one at column 10, 5.
+        assert_eq!(last(&mut p, &bare()), Some((2, 1)));
+        // Going out costs half: 5 − 0.5·5 = 2.5 beats 3 + 0.5·3 = 4.5.
+        let half = PlanTuning {
+            frontier_away_weight: 0.5,
+            ..bare()
+        };
+        assert_eq!(last(&mut p, &half), Some((10, 1)));
+        // A little pull does not outweigh two steps more.
+        let little = PlanTuning {
+            frontier_away_weight: 0.1,
+            ..bare()
+        };
+        assert_eq!(last(&mut p, &little), Some((2, 1)));
+        // Above 1 steps would cost less than nothing; the weight is held at 1.
+        let over = PlanTuning {
+            frontier_away_weight: 5.0,
+            ..bare()
+        };
+        assert_eq!(last(&mut p, &over), Some((10, 1)));
+        // A point goal is not pulled anywhere.
+        let point = PlanGoal::Point { x: 2.5, y: 1.5 };
+        let path = p.plan(&m, (5.5, 1.5), point, &over).expect("a path");
+        assert_eq!(path.len(), 3);
     }
 
     #[test]

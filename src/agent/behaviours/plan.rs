@@ -1,7 +1,8 @@
 //! FollowPlan: plan a path on the occupancy map (`map`, `planner`) to the beacon — its
 //! triangulated estimate, or a point far along its bearing — or, when the beacon tells nothing,
-//! to the nearest frontier, and follow it through a lookahead waypoint. It wants control whenever
-//! it has a path, so the reactive wall followers below it only act when planning fails.
+//! to a frontier (the nearest in time, pulled away from the start: `PlanGoal::Frontier`), and
+//! follow it through a lookahead waypoint. It wants control whenever it has a path, so the
+//! reactive wall followers below it only act when planning fails.
 //!
 //! Replanning is amortised: every `plan_period` cycles, or at once when the goal moved, a new
 //! obstacle lies on the remaining path, or the robot left the path.
@@ -58,8 +59,8 @@ impl FollowPlan {
     }
 
     /// The estimate when it agrees with what the beacon sensor shows (or nothing is shown), else
-    /// a point far along the bearing (seen now, or within `plan_bearing_memory` cycles), else the
-    /// nearest frontier.
+    /// a point far along the bearing (seen now, or within `plan_bearing_memory` cycles), else a
+    /// frontier.
     fn goal(&mut self, m: &Memory) -> PlanGoal {
         let t = &m.tuning;
         if let Some((x, y)) = m.beacon_estimate()
