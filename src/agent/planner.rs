@@ -73,10 +73,10 @@ pub struct PlanTuning {
     /// anywhere).
     pub frontier_pocket_cost: f64,
     /// A frontier costs this much less per cell it lies farther from the origin of the agent's
-    /// frame (the robot's start pose) than the robot does: the search spreads outwards and leaves the
-    /// corners left behind near the start for later, on the bet that the beacon lies far
-    /// from the start, as lab designers put it. 0 = nearest frontier; at most 1, so that no
-    /// step costs less than nothing. Measured, 0 → 1: generated sets gen1–gen5, mean over
+    /// frame (the robot's start pose) than the robot does: the search spreads outwards and
+    /// leaves the corners left behind near the start for later, on the bet that the beacon
+    /// lies far from the start, as lab designers put it. 0 = nearest frontier; at most 1, so
+    /// that no step costs less than nothing. Measured, 0 → 1: generated sets gen1–gen5, mean over
     /// the five, 98.70 → 99.04 % (`measure_agent SEEDS=8`, 20000 runs) and 98.68 → 99.04 %
     /// (`eval --seeds 4`), medians 8 % faster; 0.3 / 0.6 gave 98.90 / 98.98 %.
     pub frontier_away_weight: f64,
