@@ -124,6 +124,7 @@ fn variants_of_the_competition_labs_are_mirrors_with_sound_starts() {
         }
     }
     assert!(mirrors.len() >= 3, "mirrors drawn: {mirrors:?}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -179,4 +180,7 @@ fn a_set_is_reproducible_and_feeds_eval() {
             .iter()
             .all(|r| r.error.is_none() && r.cycles == 100)
     );
+    for dir in [a, b, c] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
 }

@@ -76,9 +76,10 @@ pub struct PlanTuning {
     /// frame (the robot's start pose) than the robot does: the search spreads outwards and
     /// leaves the corners left behind near the start for later, on the bet that the beacon
     /// lies far from the start, as lab designers put it. 0 = nearest frontier; at most 1, so
-    /// that no step costs less than nothing. Measured, 0 → 1: generated sets gen1–gen5, mean over
-    /// the five, 98.70 → 99.04 % (`measure_agent SEEDS=8`, 20000 runs) and 98.68 → 99.04 %
-    /// (`eval --seeds 4`), medians 8 % faster; 0.3 / 0.6 gave 98.90 / 98.98 %.
+    /// that no step costs less than nothing. Measured, 0 → 1: generated sets gen1–gen5, mean
+    /// over the five, 98.70 → 99.04 % (`measure_agent SEEDS=8`, 20000 runs) and 98.68 →
+    /// 99.04 % (`eval --seeds 4`), medians 8 % faster; 0.3 / 0.6 / 0.8 gave 98.90 / 98.98 /
+    /// 99.04 %.
     pub frontier_away_weight: f64,
     /// A frontier cell is a goal only if its cost factor is at most this: far enough from
     /// obstacles for the robot's centre (not just behind a gap in a half-painted wall). The
@@ -1194,7 +1195,7 @@ mod tests {
         };
         // From column 5 the frontier at column 2 is 3 steps away, the one at column 10, 5.
         assert_eq!(last(&mut p, &bare()), Some((2, 1)));
-        // Going out costs half: 5 − 0.5·5 = 2.5 beats 3 + 0.5·3 = 4.5.
+        // Going out costs half: about 5 − 0.5·5 = 2.5 against 3 + 0.5·3 = 4.5.
         let half = PlanTuning {
             frontier_away_weight: 0.5,
             ..bare()
