@@ -11,7 +11,7 @@ use crate::agent::arbiter::Behaviour;
 use crate::agent::behaviours::steer_towards;
 use crate::agent::memory::{FinishPhase, Memory};
 use crate::agent::motion::Command;
-use crate::agent::percept::Percept;
+use crate::agent::percept::{Percept, wrap_angle};
 use crate::agent::planner::{PlanGoal, Planner};
 
 #[derive(Debug, Default)]
@@ -32,6 +32,12 @@ pub struct FollowPlan {
     retry_at: u32,
     /// The latest point far along the beacon's bearing and the cycle it was seen.
     bearing_goal: Option<(f64, f64, u32)>,
+    /// The beacon has been seen over a wall close ahead: walls here are lower than the beacon,
+    /// and the bearing goal is far along the bearing again.
+    beacon_over_walls: bool,
+    /// The bearing goal short of the first wall along the bearing, kept while the beacon's
+    /// bearing points at it (see `goal`).
+    short_goal: Option<(f64, f64)>,
     /// Searches run (for cost reports).
     pub plans: u64,
 }
@@ -59,37 +65,138 @@ impl FollowPlan {
     }
 
     /// The estimate when it agrees with what the beacon sensor shows (or nothing is shown), else
-    /// a point far along the bearing (seen now, or within `plan_bearing_memory` cycles), else a
-    /// frontier.
+    /// a point along the bearing (seen now, or within `plan_bearing_memory` cycles; see
+    /// `bearing_point`), else a frontier.
     fn goal(&mut self, m: &Memory) -> PlanGoal {
         let t = &m.tuning;
         if let Some((x, y)) = m.beacon_estimate()
             && m.beacon_bearing.is_none_or(|b| {
-                crate::agent::percept::wrap_angle(m.pose.bearing_to(x, y) - b).abs()
-                    < t.plan_estimate_agreement
+                wrap_angle(m.pose.bearing_to(x, y) - b).abs() < t.plan_estimate_agreement
             })
         {
             return PlanGoal::Point { x, y };
         }
         if let Some(bearing) = m.beacon_bearing {
             let direction = m.pose.heading + bearing;
-            let (x, y) = (
-                m.pose.x + t.plan_bearing_distance * direction.cos(),
-                m.pose.y + t.plan_bearing_distance * direction.sin(),
-            );
+            let (x, y) = self.bearing_point(m, bearing, direction);
             self.bearing_goal = Some((x, y, m.cycle));
             return PlanGoal::Point { x, y };
         }
         if let Some((x, y, seen)) = self.bearing_goal
             && m.cycle.saturating_sub(seen) < t.plan_bearing_memory
         {
-            return PlanGoal::Point { x, y };
+            // Reached without the beacon in sight: it was not there.
+            if m.pose.distance_to(x, y) >= t.plan_short_arrival {
+                return PlanGoal::Point { x, y };
+            }
+            self.bearing_goal = None;
         }
         PlanGoal::Frontier {
             min_distance: t.plan_frontier_distance,
             heading: Some(m.pose.heading),
             skip_pockets: m.beacon_reporting,
         }
+    }
+
+    /// The goal for a beacon seen at `bearing` (robot frame; `direction` in the agent frame).
+    ///
+    /// Walls at least as high as the beacon hide it, so a beacon in sight lies short of the first
+    /// such wall along its bearing: the goal is `plan_short_backoff` short of the first solid
+    /// cell on the bearing. Without this, a beacon glimpsed through a door gave a goal far
+    /// beyond the wall behind it, the way there led round, and the robot lost sight and came
+    /// back, over and over. A wall lower than the beacon does not hide it, though, and the
+    /// robot cannot tell the heights apart from afar, so once it sees the beacon over a wall
+    /// close ahead (`plan_short_proof` or nearer, the rays of `wall_across`), or reaches the
+    /// short goal with the beacon still in sight beyond, the goal is
+    /// `plan_bearing_distance` along the bearing for the rest of the run. While the bearing
+    /// stays within `plan_short_agreement` of the short goal, the short goal stands when the
+    /// ray no longer meets a solid cell (the map's walls have gaps; a goal flickering between
+    /// short and far made the robot turn back and forth).
+    fn bearing_point(&mut self, m: &Memory, bearing: f64, direction: f64) -> (f64, f64) {
+        let t = &m.tuning;
+        let far = t.plan_bearing_distance;
+        let along = |d: f64| {
+            (
+                m.pose.x + d * direction.cos(),
+                m.pose.y + d * direction.sin(),
+            )
+        };
+        if !self.beacon_over_walls
+            && FollowPlan::wall_across(m, direction, t.plan_short_proof) < t.plan_short_proof
+        {
+            self.beacon_over_walls = true;
+        }
+        if self.beacon_over_walls {
+            self.short_goal = None;
+            return along(far);
+        }
+        if let Some(d) = FollowPlan::first_solid(m, direction, far) {
+            self.short_goal = Some(along((d - t.plan_short_backoff).max(0.0)));
+        } else if let Some((x, y)) = self.short_goal {
+            if m.pose.distance_to(x, y) < t.plan_short_arrival {
+                self.beacon_over_walls = true;
+                self.short_goal = None;
+            } else if wrap_angle(m.pose.bearing_to(x, y) - bearing).abs() >= t.plan_short_agreement
+            {
+                self.short_goal = None;
+            }
+        }
+        self.short_goal.unwrap_or_else(|| along(far))
+    }
+
+    /// Ray samples (every half cell, from 0.3 out) along `direction` from `origin` up to
+    /// `limit`: their distances and whether each lies in a solid cell.
+    fn ray(
+        m: &Memory,
+        origin: (f64, f64),
+        direction: f64,
+        limit: f64,
+    ) -> impl Iterator<Item = (f64, bool)> + '_ {
+        const FIRST: f64 = 0.3;
+        let (ux, uy) = (direction.cos(), direction.sin());
+        let step = m.map.cell_size() * 0.5;
+        let solid_at = m.map.tuning().solid_at;
+        let samples = ((limit - FIRST) / step).ceil().max(0.0) as usize;
+        (0..samples).map(move |i| {
+            let d = FIRST + i as f64 * step;
+            let cell = m.map.cell_of(origin.0 + d * ux, origin.1 + d * uy);
+            (d, m.map.evidence(cell) >= solid_at)
+        })
+    }
+
+    /// The distance of the first solid cell along `direction` within `limit`.
+    fn first_solid(m: &Memory, direction: f64, limit: f64) -> Option<f64> {
+        FollowPlan::ray(m, (m.pose.x, m.pose.y), direction, limit)
+            .find(|&(_, solid)| solid)
+            .map(|(d, _)| d)
+    }
+
+    /// The nearest distance within `limit` at which a wall lies across `direction`: the centre
+    /// ray and the rays 0.3 to either side all meet a solid cell within the next 0.75 (a wall
+    /// the ray grazes, or a stray solid cell, does not count). `limit` when there is none.
+    fn wall_across(m: &Memory, direction: f64, limit: f64) -> f64 {
+        const OFFSETS: [f64; 3] = [-0.3, 0.0, 0.3];
+        const SPAN: f64 = 0.75;
+        let (ux, uy) = (direction.cos(), direction.sin());
+        let hits = OFFSETS.map(|offset| {
+            let origin = (m.pose.x - uy * offset, m.pose.y + ux * offset);
+            FollowPlan::ray(m, origin, direction, limit + SPAN)
+                .filter(|&(_, solid)| solid)
+                .map(|(d, _)| d)
+                .collect::<Vec<f64>>()
+        });
+        hits[1]
+            .iter()
+            .copied()
+            .chain(hits[0].iter().copied())
+            .chain(hits[2].iter().copied())
+            .filter(|&d| {
+                d < limit
+                    && hits
+                        .iter()
+                        .all(|ray| ray.iter().any(|&h| h >= d && h <= d + SPAN))
+            })
+            .fold(limit, f64::min)
     }
 
     /// Whether the straight leg crosses an obstacle cell (any, or only solid ones).
@@ -248,13 +355,138 @@ mod tests {
         }
     }
 
+    /// A FollowPlan that has seen the beacon over a wall: its bearing goals are far.
+    fn over_low_walls() -> FollowPlan {
+        FollowPlan {
+            beacon_over_walls: true,
+            ..FollowPlan::new()
+        }
+    }
+
+    /// A solid wall across x = `x` from y = −3 to y = 3 (a column of cells).
+    fn solid_wall_at(m: &mut Memory, x: f64) {
+        let mut y = -3.0;
+        while y <= 3.0 {
+            let c = m.map.cell_of(x, y);
+            m.map.add(c, m.map.tuning().clamp);
+            y += 0.1;
+        }
+    }
+
+    #[test]
+    fn a_beacon_in_sight_lies_short_of_the_first_wall_on_its_bearing() {
+        let scene = Scene::new(5).beacon_deg(0.0).build();
+        let mut m = scene.memory();
+        m.beacon_bearing = Some(0.0);
+        // The wall behind the beacon's room, 6 ahead (its cells span x 6.0–6.25).
+        solid_wall_at(&mut m, 6.1);
+        let mut b = FollowPlan::new();
+        let backoff = m.tuning.plan_short_backoff;
+        let PlanGoal::Point { x, y } = b.goal(&m) else {
+            panic!("a point goal")
+        };
+        assert!(
+            (x - (6.0 - backoff)).abs() <= 0.13 && y.abs() < 1e-9,
+            "({x}, {y})"
+        );
+        // The robot went halfway; the wall's cells on the ray have faded from the map (gaps
+        // in a wall seen from afar), the bearing still points at the short goal: it stands.
+        m.pose.x = 2.0;
+        for y in [-0.1, 0.0, 0.1] {
+            let c = m.map.cell_of(6.1, y);
+            m.map.add(c, -m.map.tuning().clamp);
+        }
+        assert_eq!(b.goal(&m), PlanGoal::Point { x, y });
+        // The bearing swings away from it (the robot turned, the beacon is elsewhere): the goal
+        // is far along the new bearing.
+        m.beacon_bearing = Some(1.0);
+        let PlanGoal::Point { x: fx, y: fy } = b.goal(&m) else {
+            panic!("a point goal")
+        };
+        let far = m.tuning.plan_bearing_distance;
+        assert!((fx - (2.0 + far * 1f64.cos())).abs() < 1e-9);
+        assert!((fy - far * 1f64.sin()).abs() < 1e-9);
+        assert!(!b.beacon_over_walls);
+    }
+
+    #[test]
+    fn the_beacon_seen_over_a_wall_close_ahead_makes_bearing_goals_far_for_good() {
+        let scene = Scene::new(5).beacon_deg(0.0).build();
+        let mut m = scene.memory();
+        m.beacon_bearing = Some(0.0);
+        let far = m.tuning.plan_bearing_distance;
+        // A wall across the bearing 1.0 ahead, and the beacon in sight: it is lower than the
+        // beacon.
+        solid_wall_at(&mut m, 1.1);
+        let mut b = FollowPlan::new();
+        assert_eq!(b.goal(&m), PlanGoal::Point { x: far, y: 0.0 });
+        assert!(b.beacon_over_walls);
+        // Later, another wall 5 ahead: the goal stays far.
+        m.pose.x = -4.0;
+        solid_wall_at(&mut m, 1.1);
+        assert_eq!(
+            b.goal(&m),
+            PlanGoal::Point {
+                x: far - 4.0,
+                y: 0.0
+            }
+        );
+
+        // A wall the ray only grazes, or one stray solid cell, proves nothing.
+        let mut m = scene.memory();
+        m.beacon_bearing = Some(0.0);
+        let stray = m.map.cell_of(1.0, 0.0);
+        m.map.add(stray, m.map.tuning().clamp);
+        let mut b = FollowPlan::new();
+        let PlanGoal::Point { x, .. } = b.goal(&m) else {
+            panic!("a point goal")
+        };
+        assert!(x < 1.0, "short of the stray cell: {x}");
+        assert!(!b.beacon_over_walls);
+
+        // Reaching the short goal with the beacon still in sight beyond: lower walls too.
+        m.map.add(stray, -m.map.tuning().clamp);
+        m.map.add(stray, -m.map.tuning().clamp);
+        m.pose.x = x - 0.5;
+        assert_eq!(
+            b.goal(&m),
+            PlanGoal::Point {
+                x: x - 0.5 + far,
+                y: 0.0
+            }
+        );
+        assert!(b.beacon_over_walls);
+    }
+
+    #[test]
+    fn a_remembered_bearing_goal_reached_without_the_beacon_gives_way_to_frontiers() {
+        let scene = Scene::new(5).beacon_deg(0.0).build();
+        let mut m = scene.memory();
+        m.beacon_bearing = Some(0.0);
+        solid_wall_at(&mut m, 4.1);
+        let mut b = FollowPlan::new();
+        let PlanGoal::Point { x, y } = b.goal(&m) else {
+            panic!("a point goal")
+        };
+        // Out of sight, the robot went there: nothing.
+        m.beacon_bearing = None;
+        let arrival = m.tuning.plan_short_arrival;
+        m.pose.x = x - arrival - 0.1;
+        m.cycle += 10;
+        assert_eq!(b.goal(&m), PlanGoal::Point { x, y }, "not yet");
+        m.pose.x = x - arrival + 0.1;
+        assert!(matches!(b.goal(&m), PlanGoal::Frontier { .. }));
+        assert!(b.bearing_goal.is_none());
+    }
+
     #[test]
     fn plans_round_a_wall_to_the_beacon_bearing_and_steers_to_the_first_waypoint() {
-        // The beacon straight ahead, a wall between: the path leaves the straight line.
+        // The beacon straight ahead, a wall between: the path leaves the straight line. The
+        // beacon was seen over a wall before (walls lower than it), so the goal is far.
         let scene = Scene::new(5).beacon_deg(0.0).build();
         let mut m = scene.memory();
         wall_ahead(&mut m);
-        let mut b = FollowPlan::new();
+        let mut b = over_low_walls();
         assert!(b.wants_control(&scene.percept(), &m));
         let path = b.path().to_vec();
         assert!(
@@ -292,7 +524,7 @@ mod tests {
     fn a_new_obstacle_on_the_path_forces_a_replan() {
         let scene = Scene::new(5).beacon_deg(0.0).build();
         let mut m = scene.memory();
-        let mut b = FollowPlan::new();
+        let mut b = over_low_walls();
         assert!(b.wants_control(&scene.percept(), &m));
         // Free space: straight along y = 0 (cell centres at y = 0.125), ending within the goal
         // tolerance (0.5) of the goal at x = 20.
