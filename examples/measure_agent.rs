@@ -5,7 +5,8 @@
 //! `cargo run --release --example measure_agent` — environment knobs:
 //! `SET=labs|maps|team` (default labs), `LABS=dir` (with `SET=labs`: the `INDEX.tsv` of `dir`,
 //! e.g. a `ciberrato labgen` set, instead of the shared labs), `BEACON=0` (beacon sensor off),
-//! `SEEDS=n` (default 3), `ONLY=substring` (labs to run), `DETAIL=1` (one line per run),
+//! `SEEDS=n` (default 3), `ONLY=substring` (labs to run), `DETAIL=1` (one line per run, with the
+//! robot's closest approach to a target's centre and its cycle),
 //! `THREADS=n` (default 2), `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared),
 //! `BEHAVIOURS=list` (default: the default priority list). The last line is the time per
 //! robot-cycle (simulator step share + decision), for comparing agent costs with `THREADS=1`.
@@ -13,7 +14,7 @@
 use ciberrato::agent::{AgentConfig, default_behaviours, parse_behaviours};
 use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::sim::setup::WorldSpec;
-use ciberrato::tools::episode::{Episode, EpisodeRobot, run_episode};
+use ciberrato::tools::episode::{Episode, EpisodeRobot, TrajectoryPoint, run_episode};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -273,6 +274,8 @@ fn main() -> anyhow::Result<()> {
                     };
                     let Ok(mut sim) = spec.load() else { continue };
                     sim.params.beacon_sensor = beacon;
+                    let targets: Vec<(f64, f64)> =
+                        sim.lab.targets.iter().map(|t| (t.x, t.y)).collect();
                     let episode = Episode {
                         sim,
                         positions: job.positions.clone(),
@@ -281,7 +284,7 @@ fn main() -> anyhow::Result<()> {
                             behaviours: behaviours.clone(),
                             ..AgentConfig::default()
                         },
-                        record_trajectories: false,
+                        record_trajectories: detail,
                         stop_when_all_reached: set != "team",
                     };
                     let Ok(r) = run_episode(&episode) else {
@@ -293,7 +296,21 @@ fn main() -> anyhow::Result<()> {
                     );
                     let n = r.robots.len();
                     if let Ok(mut out) = results.lock() {
-                        for robot in r.robots {
+                        for mut robot in r.robots {
+                            // Keep only the closest approach to a target's centre.
+                            let closest = robot
+                                .trajectory
+                                .iter()
+                                .filter_map(|p| {
+                                    targets
+                                        .iter()
+                                        .map(|&(x, y)| (p.x - x).hypot(p.y - y))
+                                        .min_by(f64::total_cmp)
+                                        .map(|d| (d, p))
+                                })
+                                .min_by(|a, b| a.0.total_cmp(&b.0))
+                                .map(|(d, p)| TrajectoryPoint { x: d, ..*p });
+                            robot.trajectory = closest.into_iter().collect();
                             out.push((job.world, n, job.seed, robot));
                         }
                     }
@@ -318,8 +335,11 @@ fn main() -> anyhow::Result<()> {
         if detail {
             for (_, _, seed, r) in &rows {
                 let top: Vec<_> = r.behaviours.iter().filter(|(_, c)| *c > 0).collect();
+                let closest = r.trajectory.first().map_or(String::new(), |p| {
+                    format!(" closest {:.1} at cycle {}", p.x, p.time)
+                });
                 println!(
-                    "  {} pos {} seed {seed}: reached {:?} finished {} collisions {} {:?}",
+                    "  {} pos {} seed {seed}: reached {:?} finished {} collisions {}{closest} {:?}",
                     w.name, r.pos, r.reached_cycle, r.finished, r.collisions, top
                 );
             }
