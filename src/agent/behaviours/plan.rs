@@ -1,5 +1,6 @@
 //! FollowPlan: plan a path on the occupancy map (`map`, `planner`) to the beacon — its
-//! triangulated estimate, or a point far along its bearing — or, when the beacon tells nothing,
+//! triangulated estimate, or a point along its bearing, short of the first wall on it until the
+//! beacon has been seen over a wall (`bearing_point`) — or, when the beacon tells nothing,
 //! to a frontier (the nearest in time, pulled away from the start: `PlanGoal::Frontier`), and
 //! follow it through a lookahead waypoint. It wants control whenever it has a path, so the
 //! reactive wall followers below it only act when planning fails.
@@ -36,7 +37,7 @@ pub struct FollowPlan {
     /// and the bearing goal is far along the bearing again.
     beacon_over_walls: bool,
     /// The bearing goal short of the first wall along the bearing, kept while the beacon's
-    /// bearing points at it (see `goal`).
+    /// bearing points at it (see `bearing_point`).
     short_goal: Option<(f64, f64)>,
     /// Searches run (for cost reports).
     pub plans: u64,
