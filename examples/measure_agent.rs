@@ -14,7 +14,7 @@
 use ciberrato::agent::{AgentConfig, default_behaviours, parse_behaviours};
 use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::sim::setup::WorldSpec;
-use ciberrato::tools::episode::{Episode, EpisodeRobot, TrajectoryPoint, run_episode};
+use ciberrato::tools::episode::{Episode, EpisodeRobot, run_episode};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -24,6 +24,10 @@ struct World {
     grid: PathBuf,
     param: Option<PathBuf>,
 }
+
+/// One robot of one run: world, robots in the run, seed, the robot, and its closest approach to
+/// a target's centre (distance, cycle; recorded with `DETAIL` only).
+type RunRow = (usize, usize, u64, EpisodeRobot, Option<(f64, u32)>);
 
 struct Job {
     world: usize,
@@ -252,7 +256,7 @@ fn main() -> anyhow::Result<()> {
     }
 
     let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
-    let results: Mutex<Vec<(usize, usize, u64, EpisodeRobot)>> = Mutex::new(Vec::new());
+    let results: Mutex<Vec<RunRow>> = Mutex::new(Vec::new());
     let robot_cycles = std::sync::atomic::AtomicU64::new(0);
     let clock = std::time::Instant::now();
     std::thread::scope(|s| {
@@ -297,7 +301,6 @@ fn main() -> anyhow::Result<()> {
                     let n = r.robots.len();
                     if let Ok(mut out) = results.lock() {
                         for mut robot in r.robots {
-                            // Keep only the closest approach to a target's centre.
                             let closest = robot
                                 .trajectory
                                 .iter()
@@ -306,12 +309,12 @@ fn main() -> anyhow::Result<()> {
                                         .iter()
                                         .map(|&(x, y)| (p.x - x).hypot(p.y - y))
                                         .min_by(f64::total_cmp)
-                                        .map(|d| (d, p))
+                                        .map(|d| (d, p.time))
                                 })
-                                .min_by(|a, b| a.0.total_cmp(&b.0))
-                                .map(|(d, p)| TrajectoryPoint { x: d, ..*p });
-                            robot.trajectory = closest.into_iter().collect();
-                            out.push((job.world, n, job.seed, robot));
+                                .min_by(|a, b| a.0.total_cmp(&b.0));
+                            // Thousands of runs: the trajectories are not kept.
+                            robot.trajectory = Vec::new();
+                            out.push((job.world, n, job.seed, robot, closest));
                         }
                     }
                 }
@@ -322,7 +325,7 @@ fn main() -> anyhow::Result<()> {
     let elapsed = clock.elapsed();
     let robot_cycles = robot_cycles.into_inner();
     let mut results = results.into_inner()?;
-    results.sort_by_key(|(w, _, seed, r)| (*w, *seed, r.pos));
+    results.sort_by_key(|(w, _, seed, r, _)| (*w, *seed, r.pos));
     println!(
         "set={set} beacon={beacon} seeds={seeds} sim_time={}",
         sim_time.map_or("lab".into(), |t| t.to_string())
@@ -333,10 +336,10 @@ fn main() -> anyhow::Result<()> {
     for (wi, w) in worlds.iter().enumerate() {
         let rows: Vec<_> = results.iter().filter(|(x, ..)| *x == wi).collect();
         if detail {
-            for (_, _, seed, r) in &rows {
+            for (_, _, seed, r, closest) in &rows {
                 let top: Vec<_> = r.behaviours.iter().filter(|(_, c)| *c > 0).collect();
-                let closest = r.trajectory.first().map_or(String::new(), |p| {
-                    format!(" closest {:.1} at cycle {}", p.x, p.time)
+                let closest = closest.map_or(String::new(), |(d, time)| {
+                    format!(" closest {d:.1} at cycle {time}")
                 });
                 println!(
                     "  {} pos {} seed {seed}: reached {:?} finished {} collisions {}{closest} {:?}",
@@ -344,7 +347,10 @@ fn main() -> anyhow::Result<()> {
                 );
             }
         }
-        let mut cycles: Vec<u32> = rows.iter().filter_map(|(.., r)| r.reached_cycle).collect();
+        let mut cycles: Vec<u32> = rows
+            .iter()
+            .filter_map(|(.., r, _)| r.reached_cycle)
+            .collect();
         cycles.sort_unstable();
         let median = cycles
             .get(cycles.len() / 2)

@@ -184,17 +184,18 @@ pub struct Tuning {
     pub plan_bearing_distance: f64,
     /// FollowPlan, bearing only: the goal is this much short of the first solid cell along the
     /// bearing. Measured with the three below (`LABS=/tmp/genN SEEDS=8 measure_agent`, five
-    /// generated sets, 20000 runs): mean 99.04 → 99.24 %; 0.4 / 0.9: 99.18 / 99.24.
+    /// generated sets, 20000 runs): mean 99.04 → 99.22 % (`eval --seeds 4`: 99.04 → 99.30);
+    /// on the prototype, 0.4 / 0.6 / 0.9: 99.18 / 99.24 / 99.24.
     pub plan_short_backoff: f64,
     /// FollowPlan: the beacon seen over a wall that lies across the bearing nearer than this
-    /// (units) shows that walls are lower than the beacon (1.2 / 2.0: 99.24 / 99.20 %).
+    /// (units) shows that walls are lower than the beacon (prototype, 1.2 / 2.0: 99.24 / 99.20 %).
     pub plan_short_proof: f64,
     /// FollowPlan: a bearing goal this close counts as reached: a short one with the beacon
     /// still in sight shows that it lies beyond, a remembered one without it that it was not
     /// there (the frontiers take over).
     pub plan_short_arrival: f64,
     /// FollowPlan: the short goal stands while the bearing is within this of it (radians;
-    /// 0.1 / 0.35: 99.18 / 99.24 %).
+    /// prototype, 0.1 / 0.35: 99.18 / 99.24 %).
     pub plan_short_agreement: f64,
     /// FollowPlan: a beacon out of sight for fewer cycles than this still gives the bearing goal
     /// it last gave (near a wall's corner the beacon blinks in and out of sight, and a robot

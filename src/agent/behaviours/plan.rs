@@ -86,10 +86,10 @@ impl FollowPlan {
         if let Some((x, y, seen)) = self.bearing_goal
             && m.cycle.saturating_sub(seen) < t.plan_bearing_memory
         {
-            // Reached without the beacon in sight: it was not there.
             if m.pose.distance_to(x, y) >= t.plan_short_arrival {
                 return PlanGoal::Point { x, y };
             }
+            // Reached without the beacon in sight: it was not there.
             self.bearing_goal = None;
         }
         PlanGoal::Frontier {
@@ -107,7 +107,7 @@ impl FollowPlan {
     /// beyond the wall behind it, the way there led round, and the robot lost sight and came
     /// back, over and over. A wall lower than the beacon does not hide it, though, and the
     /// robot cannot tell the heights apart from afar, so once it sees the beacon over a wall
-    /// close ahead (`plan_short_proof` or nearer, the rays of `wall_across`), or reaches the
+    /// close ahead (`plan_short_proof` or nearer, the rays of `wall_across_within`), or reaches the
     /// short goal with the beacon still in sight beyond, the goal is
     /// `plan_bearing_distance` along the bearing for the rest of the run. While the bearing
     /// stays within `plan_short_agreement` of the short goal, the short goal stands when the
@@ -123,7 +123,7 @@ impl FollowPlan {
             )
         };
         if !self.beacon_over_walls
-            && FollowPlan::wall_across(m, direction, t.plan_short_proof) < t.plan_short_proof
+            && FollowPlan::wall_across_within(m, direction, t.plan_short_proof)
         {
             self.beacon_over_walls = true;
         }
@@ -172,10 +172,10 @@ impl FollowPlan {
             .map(|(d, _)| d)
     }
 
-    /// The nearest distance within `limit` at which a wall lies across `direction`: the centre
-    /// ray and the rays 0.3 to either side all meet a solid cell within the next 0.75 (a wall
-    /// the ray grazes, or a stray solid cell, does not count). `limit` when there is none.
-    fn wall_across(m: &Memory, direction: f64, limit: f64) -> f64 {
+    /// Whether a wall lies across `direction` nearer than `limit`: the centre ray and the rays
+    /// 0.3 to either side all meet a solid cell within 0.75 of one distance (a wall the ray
+    /// grazes, or a stray solid cell, does not count).
+    fn wall_across_within(m: &Memory, direction: f64, limit: f64) -> bool {
         const OFFSETS: [f64; 3] = [-0.3, 0.0, 0.3];
         const SPAN: f64 = 0.75;
         let (ux, uy) = (direction.cos(), direction.sin());
@@ -186,18 +186,12 @@ impl FollowPlan {
                 .map(|(d, _)| d)
                 .collect::<Vec<f64>>()
         });
-        hits[1]
-            .iter()
-            .copied()
-            .chain(hits[0].iter().copied())
-            .chain(hits[2].iter().copied())
-            .filter(|&d| {
-                d < limit
-                    && hits
-                        .iter()
-                        .all(|ray| ray.iter().any(|&h| h >= d && h <= d + SPAN))
-            })
-            .fold(limit, f64::min)
+        hits.iter().flatten().any(|&d| {
+            d < limit
+                && hits
+                    .iter()
+                    .all(|ray| ray.iter().any(|&h| (d..=d + SPAN).contains(&h)))
+        })
     }
 
     /// Whether the straight leg crosses an obstacle cell (any, or only solid ones).
@@ -422,9 +416,9 @@ mod tests {
         let mut b = FollowPlan::new();
         assert_eq!(b.goal(&m), PlanGoal::Point { x: far, y: 0.0 });
         assert!(b.beacon_over_walls);
-        // Later, another wall 5 ahead: the goal stays far.
+        // Later, 5 back from the same wall (too far to prove anything, near enough to cut a
+        // bearing goal short): the goal stays far.
         m.pose.x = -4.0;
-        solid_wall_at(&mut m, 1.1);
         assert_eq!(
             b.goal(&m),
             PlanGoal::Point {
@@ -433,7 +427,7 @@ mod tests {
             }
         );
 
-        // A wall the ray only grazes, or one stray solid cell, proves nothing.
+        // One stray solid cell on the bearing proves nothing: it only cuts the goal short.
         let mut m = scene.memory();
         m.beacon_bearing = Some(0.0);
         let stray = m.map.cell_of(1.0, 0.0);
@@ -445,7 +439,8 @@ mod tests {
         assert!(x < 1.0, "short of the stray cell: {x}");
         assert!(!b.beacon_over_walls);
 
-        // Reaching the short goal with the beacon still in sight beyond: lower walls too.
+        // Reaching the short goal with the beacon still in sight beyond: lower walls too. (The
+        // stray cell is cleared, from +clamp down past 0, so that the held goal is what counts.)
         m.map.add(stray, -m.map.tuning().clamp);
         m.map.add(stray, -m.map.tuning().clamp);
         m.pose.x = x - 0.5;
