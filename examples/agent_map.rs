@@ -13,6 +13,11 @@
 //! `LOG_FROM=n`: from cycle n on, one line per cycle with the watched robot's IR values, the
 //! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint, the agent's
 //! pose estimate, the end of FollowPlan's path (`end`: its goal) and the true pose.
+//!
+//! Each printed cycle also says, per target, whether its centre is explored and, if not,
+//! whether its unknown region is a pocket the planner puts off (`PlanTuning::
+//! frontier_min_unknown`), and how far the robot has driven. `SIM_TIME=n` runs to n cycles
+//! instead of the default 1800 (to see what more time would bring).
 
 use ciberrato::agent::planner::{PlanGoal, Planner};
 use ciberrato::agent::{Agent, AgentConfig};
@@ -37,6 +42,10 @@ fn main() -> anyhow::Result<()> {
     // as `measure_agent` uses).
     let params = Parameters {
         beacon_sensor: std::env::var("BEACON").map_or(true, |v| v != "0"),
+        sim_time: std::env::var("SIM_TIME")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(Parameters::default().sim_time),
         ..Parameters::default()
     };
     let mut sim = Simulator::new(SimConfig {
@@ -187,6 +196,19 @@ fn main() -> anyhow::Result<()> {
                 path_cells.len(),
                 if pocket { " to a pocket" } else { "" }
             );
+            // Whether the target centre is still unexplored, and if so whether FollowPlan would
+            // treat its unknown region as a pocket (see `PlanTuning::frontier_min_unknown`).
+            for (k, target) in lab.targets.iter().enumerate() {
+                let centre = map.cell_of(target.x - ox, target.y - oy);
+                let status = if map.observed(centre) {
+                    "explored"
+                } else if planner.leads_somewhere(map, centre, t.plan.frontier_min_unknown) {
+                    "unexplored, in an open region"
+                } else {
+                    "unexplored, in a pocket"
+                };
+                println!("target {k}: {status}; odometer {:.1}", memory.odometer);
+            }
             println!(
                 "cycle {} behaviour {:?} true ({:.2},{:.2}) estimate ({:.2},{:.2}) dir {:.0}° est {:.0}°",
                 sim.time(),
