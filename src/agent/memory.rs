@@ -158,9 +158,11 @@ pub enum FinishPhase {
     Announcing {
         since: u32,
     },
-    /// Backing out of the target along the way it came, to leave room for the team.
+    /// Backing out of the target along the way it came, to leave room for the team; `off_at`:
+    /// the cycle the ground sensor first read no target.
     Vacating {
         since: u32,
+        off_at: Option<u32>,
     },
     /// EndLed sent.
     Done,

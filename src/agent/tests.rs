@@ -199,7 +199,31 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
         visiting: true,
         ..Leds::default()
     });
+    // The visit echoed: ReturningLed (still on the target), then backing out once it echoes.
     let a = agent.decide(cache_with(&mut cache, &echo), Freshness::NewCycle);
+    assert_eq!((a.returning_led, a.end_led), (Some(true), Some(false)));
+    let mut returning = echo.clone();
+    returning.time = 4;
+    returning.leds = Some(Leds {
+        returning: true,
+        ..Leds::default()
+    });
+    let a = agent.decide(cache_with(&mut cache, &returning), Freshness::NewCycle);
+    assert!(
+        a.left_motor < Some(0.0) && a.right_motor < Some(0.0),
+        "{a:?}"
+    );
+    // Off the target from cycle 5: EndLed `vacate_clear_cycles` later, not before.
+    let clear = AgentConfig::default().tuning.vacate_clear_cycles;
+    let mut off = returning.clone();
+    off.ground = Some(-1);
+    for time in 5..5 + clear {
+        off.time = time;
+        let a = agent.decide(cache_with(&mut cache, &off), Freshness::NewCycle);
+        assert_eq!(a.end_led, Some(false), "{time}");
+    }
+    off.time = 5 + clear;
+    let a = agent.decide(cache_with(&mut cache, &off), Freshness::NewCycle);
     assert_eq!(a.end_led, Some(true));
     assert!(agent.finished());
 }
@@ -550,6 +574,30 @@ fn closed_loop_team_of_five_on_a_target() {
     assert!(finished >= 4, "{done:?}");
 }
 
+/// A target of radius 1 holds one robot, and a FINISHED robot never moves again: the team gets
+/// in only because each robot backs out before it ends (`Tuning::vacate_target`).
+#[test]
+fn closed_loop_team_of_three_shares_a_small_target() {
+    let mut arena = Arena::new((20.0, 20.0), (3.0, 6.0, 0.0), (15.0, 10.0));
+    arena.target.2 = 1.0;
+    arena.starts = (0..3)
+        .map(|k| (3.0, 6.0 + 4.0 * f64::from(k), 0.0))
+        .collect();
+    let reached = |tuning: &Tuning| {
+        let r = arena.run(&noisy(1500), tuning, 0, false);
+        r.robots
+            .iter()
+            .filter(|robot| robot.reached_cycle.is_some() && robot.finished)
+            .count()
+    };
+    assert_eq!(reached(&Tuning::default()), 3);
+    let parking = Tuning {
+        vacate_target: false,
+        ..Tuning::default()
+    };
+    assert_eq!(reached(&parking), 1);
+}
+
 /// Driving straight across the target (Finish over a straight-only Wander) with the ground sensor
 /// 0–14 cycles late: it goes back to where the late reading was taken and finishes there.
 #[test]
@@ -564,8 +612,10 @@ fn closed_loop_ground_latency_backs_onto_the_target() {
         let config = AgentConfig {
             behaviours: vec![BehaviourKind::Finish, BehaviourKind::Wander],
             seed: 0,
+            // Parked where it visited, so the end pose shows where the visit happened.
             tuning: Tuning {
                 wander_straight_fraction: 1.0,
+                vacate_target: false,
                 ..Tuning::default()
             },
         };

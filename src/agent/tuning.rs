@@ -143,13 +143,26 @@ pub struct Tuning {
     /// Finish: cycles to wait for the VisitingLed echo before sending EndLed anyway.
     pub visit_wait_cycles: u32,
     /// Finish: after the visit, switch ReturningLed on (a later step, still on the target), back
-    /// out of the target for `vacate_cycles` and only then send EndLed, leaving the target free
-    /// for the team (a FINISHED robot never moves again). Measured on the 23 real labs with the
-    /// embedded simulator (3 robots, 2 seeds, beacon on) it changed nothing (65/138 reached
-    /// either way: the robots that fail are stuck elsewhere), so it is off.
+    /// out of the target (`vacate_cycles`, `vacate_clear_cycles`) and only then send EndLed,
+    /// leaving the target free for the team: a FINISHED robot never moves again, and a target
+    /// of radius 1 holds one robot. In competitive scoring the return start also takes 100 off
+    /// the robot's penalty (spec §7.1). Measured with full teams on the 23 real labs
+    /// (`ciberrato eval --labs ../shared/labs/INDEX.tsv --seeds 12 --robots 5`; the labs have
+    /// 3 starts, so 828 robots register): off, 633 reach the beacon (76.4 %; in the 8 labs
+    /// with a radius-1 target only the first robot of each run gets in) and 5.22 collisions
+    /// per run; on, 814 (98.3 %) and 1.90. When an early session measured it, the agent
+    /// reached the beacon in 65 of 138 robot-runs and the robots that failed were stuck
+    /// elsewhere, so it stayed off until then.
     pub vacate_target: bool,
-    /// Finish: cycles of backing out at `careful_speed` before EndLed.
+    /// Finish: cycles of backing out at `careful_speed` before EndLed, at most.
     pub vacate_cycles: u32,
+    /// Finish: backing out stops this many cycles after the ground sensor first reads no target
+    /// (the disc is then just out of the valid area, still over the target's edge). Measured as
+    /// above, robots of 828 that reach the beacon (±1, from the table's rounded percentage):
+    /// 0 / 3 / 6 / 8 / 10 cycles → 684 / 735 / 813 / 814 / 814; without this rule, backing a
+    /// fixed 15 / 20 / 30 cycles → 817 / 810 / 804 (30 cycles blocked the way in for team-mates
+    /// in three labs with larger targets, where parking had not been in the way).
+    pub vacate_clear_cycles: u32,
 
     /// GiveWay: a "finished" message heard within this many cycles makes robots near the beacon
     /// obstacles to go around.
@@ -276,8 +289,9 @@ impl Default for Tuning {
             park_speed: 0.03,
             park_max_cycles: 80,
             visit_wait_cycles: 3,
-            vacate_target: false,
+            vacate_target: true,
             vacate_cycles: 30,
+            vacate_clear_cycles: 8,
             give_way_memory: 40,
             give_way_distance: 0.8,
             give_way_max_cycles: 300,

@@ -1,13 +1,16 @@
-//! Finish: the ground sensor shows a target → stop, VisitingLed on for the visit, then EndLed in
-//! a later cycle, once the LED echo shows the visit was applied (spec §7.1: the visit must be
+//! Finish: the ground sensor shows a target → stop, VisitingLed on for the visit, then (after
+//! leaving room, below) EndLed in a later cycle, once the LED echo shows the visit was applied (spec §7.1: the visit must be
 //! scored first, and two intents must never land in the same step).
 //!
-//! Parking: a FINISHED robot never moves again and is an obstacle to the others, and a small
-//! target fits only one or two robots. By default it parks where it entered (braking at once, so
-//! at the edge of the valid disc); with `Tuning::park_deep` it instead creeps on across the target
-//! until the ground sensor says it left, backs in again and parks at the far edge. Measured in the
-//! test world the far edge did not fit more robots, so it is off by default. Either way it then
-//! says `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
+//! Leaving room: a FINISHED robot never moves again and is an obstacle to the others, and a
+//! target of radius 1 holds one robot. By default (`Tuning::vacate_target`) the robot, after
+//! the visit, switches ReturningLed on while still on the target (in competitive scoring that
+//! starts its return and takes 100 off its penalty), backs out the way it came until
+//! `vacate_clear_cycles` after the ground sensor reads no target (at most `vacate_cycles`), and
+//! only then sends EndLed. Without it, it parks where it entered (braking at once, so at the edge
+//! of the valid disc), or with `Tuning::park_deep` creeps on across the target until the ground
+//! sensor says it left, backs in again and parks at the far edge. Either way it then says
+//! `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{FinishPhase, Memory};
@@ -150,19 +153,25 @@ impl Behaviour for Finish {
             FinishPhase::Announcing { since } => {
                 let echoed = p.leds.is_some_and(|l| l.returning);
                 if echoed || now.saturating_sub(since) >= t.visit_wait_cycles {
-                    m.finish = FinishPhase::Vacating { since: now };
+                    m.finish = FinishPhase::Vacating {
+                        since: now,
+                        off_at: None,
+                    };
                     Command::forward(-t.careful_speed)
                 } else {
                     Command::brake()
                 }
             }
-            FinishPhase::Vacating { since } => {
+            FinishPhase::Vacating { since, off_at } => {
+                let off_at = off_at.or(left_target.then_some(now));
                 if now.saturating_sub(since) >= t.vacate_cycles
+                    || off_at.is_some_and(|off| now.saturating_sub(off) >= t.vacate_clear_cycles)
                     || p.back() < t.avoid_front_distance
                     || p.colliding()
                 {
                     done(m)
                 } else {
+                    m.finish = FinishPhase::Vacating { since, off_at };
                     Command::forward(-t.careful_speed)
                 }
             }
@@ -184,6 +193,7 @@ mod tests {
         let off = Scene::new(9).build();
         let mut m = off.memory();
         m.tuning.park_deep = true;
+        m.tuning.vacate_target = false;
         assert!(!finish.wants_control(&off.percept(), &m));
 
         let on = Scene::new(10).ground(0).build();
@@ -232,11 +242,12 @@ mod tests {
     }
 
     #[test]
-    fn without_parking_it_ends_after_the_echo() {
+    fn without_vacating_or_parking_it_ends_after_the_echo() {
         let mut finish = Finish::new();
         let on = Scene::new(10).ground(1).build();
         let mut m = on.memory();
         m.tuning.park_deep = false;
+        m.tuning.vacate_target = false;
         finish.command(&on.percept(), &mut m);
         // No echo yet at 11: keep visiting and braking.
         m.cycle = 11;
@@ -274,7 +285,7 @@ mod tests {
         let mut finish = Finish::new();
         let on = Scene::new(10).ground(0).build();
         let mut m = on.memory();
-        m.tuning.vacate_target = true;
+        assert!(m.tuning.vacate_target, "on by default");
         let c = finish.command(&on.percept(), &mut m);
         assert_eq!((c.visiting_led, c.returning_led), (Some(true), None));
         let visited = Leds {
@@ -301,10 +312,33 @@ mod tests {
             &mut m,
         );
         assert_eq!(wheels(&c), (-0.08, -0.08));
-        m.cycle = 42;
-        let c = finish.command(&Scene::new(42).build().percept(), &mut m);
-        assert_eq!(c.end_led, Some(true));
+        // Still on the target at 13; the ground sensor first reads no target at 20: it backs on
+        // for `vacate_clear_cycles` more, then ends.
+        let clear = m.tuning.vacate_clear_cycles;
+        let mut after_max = m.clone();
+        m.cycle = 13;
+        let c = finish.command(&Scene::new(13).ground(0).build().percept(), &mut m);
+        assert_eq!((wheels(&c), c.end_led), ((-0.08, -0.08), None));
+        for cycle in 20..20 + clear {
+            m.cycle = cycle;
+            let c = finish.command(&Scene::new(cycle).build().percept(), &mut m);
+            assert_eq!((wheels(&c), c.end_led), ((-0.08, -0.08), None), "{cycle}");
+        }
+        m.cycle = 20 + clear;
+        let c = finish.command(&Scene::new(20 + clear).build().percept(), &mut m);
+        assert_eq!((c.drive, c.end_led), (Drive::Brake, Some(true)));
         assert_eq!(m.finish, FinishPhase::Done);
+        // A ground sensor that never reads off the target: it ends after `vacate_cycles`.
+        let end = 12 + after_max.tuning.vacate_cycles;
+        after_max.cycle = end - 1;
+        let c = finish.command(
+            &Scene::new(end - 1).ground(0).build().percept(),
+            &mut after_max,
+        );
+        assert_eq!(c.end_led, None);
+        after_max.cycle = end;
+        let c = finish.command(&Scene::new(end).ground(0).build().percept(), &mut after_max);
+        assert_eq!(c.end_led, Some(true));
     }
 
     #[test]
