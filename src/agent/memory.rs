@@ -164,6 +164,16 @@ pub enum FinishPhase {
         since: u32,
         off_at: Option<u32>,
     },
+    /// ReturningLed echoed at `since`: on the way back to the start pose (FollowPlan drives),
+    /// EndLed there (`Tuning::return_home`).
+    Homing {
+        since: u32,
+    },
+    /// Home: braking until the wheels are still (or `Tuning::visit_wait_cycles` passed since
+    /// `since`), then EndLed, so the robot ends where it stopped.
+    Arriving {
+        since: u32,
+    },
     /// EndLed sent.
     Done,
 }

@@ -222,7 +222,12 @@ pub struct Agent {
 
 impl Agent {
     /// `params` are the Parameters of the simulator's Reply.
-    pub fn new(config: AgentConfig, params: &Parameters) -> Agent {
+    pub fn new(mut config: AgentConfig, params: &Parameters) -> Agent {
+        // Only FollowPlan drives home: without it, a robot would roam after its visit and never
+        // end, so it backs out of the target instead.
+        if !config.behaviours.contains(&BehaviourKind::Plan) {
+            config.tuning.return_home = false;
+        }
         let behaviours = config
             .behaviours
             .iter()

@@ -172,6 +172,8 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
     };
     let mut config = AgentConfig::default();
     config.tuning.park_deep = false;
+    // Backing out, not driving home (that is `closed_loop_team_of_three_shares_a_small_target`).
+    config.tuning.return_home = false;
     let mut agent = Agent::new(config, &params);
     let mut cache = SensorCache::new();
     let mut m = running(1);
@@ -575,7 +577,8 @@ fn closed_loop_team_of_five_on_a_target() {
 }
 
 /// A target of radius 1 holds one robot, and a FINISHED robot never moves again: the team gets
-/// in only because each robot backs out before it ends (`Tuning::vacate_target`).
+/// in only because each robot leaves before it ends (`Tuning::vacate_target`,
+/// `Tuning::return_home`).
 #[test]
 fn closed_loop_team_of_three_shares_a_small_target() {
     let mut arena = Arena::new((20.0, 20.0), (3.0, 6.0, 0.0), (15.0, 10.0));
@@ -583,19 +586,37 @@ fn closed_loop_team_of_three_shares_a_small_target() {
     arena.starts = (0..3)
         .map(|k| (3.0, 6.0 + 4.0 * f64::from(k), 0.0))
         .collect();
-    let reached = |tuning: &Tuning| {
+    let run = |tuning: &Tuning| {
         let r = arena.run(&noisy(1500), tuning, 0, false);
-        r.robots
+        let reached = r
+            .robots
             .iter()
             .filter(|robot| robot.reached_cycle.is_some() && robot.finished)
-            .count()
+            .count();
+        let scores: Vec<i64> = r.robots.iter().map(|robot| robot.score).collect();
+        (reached, scores)
     };
-    assert_eq!(reached(&Tuning::default()), 3);
+    // By default each drives home after its visit and ends there.
+    let (home, home_scores) = run(&Tuning::default());
+    assert_eq!(home, 3);
+    // Backing out and ending by the target leaves room too...
+    let backing = Tuning {
+        return_home: false,
+        ..Tuning::default()
+    };
+    let (backed, backed_scores) = run(&backing);
+    assert_eq!(backed, 3);
+    // ...but the competitive score's return term (100 at the target, 0 at the start, spec
+    // §7.1) is what the way home earns: lower is better.
+    for (home, backed) in home_scores.iter().zip(&backed_scores) {
+        assert!(home + 50 < *backed, "{home_scores:?} {backed_scores:?}");
+    }
+    // Parked on the target, the first robot keeps the others out.
     let parking = Tuning {
         vacate_target: false,
         ..Tuning::default()
     };
-    assert_eq!(reached(&parking), 1);
+    assert_eq!(run(&parking).0, 1);
 }
 
 /// Driving straight across the target (Finish over a straight-only Wander) with the ground sensor

@@ -154,6 +154,22 @@ pub struct Tuning {
     /// reached the beacon in 65 of 138 robot-runs and the robots that failed were stuck
     /// elsewhere, so it stayed off until then.
     pub vacate_target: bool,
+    /// Finish, with `vacate_target`: once ReturningLed is echoed, drive back to the start pose
+    /// (FollowPlan plans the way; without FollowPlan in the behaviour list this is off) and send
+    /// EndLed there, instead of backing out and ending by the target. The target and the ways
+    /// to it stay free, and in competitive scoring the return term falls from 100 to 0 at the
+    /// start (spec §7.1). Measured with full teams (`eval --robots 5`; backing out → home):
+    /// the 23 real labs (`--seeds 12`) 814 → 822 of 828 registered robots reach the beacon,
+    /// collisions per run 1.90 → 2.48; generated mazes (`--seeds 2`, 1000 robot-runs each)
+    /// gen3 71.8 → 92.9 %, gen7 66.8 → 92.5 %; the competition variants (`--count 8 --seed 2`,
+    /// `--seeds 2`) 1088 → 1095 of 1104; teams on maps/default (`SET=team SEEDS=40
+    /// measure_agent`) 100 % either way, median 344 → 379 cycles (robots on their way home meet
+    /// the ones still coming). Single robots reach the beacon as before. At home it brakes
+    /// and sends EndLed once the wheels are still, so the run's last step moves nothing (a
+    /// robot ending on the move made two runs with one seed record different last positions).
+    pub return_home: bool,
+    /// Finish: the start pose counts as reached within this distance.
+    pub home_tolerance: f64,
     /// Finish: cycles of backing out at `careful_speed` before EndLed, at most.
     pub vacate_cycles: u32,
     /// Finish: backing out stops this many cycles after the ground sensor first reads no target
@@ -291,6 +307,8 @@ impl Default for Tuning {
             visit_wait_cycles: 3,
             vacate_target: true,
             vacate_cycles: 30,
+            return_home: true,
+            home_tolerance: 0.5,
             vacate_clear_cycles: 8,
             give_way_memory: 40,
             give_way_distance: 0.8,

@@ -5,9 +5,11 @@
 //! Leaving room: a FINISHED robot never moves again and is an obstacle to the others, and a
 //! target of radius 1 holds one robot. By default (`Tuning::vacate_target`) the robot, after
 //! the visit, switches ReturningLed on while still on the target (in competitive scoring that
-//! starts its return and takes 100 off its penalty), backs out the way it came until
+//! starts its return and takes 100 off its penalty), then drives home (`Tuning::return_home`:
+//! FollowPlan plans the way to the start pose, Finish brakes there and sends EndLed once the
+//! wheels are still). With `return_home` off it instead backs out the way it came until
 //! `vacate_clear_cycles` after the ground sensor reads no target (at most `vacate_cycles`), and
-//! only then sends EndLed. Without it, it parks where it entered (braking at once, so at the edge
+//! then sends EndLed. Without `vacate_target`, it parks where it entered (braking at once, so at the edge
 //! of the valid disc), or with `Tuning::park_deep` creeps on across the target until the ground
 //! sensor says it left, backs in again and parks at the far edge. Either way it then says
 //! `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
@@ -38,6 +40,9 @@ fn creep(m: &Memory) -> Command {
         .map_or(0.0, |b| 0.3 * b);
     Command::arc(m.tuning.park_speed, turn.clamp(-0.05, 0.05)).with_visiting(false)
 }
+
+/// Wheel outputs below this count as standing still (the run's last step then moves nothing).
+const STILL_POWER: f64 = 0.005;
 
 /// Distance within which a remembered target pose counts as reached.
 const RETURN_TOLERANCE: f64 = 0.05;
@@ -75,7 +80,12 @@ impl Behaviour for Finish {
     }
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
-        m.finish != FinishPhase::Idle || p.on_target().is_some()
+        match m.finish {
+            FinishPhase::Idle => p.on_target().is_some(),
+            // The way home is FollowPlan's; Finish only ends the run there.
+            FinishPhase::Homing { .. } => m.pose.distance_to(0.0, 0.0) < m.tuning.home_tolerance,
+            _ => true,
+        }
     }
 
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
@@ -152,14 +162,17 @@ impl Behaviour for Finish {
             }
             FinishPhase::Announcing { since } => {
                 let echoed = p.leds.is_some_and(|l| l.returning);
-                if echoed || now.saturating_sub(since) >= t.visit_wait_cycles {
+                if !(echoed || now.saturating_sub(since) >= t.visit_wait_cycles) {
+                    Command::brake()
+                } else if t.return_home {
+                    m.finish = FinishPhase::Homing { since: now };
+                    Command::brake()
+                } else {
                     m.finish = FinishPhase::Vacating {
                         since: now,
                         off_at: None,
                     };
                     Command::forward(-t.careful_speed)
-                } else {
-                    Command::brake()
                 }
             }
             FinishPhase::Vacating { since, off_at } => {
@@ -173,6 +186,20 @@ impl Behaviour for Finish {
                 } else {
                     m.finish = FinishPhase::Vacating { since, off_at };
                     Command::forward(-t.careful_speed)
+                }
+            }
+            FinishPhase::Homing { .. } => {
+                m.finish = FinishPhase::Arriving { since: now };
+                Command::brake()
+            }
+            FinishPhase::Arriving { since } => {
+                let (left, right) = m.wheel_outputs;
+                if left.abs().max(right.abs()) < STILL_POWER
+                    || now.saturating_sub(since) >= t.visit_wait_cycles
+                {
+                    done(m)
+                } else {
+                    Command::brake()
                 }
             }
             FinishPhase::Done => Command::idle().with_end(true).with_say(FINISHED_MESSAGE),
@@ -286,6 +313,7 @@ mod tests {
         let on = Scene::new(10).ground(0).build();
         let mut m = on.memory();
         assert!(m.tuning.vacate_target, "on by default");
+        m.tuning.return_home = false;
         let c = finish.command(&on.percept(), &mut m);
         assert_eq!((c.visiting_led, c.returning_led), (Some(true), None));
         let visited = Leds {
@@ -339,6 +367,46 @@ mod tests {
         after_max.cycle = end;
         let c = finish.command(&Scene::new(end).ground(0).build().percept(), &mut after_max);
         assert_eq!(c.end_led, Some(true));
+    }
+
+    #[test]
+    fn after_returning_led_it_leaves_the_way_home_to_others_and_ends_at_the_start() {
+        let mut finish = Finish::new();
+        let on = Scene::new(10).ground(0).build();
+        let mut m = on.memory();
+        assert!(m.tuning.return_home, "on by default");
+        m.pose.x = 6.0;
+        m.finish = FinishPhase::Announcing { since: 10 };
+        let returning = Leds {
+            returning: true,
+            ..Leds::default()
+        };
+        m.cycle = 11;
+        let echoed = Scene::new(11).ground(0).leds(returning).build();
+        assert!(finish.wants_control(&echoed.percept(), &m));
+        let c = finish.command(&echoed.percept(), &mut m);
+        assert_eq!((c.drive, c.end_led), (Drive::Brake, None));
+        assert_eq!(m.finish, FinishPhase::Homing { since: 11 });
+        // On the target still, or anywhere away from the start: not Finish's to drive.
+        m.cycle = 12;
+        assert!(!finish.wants_control(&Scene::new(12).ground(0).build().percept(), &m));
+        m.pose.x = 0.6;
+        assert!(!finish.wants_control(&Scene::new(12).build().percept(), &m));
+        // Home, still moving: brake first; EndLed once the wheels are still.
+        m.pose.x = 0.4;
+        m.wheel_outputs = (0.1, 0.1);
+        let home = Scene::new(12).build();
+        assert!(finish.wants_control(&home.percept(), &m));
+        let c = finish.command(&home.percept(), &mut m);
+        assert_eq!((c.drive, c.end_led), (Drive::Brake, None));
+        m.cycle = 13;
+        let c = finish.command(&Scene::new(13).build().percept(), &mut m);
+        assert_eq!((c.drive, c.end_led), (Drive::Brake, None));
+        m.cycle = 14;
+        m.wheel_outputs = (0.0, 0.001);
+        let c = finish.command(&Scene::new(14).build().percept(), &mut m);
+        assert_eq!(c.end_led, Some(true));
+        assert_eq!(m.finish, FinishPhase::Done);
     }
 
     #[test]

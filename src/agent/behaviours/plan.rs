@@ -302,12 +302,17 @@ impl Behaviour for FollowPlan {
     }
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
-        if m.finish != FinishPhase::Idle || p.on_target().is_some() {
+        let homing = matches!(m.finish, FinishPhase::Homing { .. });
+        if !homing && (m.finish != FinishPhase::Idle || p.on_target().is_some()) {
             self.path.clear();
             return false;
         }
         self.track(m);
-        let goal = self.goal(m);
+        let goal = if homing {
+            PlanGoal::Point { x: 0.0, y: 0.0 }
+        } else {
+            self.goal(m)
+        };
         if m.cycle >= self.retry_at && self.needs_plan(goal, m) {
             self.replan(goal, m);
             self.track(m);

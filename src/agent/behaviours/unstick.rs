@@ -53,7 +53,7 @@ impl Behaviour for Unstick {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let t = &m.tuning;
-        if m.finish != FinishPhase::Idle {
+        if !matches!(m.finish, FinishPhase::Idle | FinishPhase::Homing { .. }) {
             self.rearm(m);
             return false;
         }
