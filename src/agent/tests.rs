@@ -576,6 +576,20 @@ fn closed_loop_team_of_five_on_a_target() {
     assert!(finished >= 4, "{done:?}");
 }
 
+#[test]
+fn without_follow_plan_nobody_drives_home_so_it_backs_out_instead() {
+    let params = Parameters::default();
+    let with_plan = Agent::new(AgentConfig::default(), &params);
+    assert!(with_plan.memory().tuning.return_home);
+    let config = AgentConfig {
+        behaviours: vec![BehaviourKind::Finish, BehaviourKind::Wander],
+        ..AgentConfig::default()
+    };
+    let without = Agent::new(config, &params);
+    assert!(!without.memory().tuning.return_home);
+    assert!(without.memory().tuning.vacate_target);
+}
+
 /// A target of radius 1 holds one robot, and a FINISHED robot never moves again: the team gets
 /// in only because each robot leaves before it ends (`Tuning::vacate_target`,
 /// `Tuning::return_home`).
