@@ -73,6 +73,7 @@ fn main() -> anyhow::Result<()> {
     for &p in &positions {
         let config = AgentConfig {
             seed: agent_seed.wrapping_add(u64::from(p)),
+            id: Some(p),
             ..AgentConfig::default()
         };
         sim.queue_registration(u64::from(p), config.registration(format!("map{p}"), p));

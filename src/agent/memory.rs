@@ -229,6 +229,16 @@ pub struct Memory {
     pub target_entry: Option<Pose>,
     /// Last cycle a robot was heard saying it finished.
     pub finished_heard_at: Option<u32>,
+    /// This robot's id (its grid position) when known: team-mates' messages carry theirs.
+    pub id: Option<u32>,
+    /// Last cycle of a close call: an obstacle within `avoid_front_distance` ahead, or a
+    /// collision.
+    pub close_call_at: Option<u32>,
+    /// Last cycle a team-mate with a lower id said it was jammed.
+    pub jam_heard_at: Option<u32>,
+    /// A behaviour holds the robot still on purpose until this cycle (MakeWay): Unstick does
+    /// not take that for being stuck.
+    pub holding_until: u32,
     /// Name of the behaviour that acted last cycle.
     pub last_behaviour: Option<&'static str>,
     /// The waypoint FollowPlan steered to when it last acted (agent frame), for inspecting a run.
@@ -266,6 +276,10 @@ impl Memory {
             target_pose: None,
             target_entry: None,
             finished_heard_at: None,
+            id: None,
+            close_call_at: None,
+            jam_heard_at: None,
+            holding_until: 0,
             last_behaviour: None,
             contact_bearing: None,
             waypoint: None,
@@ -300,6 +314,21 @@ impl Memory {
             distance,
             visible: false,
         })
+    }
+
+    /// A close call within `jam_memory` cycles.
+    pub fn jammed(&self) -> bool {
+        self.close_call_at
+            .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.jam_memory)
+    }
+
+    /// Jammed, and so is a team-mate with a lower id within hearing (8 units): this robot is the
+    /// one to give way.
+    pub fn must_make_way(&self) -> bool {
+        self.jammed()
+            && self
+                .jam_heard_at
+                .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.jam_memory)
     }
 
     /// A robot said it finished within the GiveWay memory.

@@ -24,6 +24,7 @@ use crate::sensors::{Freshness, SensorCache};
 
 use arbiter::{Arbiter, Behaviour};
 use behaviours::finish::FINISHED_MESSAGE;
+use behaviours::make_way::JAM_MESSAGE;
 use memory::Memory;
 use percept::{Percept, wrap_angle};
 use pose::PoseEstimator;
@@ -58,10 +59,12 @@ pub enum BehaviourKind {
     Unstick,
     /// Follows a path planned on the occupancy map.
     Plan,
+    /// Backs away and waits when jammed against a team-mate with a lower id.
+    MakeWay,
 }
 
 impl BehaviourKind {
-    pub const ALL: [BehaviourKind; 11] = [
+    pub const ALL: [BehaviourKind; 12] = [
         BehaviourKind::Avoid,
         BehaviourKind::Finish,
         BehaviourKind::Beacon,
@@ -73,6 +76,7 @@ impl BehaviourKind {
         BehaviourKind::GiveWay,
         BehaviourKind::Unstick,
         BehaviourKind::Plan,
+        BehaviourKind::MakeWay,
     ];
 
     /// The name used in lists (`parse_behaviours`) and reports.
@@ -89,6 +93,7 @@ impl BehaviourKind {
             BehaviourKind::GiveWay => "give-way",
             BehaviourKind::Unstick => "unstick",
             BehaviourKind::Plan => "plan",
+            BehaviourKind::MakeWay => "make-way",
         }
     }
 
@@ -106,6 +111,7 @@ impl BehaviourKind {
             BehaviourKind::GiveWay => Box::new(give_way::GiveWay::new()),
             BehaviourKind::Unstick => Box::new(unstick::Unstick::new()),
             BehaviourKind::Plan => Box::new(plan::FollowPlan::new()),
+            BehaviourKind::MakeWay => Box::new(make_way::MakeWay::new()),
         }
     }
 }
@@ -144,10 +150,13 @@ pub fn parse_behaviours(list: &str) -> Result<Vec<BehaviourKind>, AgentError> {
 /// round robots parked on the target (they are obstacles in its map), and measured on teams of
 /// five (`SET=team SEEDS=30 examples/measure_agent`, 150 robot-runs) GiveWay above it cost
 /// robots (90.0 % reached with it, 93.3 % without); single-robot runs never hear a finished
-/// robot, so they are unchanged.
+/// robot, so they are unchanged. MakeWay sits high, under Finish: a robot giving way must not
+/// be pulled back into the jam by Unstick or the planner (it acts only in teams; measured in
+/// the README, "Team-mates jammed against each other").
 pub fn default_behaviours() -> Vec<BehaviourKind> {
     vec![
         BehaviourKind::Finish,
+        BehaviourKind::MakeWay,
         BehaviourKind::Unstick,
         BehaviourKind::Avoid,
         BehaviourKind::Plan,
@@ -168,6 +177,9 @@ pub struct AgentConfig {
     /// Seed of every random choice (Wander).
     pub seed: u64,
     pub tuning: Tuning,
+    /// The robot's id (its grid position), when known: MakeWay compares it with the ids of
+    /// jammed team-mates. `None`: this robot never gives way.
+    pub id: Option<u32>,
 }
 
 impl AgentConfig {
@@ -196,6 +208,7 @@ impl Default for AgentConfig {
             behaviours: default_behaviours(),
             seed: 0,
             tuning: Tuning::default(),
+            id: None,
         }
     }
 }
@@ -238,7 +251,10 @@ impl Agent {
             ir_angles: config.tuning.ir_angles_deg,
             arbiter: Arbiter::new(behaviours),
             request_priority: request_priority(params, config.tuning.target_beacon),
-            memory: Memory::new(config.tuning, params.clone()),
+            memory: Memory {
+                id: config.id,
+                ..Memory::new(config.tuning, params.clone())
+            },
             pose: PoseEstimator::new(),
             last_actions: None,
             last_inputs: (0.0, 0.0),
@@ -309,7 +325,9 @@ impl Agent {
             returning_led: Some(self.leds.returning),
             visiting_led: Some(self.leds.visiting),
             sensor_requests: self.sensor_requests(cycle),
-            say: command.say,
+            say: command.say.or_else(|| {
+                (percept.started && self.memory.jammed()).then(|| JAM_MESSAGE.to_string())
+            }),
         };
         self.last_actions = Some(actions.clone());
         actions
@@ -387,6 +405,14 @@ impl Agent {
         }
         if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
             m.finished_heard_at = Some(p.cycle);
+        }
+        if p.colliding() || p.front() < m.tuning.avoid_front_distance {
+            m.close_call_at = Some(p.cycle);
+        }
+        if let Some(id) = m.id
+            && p.heard.iter().any(|h| h.text == JAM_MESSAGE && h.from < id)
+        {
+            m.jam_heard_at = Some(p.cycle);
         }
         if self.run_started {
             behaviours::escape_loop::note_visit(m);

@@ -48,7 +48,7 @@ fn parse_behaviours_accepts_names_and_lists_valid_ones_on_error() {
     assert_eq!(
         err.to_string(),
         "unknown behaviour `fly`; valid behaviours: avoid, finish, beacon, approx-beacon, \
-         follow-wall, wander, wall-bug, escape-loop, give-way, unstick, plan"
+         follow-wall, wander, wall-bug, escape-loop, give-way, unstick, plan, make-way"
     );
     assert!(matches!(
         parse_behaviours(" , "),
@@ -57,6 +57,47 @@ fn parse_behaviours_accepts_names_and_lists_valid_ones_on_error() {
     let names: Vec<_> = default_behaviours().iter().map(|k| k.name()).collect();
     assert_eq!(names.first(), Some(&"finish"));
     assert_eq!(names.last(), Some(&"wander"));
+}
+
+#[test]
+fn a_close_call_is_said_and_only_lower_ids_jams_make_it_give_way() {
+    use behaviours::make_way::JAM_MESSAGE;
+    let params = Parameters::default();
+    let config = AgentConfig {
+        id: Some(3),
+        ..AgentConfig::default()
+    };
+    let mut agent = Agent::new(config, &params);
+    let mut cache = SensorCache::new();
+    let mut step = |agent: &mut Agent, time: u32, front: f64, heard: &[(u32, &str)]| {
+        let mut m = running(time);
+        m.ir[0] = Some(1.0 / front);
+        m.messages = heard
+            .iter()
+            .map(|&(from, text)| crate::protocol::HeardMessage {
+                from,
+                text: text.into(),
+            })
+            .collect();
+        cache.update(&m);
+        agent.decide(&cache, Freshness::NewCycle)
+    };
+    // Free ahead: nothing to say.
+    assert_eq!(step(&mut agent, 1, 3.0, &[]).say, None);
+    // A team-mate with a higher id is jammed too: this robot says so and keeps going.
+    let a = step(&mut agent, 2, 0.1, &[(4, JAM_MESSAGE), (3, JAM_MESSAGE)]);
+    assert_eq!(a.say.as_deref(), Some(JAM_MESSAGE));
+    assert_ne!(agent.active_behaviour(), Some("make-way"));
+    // Its own echo (id 3) does not count either.
+    step(&mut agent, 3, 0.1, &[(3, JAM_MESSAGE)]);
+    assert_ne!(agent.active_behaviour(), Some("make-way"));
+    // A lower id is jammed within hearing: this one gives way, backing off.
+    let a = step(&mut agent, 4, 0.1, &[(1, JAM_MESSAGE), (3, JAM_MESSAGE)]);
+    assert_eq!(agent.active_behaviour(), Some("make-way"));
+    assert!(a.left_motor.is_some_and(|l| l < 0.0) && a.right_motor.is_some_and(|r| r < 0.0));
+    // The close call is remembered for `jam_memory` cycles, then the robot says nothing.
+    let quiet_from = 4 + agent.memory().tuning.jam_memory + 1;
+    assert_eq!(step(&mut agent, quiet_from, 3.0, &[]).say, None);
 }
 
 #[test]
@@ -653,6 +694,7 @@ fn closed_loop_ground_latency_backs_onto_the_target() {
                 vacate_target: false,
                 ..Tuning::default()
             },
+            id: None,
         };
         let sim = SimConfig {
             lab: arena.lab(),

@@ -188,6 +188,15 @@ pub struct Tuning {
     /// GiveWay: after this many cycles of going round it waits in place.
     pub give_way_max_cycles: u32,
 
+    /// MakeWay: a close call (an obstacle nearer than `avoid_front_distance` ahead, or a
+    /// collision) within this many cycles makes the robot jammed: it says `JAM_MESSAGE`, and a
+    /// jam heard from a team-mate with a lower id within this many cycles makes it give way.
+    pub jam_memory: u32,
+    /// MakeWay: cycles of backing away (at `careful_speed`, while the back is clear).
+    pub make_way_back_cycles: u32,
+    /// MakeWay: cycles it holds still in all, backing included.
+    pub make_way_cycles: u32,
+
     /// The occupancy map: cell size, extent, how readings become evidence.
     pub map: MapTuning,
     /// Each cycle only the IR sensors whose index plus the cycle is a multiple of this feed the
@@ -312,6 +321,9 @@ impl Default for Tuning {
             vacate_clear_cycles: 8,
             give_way_memory: 40,
             give_way_distance: 0.8,
+            jam_memory: 10,
+            make_way_back_cycles: 12,
+            make_way_cycles: 16,
             give_way_max_cycles: 300,
             map: MapTuning::default(),
             map_sensor_stride: 1,

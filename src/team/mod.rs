@@ -93,6 +93,7 @@ pub async fn run_team(
                 behaviours: config.behaviours.clone(),
                 seed: config.seed.wrapping_add(u64::from(pos)),
                 tuning: Default::default(),
+                id: Some(pos),
             },
             timeout: config.timeout,
             link: config.link.clone(),

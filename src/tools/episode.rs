@@ -132,6 +132,7 @@ pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
     for &pos in &episode.positions {
         let config = AgentConfig {
             seed: episode.agent.seed.wrapping_add(u64::from(pos)),
+            id: Some(pos),
             ..episode.agent.clone()
         };
         sim.queue_registration(

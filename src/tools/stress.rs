@@ -558,6 +558,7 @@ impl RobotTask {
         };
         let agent_config = AgentConfig {
             seed: self.config.seed.wrapping_add(u64::from(self.pos)),
+            id: Some(self.pos),
             ..AgentConfig::default()
         };
         let registration = agent_config.registration(self.name.clone(), self.pos);

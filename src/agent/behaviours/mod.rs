@@ -7,6 +7,7 @@ pub mod escape_loop;
 pub mod finish;
 pub mod follow_wall;
 pub mod give_way;
+pub mod make_way;
 pub mod plan;
 pub mod unstick;
 pub mod wall_bug;

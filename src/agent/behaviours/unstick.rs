@@ -1,7 +1,9 @@
 //! Unstick: the robot has not moved out of a small disc for a while (two behaviours undoing each
 //! other's rotation at a corner, a beacon pulling it back against the wall Avoid turns it away
 //! from, a wedge against a corner): turn to the freest direction, drive out, and let the beacon
-//! seekers stand down for a while so the explorers take it elsewhere.
+//! seekers stand down for a while so the explorers take it elsewhere. Driving out ends early
+//! when the front closes in or the robot collides (a team-mate beside it that the front sensor
+//! does not see): Avoid below knows how to back away from a contact.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{FinishPhase, Memory, Side};
@@ -53,7 +55,9 @@ impl Behaviour for Unstick {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let t = &m.tuning;
-        if !matches!(m.finish, FinishPhase::Idle | FinishPhase::Homing { .. }) {
+        if !matches!(m.finish, FinishPhase::Idle | FinishPhase::Homing { .. })
+            || m.cycle <= m.holding_until
+        {
             self.rearm(m);
             return false;
         }
@@ -89,6 +93,7 @@ impl Behaviour for Unstick {
             Phase::Driving { since } => {
                 if m.cycle.saturating_sub(since) >= t.unstick_drive_cycles
                     || p.front() < t.avoid_front_distance
+                    || p.colliding()
                 {
                     self.rearm(m);
                     return false;
@@ -149,6 +154,52 @@ mod tests {
         assert!(m.exploring());
         m.cycle += m.tuning.unstick_drive_cycles;
         assert!(!u.wants_control(&open.percept(), &m), "done driving");
+    }
+
+    #[test]
+    fn driving_out_stops_at_a_collision() {
+        // Driving out into a team-mate beside it (the front sensor sees nothing): it once kept
+        // pushing for the whole drive; a collision hands over to Avoid at once.
+        let boxed = Scene::new(0).distances([0.3, 0.4, 2.0, 3.0]).build();
+        let mut u = Unstick::new();
+        let mut m = boxed.memory();
+        m.cycle = m.tuning.stuck_cycles;
+        assert!(u.wants_control(&boxed.percept(), &m));
+        u.command(&boxed.percept(), &mut m);
+        let open = Scene::new(0).distances([2.0, 0.4, 2.0, 3.0]).build();
+        m.cycle += m.tuning.unstick_min_turn_cycles;
+        assert!(u.wants_control(&open.percept(), &m));
+        assert_eq!(wheels(&u.command(&open.percept(), &mut m)), (0.08, 0.08));
+        m.cycle += 1;
+        assert!(u.wants_control(&open.percept(), &m), "still driving out");
+        let bumped = Scene::new(0)
+            .distances([2.0, 0.4, 2.0, 3.0])
+            .collision()
+            .build();
+        m.cycle += 1;
+        assert!(
+            !u.wants_control(&bumped.percept(), &m),
+            "a collision ends it"
+        );
+    }
+
+    #[test]
+    fn holding_still_on_purpose_is_not_being_stuck() {
+        let scene = Scene::new(0).distances([0.3, 0.4, 2.0, 3.0]).build();
+        let mut u = Unstick::new();
+        let mut m = scene.memory();
+        let stuck = m.tuning.stuck_cycles;
+        // MakeWay holds the robot still until cycle `stuck + 10`.
+        m.holding_until = stuck + 10;
+        for cycle in 0..=stuck + 10 {
+            m.cycle = cycle;
+            assert!(!u.wants_control(&scene.percept(), &m), "cycle {cycle}");
+        }
+        // The stuck clock starts when the hold ends.
+        m.cycle = 2 * stuck + 9;
+        assert!(!u.wants_control(&scene.percept(), &m));
+        m.cycle = 2 * stuck + 10;
+        assert!(u.wants_control(&scene.percept(), &m));
     }
 
     #[test]

@@ -1,0 +1,137 @@
+//! MakeWay: two team-mates jammed against each other (in a doorway, head on in a corridor)
+//! each see an obstacle where their map is free, back off, replan the same way and meet again,
+//! over and over. Every robot with a close call (an obstacle within `avoid_front_distance` ahead,
+//! or a collision) says `JAM_MESSAGE` for `jam_memory` cycles; one that is jammed itself and
+//! hears it from a team-mate with a lower id (within the simulator's 8 units) gives way: it backs
+//! away while its back is clear and holds still, `make_way_cycles` in all, so the lower id goes
+//! first. Ids are distinct, so of two jammed robots exactly one gives way.
+
+use crate::agent::arbiter::Behaviour;
+use crate::agent::memory::{FinishPhase, Memory};
+use crate::agent::motion::Command;
+use crate::agent::percept::Percept;
+
+/// What a robot with a close call says (heard within 8 units, with its id).
+pub const JAM_MESSAGE: &str = "ciberrato:jam";
+
+#[derive(Debug, Default)]
+pub struct MakeWay {
+    /// Giving way since this cycle.
+    since: Option<u32>,
+}
+
+impl MakeWay {
+    pub fn new() -> MakeWay {
+        MakeWay::default()
+    }
+}
+
+impl Behaviour for MakeWay {
+    fn name(&self) -> &'static str {
+        "make-way"
+    }
+
+    fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
+        let moving_on = matches!(m.finish, FinishPhase::Idle | FinishPhase::Homing { .. });
+        if !moving_on || p.on_target().is_some() {
+            self.since = None;
+            return false;
+        }
+        if let Some(since) = self.since {
+            if m.cycle.saturating_sub(since) < m.tuning.make_way_cycles {
+                return true;
+            }
+            self.since = None;
+        }
+        if m.must_make_way() {
+            self.since = Some(m.cycle);
+            return true;
+        }
+        false
+    }
+
+    fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
+        let t = &m.tuning;
+        let since = self.since.unwrap_or(m.cycle);
+        m.holding_until = since.saturating_add(t.make_way_cycles);
+        m.wall_error = None;
+        if m.cycle.saturating_sub(since) < t.make_way_back_cycles && p.back() > t.clear_distance {
+            Command::forward(-t.careful_speed)
+        } else {
+            Command::brake()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::behaviours::testkit::{Scene, wheels};
+
+    /// Robot 3, jammed at `cycle` and hearing a lower id jammed at the same time.
+    fn jammed_against_a_lower_id(m: &mut Memory, cycle: u32) {
+        m.id = Some(3);
+        m.cycle = cycle;
+        m.close_call_at = Some(cycle);
+        m.jam_heard_at = Some(cycle);
+    }
+
+    #[test]
+    fn jammed_against_a_lower_id_it_backs_away_then_holds_still_then_goes_on() {
+        let scene = Scene::new(100).distances([0.2, 2.0, 2.0, 3.0]).build();
+        let p = scene.percept();
+        let mut m = scene.memory();
+        let mut w = MakeWay::new();
+        jammed_against_a_lower_id(&mut m, 100);
+        assert!(w.wants_control(&p, &m));
+        let back = m.tuning.careful_speed;
+        assert_eq!(wheels(&w.command(&p, &mut m)), (-back, -back));
+        assert_eq!(m.holding_until, 100 + m.tuning.make_way_cycles);
+        // The jam is over (nothing heard, no close call) but the hold runs its course.
+        m.close_call_at = None;
+        m.jam_heard_at = None;
+        m.cycle = 100 + m.tuning.make_way_back_cycles;
+        assert!(w.wants_control(&p, &m));
+        assert_eq!(
+            w.command(&p, &mut m).wheel_inputs(0.1, 0.1),
+            (-0.1, -0.1),
+            "brakes"
+        );
+        m.cycle = 100 + m.tuning.make_way_cycles;
+        assert!(!w.wants_control(&p, &m), "released");
+    }
+
+    #[test]
+    fn with_its_back_against_something_it_only_holds_still() {
+        let scene = Scene::new(100).distances([0.2, 2.0, 2.0, 0.3]).build();
+        let p = scene.percept();
+        let mut m = scene.memory();
+        let mut w = MakeWay::new();
+        jammed_against_a_lower_id(&mut m, 100);
+        assert!(w.wants_control(&p, &m));
+        assert_eq!(w.command(&p, &mut m).wheel_inputs(0.0, 0.0), (0.0, 0.0));
+    }
+
+    #[test]
+    fn the_lowest_id_a_robot_not_jammed_and_a_finishing_robot_go_on() {
+        let scene = Scene::new(100).distances([0.2, 2.0, 2.0, 3.0]).build();
+        let p = scene.percept();
+        let mut w = MakeWay::new();
+        // Jammed, but no lower id was heard: it is the one that goes first.
+        let mut m = scene.memory();
+        jammed_against_a_lower_id(&mut m, 100);
+        m.jam_heard_at = None;
+        assert!(!w.wants_control(&p, &m));
+        // A lower id heard, but this robot had no close call: not its jam.
+        m.jam_heard_at = Some(100);
+        m.close_call_at = Some(100 - m.tuning.jam_memory - 1);
+        assert!(!w.wants_control(&p, &m));
+        // Visiting the target: never.
+        m.close_call_at = Some(100);
+        m.finish = FinishPhase::Visiting { since: 90 };
+        assert!(!w.wants_control(&p, &m));
+        // Driving home it gives way like an explorer.
+        m.finish = FinishPhase::Homing { since: 90 };
+        assert!(w.wants_control(&p, &m));
+    }
+}
