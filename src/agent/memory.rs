@@ -234,7 +234,8 @@ pub struct Memory {
     /// Last cycle of a close call: an obstacle within `avoid_front_distance` ahead, or a
     /// collision.
     pub close_call_at: Option<u32>,
-    /// Last cycle a team-mate with a lower id said it was jammed.
+    /// Last cycle a team-mate that outranks this robot (`make_way::outranks`) said it was
+    /// jammed.
     pub jam_heard_at: Option<u32>,
     /// A behaviour holds the robot still on purpose until this cycle (MakeWay): Unstick does
     /// not take that for being stuck.
@@ -322,8 +323,8 @@ impl Memory {
             .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.jam_memory)
     }
 
-    /// Jammed, and so is a team-mate with a lower id within hearing (8 units): this robot is the
-    /// one to give way.
+    /// Jammed, and so is a team-mate within hearing (8 units) that outranks it: this robot is
+    /// the one to give way.
     pub fn must_make_way(&self) -> bool {
         self.jammed()
             && self

@@ -24,7 +24,7 @@ use crate::sensors::{Freshness, SensorCache};
 
 use arbiter::{Arbiter, Behaviour};
 use behaviours::finish::FINISHED_MESSAGE;
-use behaviours::make_way::JAM_MESSAGE;
+use behaviours::make_way;
 use memory::Memory;
 use percept::{Percept, wrap_angle};
 use pose::PoseEstimator;
@@ -326,7 +326,10 @@ impl Agent {
             visiting_led: Some(self.leds.visiting),
             sensor_requests: self.sensor_requests(cycle),
             say: command.say.or_else(|| {
-                (percept.started && self.memory.jammed()).then(|| JAM_MESSAGE.to_string())
+                (percept.started && self.memory.jammed()).then(|| {
+                    let homing = matches!(self.memory.finish, memory::FinishPhase::Homing { .. });
+                    make_way::jam_message(homing).to_string()
+                })
             }),
         };
         self.last_actions = Some(actions.clone());
@@ -409,8 +412,11 @@ impl Agent {
         if p.colliding() || p.front() < m.tuning.avoid_front_distance {
             m.close_call_at = Some(p.cycle);
         }
+        let homing = matches!(m.finish, memory::FinishPhase::Homing { .. });
         if let Some(id) = m.id
-            && p.heard.iter().any(|h| h.text == JAM_MESSAGE && h.from < id)
+            && p.heard
+                .iter()
+                .any(|h| make_way::outranks(&h.text, h.from, id, homing))
         {
             m.jam_heard_at = Some(p.cycle);
         }

@@ -60,8 +60,8 @@ fn parse_behaviours_accepts_names_and_lists_valid_ones_on_error() {
 }
 
 #[test]
-fn a_close_call_is_said_and_only_lower_ids_jams_make_it_give_way() {
-    use behaviours::make_way::JAM_MESSAGE;
+fn a_close_call_is_said_and_only_jams_that_outrank_it_make_it_give_way() {
+    use behaviours::make_way::{HOMING_JAM_MESSAGE, JAM_MESSAGE};
     let params = Parameters::default();
     let config = AgentConfig {
         id: Some(3),
@@ -98,6 +98,11 @@ fn a_close_call_is_said_and_only_lower_ids_jams_make_it_give_way() {
     // The close call is remembered for `jam_memory` cycles, then the robot says nothing.
     let quiet_from = 4 + agent.memory().tuning.jam_memory + 1;
     assert_eq!(step(&mut agent, quiet_from, 3.0, &[]).say, None);
+    // Long after: a higher id that explores does not make it give way, one driving home does.
+    step(&mut agent, 100, 0.1, &[(4, JAM_MESSAGE)]);
+    assert_ne!(agent.active_behaviour(), Some("make-way"));
+    step(&mut agent, 101, 0.1, &[(4, HOMING_JAM_MESSAGE)]);
+    assert_eq!(agent.active_behaviour(), Some("make-way"));
 }
 
 #[test]
