@@ -317,6 +317,16 @@ impl Memory {
         })
     }
 
+    /// Driving home after the visit (FollowPlan drives, Finish ends the run there).
+    pub fn homing(&self) -> bool {
+        matches!(self.finish, FinishPhase::Homing { .. })
+    }
+
+    /// Exploring or driving home: the phases in which the robot moves on its own.
+    pub fn on_the_move(&self) -> bool {
+        self.finish == FinishPhase::Idle || self.homing()
+    }
+
     /// A close call within `jam_memory` cycles.
     pub fn jammed(&self) -> bool {
         self.close_call_at

@@ -59,7 +59,7 @@ pub enum BehaviourKind {
     Unstick,
     /// Follows a path planned on the occupancy map.
     Plan,
-    /// Backs away and waits when jammed against a team-mate with a lower id.
+    /// Backs away and waits when jammed against a team-mate that outranks it.
     MakeWay,
 }
 
@@ -177,8 +177,8 @@ pub struct AgentConfig {
     /// Seed of every random choice (Wander).
     pub seed: u64,
     pub tuning: Tuning,
-    /// The robot's id (its grid position), when known: MakeWay compares it with the ids of
-    /// jammed team-mates. `None`: this robot never gives way.
+    /// The robot's id (its grid position), when known: MakeWay ranks jammed team-mates by it
+    /// (`make_way::outranks`). `None`: this robot never gives way.
     pub id: Option<u32>,
 }
 
@@ -326,10 +326,8 @@ impl Agent {
             visiting_led: Some(self.leds.visiting),
             sensor_requests: self.sensor_requests(cycle),
             say: command.say.or_else(|| {
-                (percept.started && self.memory.jammed()).then(|| {
-                    let homing = matches!(self.memory.finish, memory::FinishPhase::Homing { .. });
-                    make_way::jam_message(homing).to_string()
-                })
+                (percept.started && self.memory.jammed())
+                    .then(|| make_way::jam_message(self.memory.homing()).to_string())
             }),
         };
         self.last_actions = Some(actions.clone());
@@ -412,7 +410,7 @@ impl Agent {
         if p.colliding() || p.front() < m.tuning.avoid_front_distance {
             m.close_call_at = Some(p.cycle);
         }
-        let homing = matches!(m.finish, memory::FinishPhase::Homing { .. });
+        let homing = m.homing();
         if let Some(id) = m.id
             && p.heard
                 .iter()

@@ -189,8 +189,9 @@ pub struct Tuning {
     pub give_way_max_cycles: u32,
 
     /// MakeWay: a close call (an obstacle nearer than `avoid_front_distance` ahead, or a
-    /// collision) within this many cycles makes the robot jammed: it says `JAM_MESSAGE`, and a
-    /// jam heard from a team-mate with a lower id within this many cycles makes it give way.
+    /// collision) within this many cycles makes the robot jammed: it says so (`make_way::
+    /// jam_message`), and a jam heard within this many cycles from a team-mate that outranks it
+    /// (`make_way::outranks`) makes it give way.
     pub jam_memory: u32,
     /// MakeWay: cycles of backing away (at `careful_speed`, while the back is clear).
     pub make_way_back_cycles: u32,

@@ -11,7 +11,7 @@
 //! block the one that wants out, and while it stays the target holds no room for them.
 
 use crate::agent::arbiter::Behaviour;
-use crate::agent::memory::{FinishPhase, Memory};
+use crate::agent::memory::Memory;
 use crate::agent::motion::Command;
 use crate::agent::percept::Percept;
 
@@ -60,8 +60,7 @@ impl Behaviour for MakeWay {
     }
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
-        let moving_on = matches!(m.finish, FinishPhase::Idle | FinishPhase::Homing { .. });
-        if !moving_on || p.on_target().is_some() {
+        if !m.on_the_move() || p.on_target().is_some() {
             self.since = None;
             return false;
         }
@@ -95,6 +94,8 @@ impl Behaviour for MakeWay {
 mod tests {
     use super::*;
     use crate::agent::behaviours::testkit::{Scene, wheels};
+    use crate::agent::memory::FinishPhase;
+    use crate::agent::motion::Drive;
 
     #[test]
     fn driving_home_outranks_exploring_and_the_lower_id_goes_first_among_equals() {
@@ -157,7 +158,7 @@ mod tests {
         let mut w = MakeWay::new();
         jammed_against_a_lower_id(&mut m, 100);
         assert!(w.wants_control(&p, &m));
-        assert_eq!(w.command(&p, &mut m).wheel_inputs(0.0, 0.0), (0.0, 0.0));
+        assert_eq!(w.command(&p, &mut m).drive, Drive::Brake);
     }
 
     #[test]

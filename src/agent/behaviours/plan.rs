@@ -302,7 +302,7 @@ impl Behaviour for FollowPlan {
     }
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
-        let homing = matches!(m.finish, FinishPhase::Homing { .. });
+        let homing = m.homing();
         if !homing && (m.finish != FinishPhase::Idle || p.on_target().is_some()) {
             self.path.clear();
             return false;

@@ -6,7 +6,7 @@
 //! does not see): Avoid below knows how to back away from a contact.
 
 use crate::agent::arbiter::Behaviour;
-use crate::agent::memory::{FinishPhase, Memory, Side};
+use crate::agent::memory::{Memory, Side};
 use crate::agent::motion::Command;
 use crate::agent::percept::Percept;
 
@@ -55,9 +55,7 @@ impl Behaviour for Unstick {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let t = &m.tuning;
-        if !matches!(m.finish, FinishPhase::Idle | FinishPhase::Homing { .. })
-            || m.cycle <= m.holding_until
-        {
+        if !m.on_the_move() || m.cycle <= m.holding_until {
             self.rearm(m);
             return false;
         }
@@ -128,6 +126,7 @@ impl Behaviour for Unstick {
 mod tests {
     use super::*;
     use crate::agent::behaviours::testkit::{Scene, wheels};
+    use crate::agent::memory::FinishPhase;
 
     #[test]
     fn standing_still_for_too_long_turns_to_the_freer_side_then_drives_out() {
