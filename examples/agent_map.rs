@@ -4,15 +4,16 @@
 //!
 //! `cargo run --release --example agent_map -- LAB GRID POS SEED CYCLE[,CYCLE...]`
 //!
-//! Legend: `#` wall the map holds solid, `x` a weak obstacle on a wall, `+` wall not (yet)
-//! an obstacle in the map, `S`/`s` a solid/weak obstacle where there is no wall, `.` observed
+//! Legend: `#` wall the map holds solid, `x` a weak obstacle on a wall, `-` a wall the map
+//! holds free, `+` a wall the map has no evidence of, `S`/`s` a solid/weak obstacle where there is no wall, `.` observed
 //! free, `o` the path to the planner's goal (`@` on a wall), `R` the true robot, `O` team-mates
 //! (`TEAM=n`), `r` where the agent thinks it is, `T` target. A cell is drawn as wall when its
 //! centre lies inside one, so a wall thinner than a cell may not show.
 //!
 //! `LOG_FROM=n`: from cycle n on, one line per cycle with the watched robot's IR values, the
 //! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint, the agent's
-//! pose estimate, the end of FollowPlan's path (`end`: its goal) and the true pose.
+//! pose estimate, the end of FollowPlan's path (`end`: its goal), whether the beacon is in sight
+//! and whether the agent has an estimate of its position, and the true pose.
 //!
 //! Each printed cycle also says, per target, whether its centre is explored and, if not,
 //! whether its unknown region is a pocket the planner puts off (`PlanTuning::
@@ -26,6 +27,9 @@ use ciberrato::protocol::files::{load_grid, load_lab};
 use ciberrato::sensors::SensorCache;
 use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::sim::{SimConfig, SimState, Simulator};
+
+/// Cells drawn beyond the lab's edges on every side (outside the lab counts as wall).
+const MARGIN: i32 = 4;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -105,7 +109,7 @@ fn main() -> anyhow::Result<()> {
                         .map(|v| v.map_or("-".into(), |v| format!("{v:.2}")))
                         .collect();
                     log_line = format!(
-                        "{} ir {} coll {:?} {:?} wheels {:?} {:?} waypoint {:?} pose ({:.2},{:.2}) end {:?}",
+                        "{} ir {} coll {:?} {:?} wheels {:?} {:?} waypoint {:?} pose ({:.2},{:.2}) end {:?} beacon {} estimate {}",
                         measures.time,
                         ir.join(" "),
                         measures.collision,
@@ -122,6 +126,8 @@ fn main() -> anyhow::Result<()> {
                             .memory()
                             .plan_end
                             .map(|(x, y)| (format!("{x:.2}"), format!("{y:.2}"))),
+                        agent.memory().beacon_bearing.is_some(),
+                        agent.memory().beacon_estimate().is_some(),
                     );
                 }
                 answers.push((*robot_id, actions));
@@ -177,6 +183,7 @@ fn main() -> anyhow::Result<()> {
                     min_distance: t.plan_frontier_distance,
                     heading: Some(pose.heading),
                     skip_pockets: memory.beacon_reporting,
+                    covered: memory.covered,
                 },
             };
             println!("goal {goal:?}");
@@ -225,8 +232,8 @@ fn main() -> anyhow::Result<()> {
                 (lab.width / cell) as i32 + 2,
                 (lab.height / cell) as i32 + 2,
             );
-            for row in (-1..rows).rev() {
-                let line: String = (-1..cols)
+            for row in (-MARGIN..rows + MARGIN - 1).rev() {
+                let line: String = (-MARGIN..cols + MARGIN - 1)
                     .map(|col| {
                         let x = (f64::from(col) + 0.5) * cell;
                         let y = (f64::from(row) + 0.5) * cell;
@@ -267,6 +274,7 @@ fn main() -> anyhow::Result<()> {
                         match (wall, map.occupied(c), evidence >= solid_at) {
                             (true, true, true) => '#',
                             (true, true, false) => 'x',
+                            (true, false, _) if map.observed(c) => '-',
                             (true, false, _) => '+',
                             (false, true, true) => 'S',
                             (false, true, false) => 's',

@@ -4,6 +4,7 @@
 use crate::protocol::Parameters;
 
 use super::map::OccupancyMap;
+use super::planner::Covered;
 use super::pose::Pose;
 use super::triangulation::Triangulator;
 use super::tuning::Tuning;
@@ -200,6 +201,9 @@ pub struct Memory {
     /// Estimated wheel outputs (for braking).
     pub wheel_outputs: (f64, f64),
     pub odometer: f64,
+    /// The box round every pose estimate so far (frontier search tells cells outside the lab
+    /// by it: `PlanTuning::lab_sizes`).
+    pub covered: Option<Covered>,
     pub beacon: Triangulator,
     /// Bearing of the beacon if seen recently, corrected for turning since it was measured.
     pub beacon_bearing: Option<f64>,
@@ -266,6 +270,7 @@ impl Memory {
             pose: Pose::default(),
             wheel_outputs: (0.0, 0.0),
             odometer: 0.0,
+            covered: None,
             beacon_bearing: None,
             beacon_reporting: false,
             side_bias: Side::Left,

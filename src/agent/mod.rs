@@ -27,6 +27,7 @@ use behaviours::finish::FINISHED_MESSAGE;
 use behaviours::make_way;
 use memory::Memory;
 use percept::{Percept, wrap_angle};
+use planner::Covered;
 use pose::PoseEstimator;
 use triangulation::BearingRay;
 pub use tuning::Tuning;
@@ -369,6 +370,11 @@ impl Agent {
         m.pose = self.pose.pose();
         m.wheel_outputs = self.pose.outputs();
         m.odometer = self.pose.odometer();
+        let (x, y) = (m.pose.x, m.pose.y);
+        match &mut m.covered {
+            Some(covered) => covered.include(x, y),
+            None => m.covered = Some(Covered::at(x, y)),
+        }
         m.beacon_bearing = None;
         m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);
         if m.beacon_reporting

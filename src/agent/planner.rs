@@ -32,11 +32,66 @@ pub enum PlanGoal {
     /// been (a small room entered through a side gap); on balance it wins about a point
     /// (generated sets gen1 / gen3: 97.7 / 96.2 % without it). Without the beacon, the target
     /// can be anywhere, pockets included.
+    ///
+    /// With `covered` (the ground the robot's centre has covered), a frontier cell that no lab
+    /// of `PlanTuning::lab_sizes` can hold together with that ground lies outside the lab and
+    /// costs `PlanTuning::frontier_outside_cost` more (see [`Covered::admits`]).
     Frontier {
         min_distance: f64,
         heading: Option<f64>,
         skip_pockets: bool,
+        covered: Option<Covered>,
     },
+}
+
+/// The robot's radius (units): its centre stays this far inside the lab's border wall.
+const ROBOT_RADIUS: f64 = 0.5;
+
+/// The box round every position the robot's centre has had (agent frame, whose axes are the
+/// lab's: the compass fixes them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Covered {
+    pub min_x: f64,
+    pub max_x: f64,
+    pub min_y: f64,
+    pub max_y: f64,
+}
+
+impl Covered {
+    pub fn at(x: f64, y: f64) -> Covered {
+        Covered {
+            min_x: x,
+            max_x: x,
+            min_y: y,
+            max_y: y,
+        }
+    }
+
+    pub fn include(&mut self, x: f64, y: f64) {
+        self.min_x = self.min_x.min(x);
+        self.max_x = self.max_x.max(x);
+        self.min_y = self.min_y.min(y);
+        self.max_y = self.max_y.max(y);
+    }
+
+    /// Whether a lab of one of `sizes` (width along x, height along y; `slack` more each way)
+    /// can hold the covered ground, the robot's radius round it, and the point (x, y). Always
+    /// when the list is empty, and when no size holds even the covered ground (the lab is
+    /// larger than any size given, or dead reckoning has drifted that far).
+    pub fn admits(&self, x: f64, y: f64, sizes: &[(f64, f64)], slack: f64) -> bool {
+        let r = ROBOT_RADIUS;
+        let (own_x, own_y) = (
+            self.max_x - self.min_x + 2.0 * r,
+            self.max_y - self.min_y + 2.0 * r,
+        );
+        let (span_x, span_y) = (
+            x.max(self.max_x + r) - x.min(self.min_x - r),
+            y.max(self.max_y + r) - y.min(self.min_y - r),
+        );
+        let fits = |w: f64, h: f64, sx: f64, sy: f64| sx <= w + slack && sy <= h + slack;
+        sizes.iter().all(|&(w, h)| !fits(w, h, own_x, own_y))
+            || sizes.iter().any(|&(w, h)| fits(w, h, span_x, span_y))
+    }
 }
 
 /// How paths are costed.
@@ -86,6 +141,21 @@ pub struct PlanTuning {
     /// default, `soft_weight`, admits any cell outside the hard clearance: 1.5 (only roomy
     /// cells) left no goal in narrow corridors, and robots turned back from them.
     pub frontier_max_factor: f64,
+    /// The sizes the lab may have (width along x, height along y), for telling frontier cells
+    /// outside the lab (`Covered::admits`): the border wall is seen from afar mostly, the IR
+    /// noise leaves gaps in its painting, and the unknown beyond it looks like a way on. The
+    /// outward pull (`frontier_away_weight`) makes those cells the cheapest of all, and a robot
+    /// toured the border, turning away at `plan_frontier_distance` from each such cell before
+    /// it could see the wall there. Default: the classic sizes 28 × 14 and 17.5 × 17.5 (spec
+    /// §1); empty: off. Measured on generated sets gen21–gen35 (28 × 14, 30000 runs): misses
+    /// 263 → 243 (`measure_agent SEEDS=4`) and 278 → 246 (`eval --seeds 4`); 229 with 28 × 14
+    /// alone, 217 with the true border known.
+    pub lab_sizes: Vec<(f64, f64)>,
+    /// Added to each of `lab_sizes` (units), for dead reckoning's drift.
+    pub lab_size_slack: f64,
+    /// Extra cost (cells) of a frontier cell outside the lab (see `lab_sizes`): large, so such
+    /// cells are goals only when no other frontier remains.
+    pub frontier_outside_cost: f64,
     /// Cells of margin around the observed area, start and goal.
     pub window_margin: i32,
     /// An unreachable point goal gives the path to the reachable cell nearest it (not within
@@ -112,6 +182,9 @@ impl Default for PlanTuning {
             frontier_min_unknown: 320,
             frontier_pocket_cost: 150.0,
             frontier_away_weight: 1.0,
+            lab_sizes: vec![(28.0, 14.0), (17.5, 17.5)],
+            lab_size_slack: 0.0,
+            frontier_outside_cost: 1.0e6,
             window_margin: 6,
             heuristic_weight: 1.0,
             nearest_fallback: true,
@@ -293,6 +366,11 @@ impl Planner {
         let mut found = None;
         // Frontier search: a frontier costs its path plus its turn (with a heading) plus
         // `frontier_pocket_cost` when it leads nowhere; the best so far and its cost.
+        let covered = match goal {
+            PlanGoal::Frontier { covered, .. } => covered,
+            PlanGoal::Point { .. } => None,
+        };
+        let outside_cost = t.frontier_outside_cost.max(0.0) as f32;
         let (heading, turn_cost, min_unknown) = match goal {
             PlanGoal::Frontier {
                 heading,
@@ -316,7 +394,9 @@ impl Planner {
         let pocket_cost = t.frontier_pocket_cost.max(0.0) as f32;
         let weak_factor = t.weak_weight.min(t.hard_weight) as f32;
         let scored = matches!(goal, PlanGoal::Frontier { .. })
-            && (turn_cost > 0.0 || (min_unknown > 0 && pocket_cost > 0.0));
+            && (turn_cost > 0.0
+                || (min_unknown > 0 && pocket_cost > 0.0)
+                || (covered.is_some() && !t.lab_sizes.is_empty() && outside_cost > 0.0));
         let mut best = (f32::INFINITY, None);
         // Frontier search: step costs shaped by the potential −away·|c| (c in cells from the
         // origin), so a path costs its length less `away` times how far out it got. A step is
@@ -371,6 +451,12 @@ impl Planner {
                 if !self.flood.leads_somewhere(map, c, min_unknown) {
                     pocket = pocket.or(Some(i));
                     total += pocket_cost;
+                }
+                if let Some(covered) = covered {
+                    let (x, y) = map.centre(c);
+                    if !covered.admits(x, y, &t.lab_sizes, t.lab_size_slack) {
+                        total += outside_cost;
+                    }
                 }
                 if total < best.0 {
                     best = (total, Some(i));
@@ -1136,6 +1222,7 @@ mod tests {
             min_distance: 1.0,
             heading: None,
             skip_pockets: true,
+            covered: None,
         };
         let path = p.plan(&m, (1.5, 1.5), goal, &bare()).expect("a frontier");
         assert_eq!(cells(&m, &path).last(), Some(&(5, 1)));
@@ -1153,6 +1240,7 @@ mod tests {
             min_distance: 1.0,
             heading,
             skip_pockets: false,
+            covered: None,
         };
         let mut p = Planner::new();
         // From column 5: the frontier behind is 4 steps away, the one ahead 5.
@@ -1177,6 +1265,63 @@ mod tests {
     }
 
     #[test]
+    fn a_lab_size_admits_a_point_when_it_can_hold_it_with_the_ground_covered() {
+        let sizes = [(28.0, 14.0), (17.5, 17.5)];
+        let mut covered = Covered::at(1.0, 1.0);
+        covered.include(15.0, 10.0);
+        // 15 units high with the robot's radius: too high for 28 × 14, not for 17.5 × 17.5.
+        assert!(covered.admits(8.0, 15.5, &sizes, 0.0));
+        assert!(!covered.admits(8.0, 15.5, &sizes[..1], 0.0));
+        assert!(covered.admits(8.0, 15.5, &sizes[..1], 1.0));
+        // Covered 20 wide: only 28 × 14 is left.
+        covered.include(20.0, 10.0);
+        assert!(!covered.admits(8.0, 15.5, &sizes, 0.0));
+        assert!(covered.admits(8.0, 13.0, &sizes, 0.0));
+        assert!(!covered.admits(-8.0, 5.0, &sizes, 0.0));
+        // No size list, or ground already wider than any size: everything is admitted.
+        assert!(covered.admits(-8.0, 5.0, &[], 0.0));
+        assert!(covered.admits(-8.0, 5.0, &[(10.0, 10.0)], 0.0));
+    }
+
+    #[test]
+    fn a_frontier_outside_every_lab_size_is_a_goal_only_when_no_other_is() {
+        let m = grid(&[
+            "#############", // row 2
+            "#  .......   ", // row 1: unknown at columns 1-2 (near the origin) and 10-12
+            "#############", // row 0
+        ]);
+        let mut covered = Covered::at(3.5, 1.5);
+        covered.include(5.5, 1.5);
+        let goal = |covered| PlanGoal::Frontier {
+            min_distance: 1.0,
+            heading: None,
+            skip_pockets: false,
+            covered,
+        };
+        let last = |t: &PlanTuning, covered| {
+            let path = Planner::new()
+                .plan(&m, (5.5, 1.5), goal(covered), t)
+                .expect("a frontier");
+            cells(&m, &path).last().copied()
+        };
+        let pulled = |lab_sizes| PlanTuning {
+            frontier_away_weight: 1.0,
+            lab_sizes,
+            ..bare()
+        };
+        // Pulled outwards, the far frontier (column 10) wins...
+        assert_eq!(last(&pulled(vec![]), Some(covered)), Some((10, 1)));
+        assert_eq!(last(&pulled(vec![(7.0, 4.0)]), None), Some((10, 1)));
+        // ...unless a lab 7 wide that holds x 3 to 6 cannot reach column 10 (x 10.5).
+        assert_eq!(last(&pulled(vec![(7.0, 4.0)]), Some(covered)), Some((2, 1)));
+        // Both outside a lab 3.2 wide: still a goal, the one the pull prefers.
+        assert_eq!(
+            last(&pulled(vec![(3.2, 4.0)]), Some(covered)),
+            Some((10, 1))
+        );
+    }
+
+    #[test]
     fn the_away_weight_prefers_the_frontier_farther_from_the_start() {
         let m = grid(&[
             "#############", // row 2
@@ -1187,6 +1332,7 @@ mod tests {
             min_distance: 1.0,
             heading: None,
             skip_pockets: false,
+            covered: None,
         };
         let mut p = Planner::new();
         let last = |p: &mut Planner, t: &PlanTuning| {
@@ -1236,6 +1382,7 @@ mod tests {
             min_distance: 1.0,
             heading: None,
             skip_pockets: true,
+            covered: None,
         };
         let m = grid(&rows);
         let mut p = Planner::new();
@@ -1263,6 +1410,7 @@ mod tests {
             min_distance: 1.0,
             heading: None,
             skip_pockets: false,
+            covered: None,
         };
         let path = p.plan(&m, (3.5, 1.5), blind, &t).expect("a frontier");
         assert_eq!(cells(&m, &path).last(), Some(&(1, 3)));

@@ -158,6 +158,22 @@ fn stands_still_before_start_then_drives_and_dead_reckons() {
     assert_eq!(plan, Some(("plan", 2)));
 }
 
+#[test]
+fn the_ground_covered_spans_the_start_and_every_pose_since() {
+    let mut agent = Agent::new(AgentConfig::default(), &Parameters::default());
+    let mut cache = SensorCache::new();
+    for t in 0..=20 {
+        agent.decide(cache_with(&mut cache, &running(t)), Freshness::NewCycle);
+    }
+    let m = agent.memory();
+    let covered = m.covered.expect("the start counts");
+    assert_eq!(covered.min_x, 0.0);
+    assert!(covered.min_y <= 0.0 && covered.max_y >= 0.0);
+    assert!(m.pose.x > 1.0, "drove ahead");
+    assert_eq!(covered.max_x, m.pose.x);
+    assert!((covered.min_y..=covered.max_y).contains(&m.pose.y));
+}
+
 fn cache_with<'a>(cache: &'a mut SensorCache, m: &Measures) -> &'a SensorCache {
     cache.update(m);
     cache

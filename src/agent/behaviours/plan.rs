@@ -96,6 +96,7 @@ impl FollowPlan {
             min_distance: t.plan_frontier_distance,
             heading: Some(m.pose.heading),
             skip_pockets: m.beacon_reporting,
+            covered: m.covered,
         }
     }
 
