@@ -201,8 +201,8 @@ pub struct Memory {
     /// Estimated wheel outputs (for braking).
     pub wheel_outputs: (f64, f64),
     pub odometer: f64,
-    /// The box round every pose estimate so far (frontier search tells cells outside the lab
-    /// by it: `PlanTuning::lab_sizes`).
+    /// The box round the start and every pose estimate since the compass gave the heading
+    /// (frontier search tells cells outside the lab by it: `PlanTuning::lab_sizes`).
     pub covered: Option<Covered>,
     pub beacon: Triangulator,
     /// Bearing of the beacon if seen recently, corrected for turning since it was measured.

@@ -370,10 +370,11 @@ impl Agent {
         m.pose = self.pose.pose();
         m.wheel_outputs = self.pose.outputs();
         m.odometer = self.pose.odometer();
-        let (x, y) = (m.pose.x, m.pose.y);
-        match &mut m.covered {
-            Some(covered) => covered.include(x, y),
-            None => m.covered = Some(Covered::at(x, y)),
+        // Without a compass the frame's axes are not the lab's, and a box in it says nothing.
+        if self.pose.heading_known() {
+            m.covered
+                .get_or_insert_with(|| Covered::at(0.0, 0.0))
+                .include(m.pose.x, m.pose.y);
         }
         m.beacon_bearing = None;
         m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);

@@ -172,6 +172,15 @@ fn the_ground_covered_spans_the_start_and_every_pose_since() {
     assert!(m.pose.x > 1.0, "drove ahead");
     assert_eq!(covered.max_x, m.pose.x);
     assert!((covered.min_y..=covered.max_y).contains(&m.pose.y));
+    // Without a compass the frame's axes are unknown: no box.
+    let mut blind = Agent::new(AgentConfig::default(), &Parameters::default());
+    let mut cache = SensorCache::new();
+    for t in 0..=5 {
+        let mut m = running(t);
+        m.compass = None;
+        blind.decide(cache_with(&mut cache, &m), Freshness::NewCycle);
+    }
+    assert_eq!(blind.memory().covered, None);
 }
 
 fn cache_with<'a>(cache: &'a mut SensorCache, m: &Measures) -> &'a SensorCache {
