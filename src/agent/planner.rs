@@ -147,9 +147,10 @@ pub struct PlanTuning {
     /// outward pull (`frontier_away_weight`) makes those cells the cheapest of all, and a robot
     /// toured the border, turning away at `plan_frontier_distance` from each such cell before
     /// it could see the wall there. Default: the classic sizes 28 × 14 and 17.5 × 17.5 (spec
-    /// §1); empty: off. Measured on generated sets gen21–gen35 (28 × 14, 30000 runs): misses
+    /// §0); empty: off. Measured on generated sets gen21–gen35 (28 × 14, 30000 runs): misses
     /// 263 → 243 (`measure_agent SEEDS=4`) and 278 → 246 (`eval --seeds 4`); 229 with 28 × 14
-    /// alone, 217 with the true border known.
+    /// alone, 217 with the true border known. On fresh sets gen36–gen50 (`SEEDS=8`, 60000 runs)
+    /// 99.11 → 99.12 %: no gain measurable on labs never used for tuning.
     pub lab_sizes: Vec<(f64, f64)>,
     /// Added to each of `lab_sizes` (units), for dead reckoning's drift.
     pub lab_size_slack: f64,
