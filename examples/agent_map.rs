@@ -5,15 +5,16 @@
 //! `cargo run --release --example agent_map -- LAB GRID POS SEED CYCLE[,CYCLE...]`
 //!
 //! Legend: `#` wall the map holds solid, `x` a weak obstacle on a wall, `-` a wall the map
-//! holds free, `+` a wall the map has no evidence of, `S`/`s` a solid/weak obstacle where there is no wall, `.` observed
-//! free, `o` the path to the planner's goal (`@` on a wall), `R` the true robot, `O` team-mates
-//! (`TEAM=n`), `r` where the agent thinks it is, `T` target. A cell is drawn as wall when its
-//! centre lies inside one, so a wall thinner than a cell may not show.
+//! holds free, `+` a wall the map has no evidence of, `S`/`s` a solid/weak obstacle where there
+//! is no wall, `.` observed free, `o` the path to the planner's goal (`@` on a wall), `R` the
+//! true robot, `O` team-mates (`TEAM=n`), `r` where the agent thinks it is, `T` target. A cell
+//! is drawn as wall when its centre lies inside one, so a wall thinner than a cell may not
+//! show; `MARGIN` cells beyond the lab's edges are drawn too (outside counts as wall).
 //!
 //! `LOG_FROM=n`: from cycle n on, one line per cycle with the watched robot's IR values, the
 //! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint, the agent's
 //! pose estimate, the end of FollowPlan's path (`end`: its goal), whether the beacon is in sight
-//! and whether the agent has an estimate of its position, and the true pose.
+//! and whether the agent holds an estimate of the beacon's position, and the true pose.
 //!
 //! Each printed cycle also says, per target, whether its centre is explored and, if not,
 //! whether its unknown region is a pocket the planner puts off (`PlanTuning::
@@ -228,12 +229,13 @@ fn main() -> anyhow::Result<()> {
                 truth.dir.to_degrees(),
                 pose.heading.to_degrees()
             );
+            // Cells inside the lab, then `MARGIN` more on every side.
             let (cols, rows) = (
-                (lab.width / cell) as i32 + 2,
-                (lab.height / cell) as i32 + 2,
+                (lab.width / cell).ceil() as i32,
+                (lab.height / cell).ceil() as i32,
             );
-            for row in (-MARGIN..rows + MARGIN - 1).rev() {
-                let line: String = (-MARGIN..cols + MARGIN - 1)
+            for row in (-MARGIN..rows + MARGIN).rev() {
+                let line: String = (-MARGIN..cols + MARGIN)
                     .map(|col| {
                         let x = (f64::from(col) + 0.5) * cell;
                         let y = (f64::from(row) + 0.5) * cell;

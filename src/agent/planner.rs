@@ -366,16 +366,14 @@ impl Planner {
             .push(Open::new(heuristic(start_cell), start_index as u32));
         let mut found = None;
         // Frontier search: a frontier costs its path plus its turn (with a heading) plus
-        // `frontier_pocket_cost` when it leads nowhere; the best so far and its cost.
-        let covered = match goal {
-            PlanGoal::Frontier { covered, .. } => covered,
-            PlanGoal::Point { .. } => None,
-        };
+        // `frontier_pocket_cost` when it leads nowhere plus `frontier_outside_cost` when it lies
+        // outside the lab; the best so far and its cost.
         let outside_cost = t.frontier_outside_cost.max(0.0) as f32;
-        let (heading, turn_cost, min_unknown) = match goal {
+        let (heading, turn_cost, min_unknown, covered) = match goal {
             PlanGoal::Frontier {
                 heading,
                 skip_pockets,
+                covered,
                 ..
             } => (
                 heading.unwrap_or(0.0),
@@ -385,8 +383,9 @@ impl Planner {
                 } else {
                     0
                 },
+                covered.filter(|_| !t.lab_sizes.is_empty() && outside_cost > 0.0),
             ),
-            PlanGoal::Point { .. } => (0.0, 0.0, 0),
+            PlanGoal::Point { .. } => (0.0, 0.0, 0, None),
         };
         if turn_cost > 0.0 {
             self.branch.clear();
@@ -395,9 +394,7 @@ impl Planner {
         let pocket_cost = t.frontier_pocket_cost.max(0.0) as f32;
         let weak_factor = t.weak_weight.min(t.hard_weight) as f32;
         let scored = matches!(goal, PlanGoal::Frontier { .. })
-            && (turn_cost > 0.0
-                || (min_unknown > 0 && pocket_cost > 0.0)
-                || (covered.is_some() && !t.lab_sizes.is_empty() && outside_cost > 0.0));
+            && (turn_cost > 0.0 || (min_unknown > 0 && pocket_cost > 0.0) || covered.is_some());
         let mut best = (f32::INFINITY, None);
         // Frontier search: step costs shaped by the potential −away·|c| (c in cells from the
         // origin), so a path costs its length less `away` times how far out it got. A step is
