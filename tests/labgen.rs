@@ -623,3 +623,48 @@ fn cli_writes_the_set_and_prints_the_index() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// FNV-1a 64 of the bytes (a stable checksum with no extra dependency).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// Checksums of the default configuration's output, taken from the generator before the lab
+/// kinds existed: sets generated then must regenerate byte for byte.
+#[test]
+fn the_default_configuration_is_pinned_byte_for_byte() {
+    let config = LabGenConfig::default();
+    let pinned: [(u64, u64, u64); 5] = [
+        (1, 0x8d4a_3b1f_571e_de5e, 0x6819_9f12_8a63_e118),
+        (2, 0x47ac_1f38_654e_9d60, 0x615e_64ac_c8a5_19fc),
+        (3, 0x6a7c_b937_74ce_61e4, 0x8b3b_d530_3c55_c0ac),
+        (4, 0x1143_e622_6314_981e, 0x2367_8e87_3029_8ca4),
+        (5, 0x34fb_d9d9_4717_09fc, 0xb142_e576_7284_8d12),
+    ];
+    for (seed, lab_sum, grid_sum) in pinned {
+        let (lab, grid) = generate(seed, &config).expect("generate");
+        let (l, g) = lab_bytes(&lab, &grid);
+        assert_eq!((fnv1a(&l), fnv1a(&g)), (lab_sum, grid_sum), "seed {seed}");
+    }
+    let mut all = Vec::new();
+    for seed in 0..1000u64 {
+        let (lab, grid) = generate(seed, &config).expect("generate");
+        let (l, g) = lab_bytes(&lab, &grid);
+        all.extend(l);
+        all.extend(g);
+    }
+    assert_eq!(fnv1a(&all), 0xcdaa_ec3b_aa14_ad44, "seeds 0..1000");
+    let dir = temp_dir("pinned");
+    write_set(&dir, 20, 42, &config).expect("write set");
+    let index = std::fs::read(dir.join("INDEX.tsv")).expect("index");
+    assert_eq!(fnv1a(&index), 0xfca6_a908_9f58_eda1, "INDEX.tsv");
+    let mut set = Vec::new();
+    for (name, bytes) in read_dir_files(&dir) {
+        set.extend(name.into_bytes());
+        set.extend(bytes);
+    }
+    assert_eq!(fnv1a(&set), 0xeec0_4e46_2328_9edc, "the set's files");
+    let _ = std::fs::remove_dir_all(&dir);
+}
