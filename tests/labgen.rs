@@ -1,7 +1,9 @@
 //! `ciberrato labgen`: generated labs are deterministic, well formed (walls inside the lab, starts
 //! and target clear of every wall polygon), solvable for the robot's disc (checked geometrically
 //! on a fine grid, not from the maze's bookkeeping), round-trip through the lab files, and usable
-//! by `eval` in-process and from the command line.
+//! by `eval` in-process and from the command line. The other lab kinds (several beacon targets, a
+//! home area on start 1) keep those properties and the competition labs' layout, and the default
+//! configuration still makes exactly the labs it always made.
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -11,10 +13,14 @@ use ciberrato::agent::default_behaviours;
 use ciberrato::protocol::files::{decode_grid, decode_lab, encode_grid, encode_lab};
 use ciberrato::protocol::{Grid, Lab, Wall};
 use ciberrato::sim::geometry::{Point, WorldGeometry};
-use ciberrato::tools::eval::{EvalConfig, Outcome, eval_parameters, load_cases, run_eval};
+use ciberrato::tools::eval::{
+    EvalConfig, Outcome, eval_parameters, lab_groups, load_cases, parse_notes, run_eval,
+};
 use ciberrato::tools::labgen::{
-    BEACON_HEIGHT, GeneratedLab, HIGH_WALL_HEIGHT, LOW_WALL_HEIGHT, LabGenConfig, LabGenError,
-    file_names, generate, generate_with_info, lab_seed, write_set,
+    BEACON_HEIGHT, GeneratedLab, HIGH_WALL_HEIGHT, HOME_OUTSIDE_MARGIN, HOME_START_CLEARANCE,
+    HOME_START_MAX, HOME_START_MIN, HOME_START_SPACING, LOW_WALL_HEIGHT, LabGenConfig, LabGenError,
+    TARGET_GAP, file_names, generate, generate_with_info, lab_seed, parse_beacon_targets,
+    write_set,
 };
 use ciberrato::tools::lower_bound::ROBOT_RADIUS;
 
@@ -70,9 +76,13 @@ impl FreeLattice {
         let nx = (lab.width / STEP).round() as usize + 1;
         let ny = (lab.height / STEP).round() as usize + 1;
         let g = geometry(lab);
-        let point = |k: usize| Point::new((k % nx) as f64 * STEP, (k / nx) as f64 * STEP);
+        // Inside the border (wall 0, the rectangle 0..W × 0..H) by the radius.
+        let inside = |v: f64, side: f64| (ROBOT_RADIUS..=side - ROBOT_RADIUS).contains(&v);
         let mut free: Vec<bool> = (0..nx * ny)
-            .map(|k| g.walls[0].distance_to(point(k)) >= ROBOT_RADIUS)
+            .map(|k| {
+                let (x, y) = ((k % nx) as f64 * STEP, (k / nx) as f64 * STEP);
+                inside(x, lab.width) && inside(y, lab.height)
+            })
             .collect();
         for wall in g.walls.iter().skip(1) {
             let lo = |v: f64| (((v - ROBOT_RADIUS) / STEP).floor().max(0.0)) as usize;
@@ -95,20 +105,35 @@ impl FreeLattice {
         j * self.nx + i
     }
 
-    /// 4-connected lattice steps from the goal region, the free lattice points whose disc lies
-    /// fully inside the target (None: unreachable).
-    fn steps_from_goal(&self, lab: &Lab) -> Vec<Option<u32>> {
-        let target = lab.targets[0];
+    /// The goal region of target `t`: the free lattice points whose disc lies fully inside it.
+    fn goal(&self, lab: &Lab, t: usize) -> Vec<usize> {
+        let target = lab.targets[t];
+        (0..self.free.len())
+            .filter(|&k| {
+                let p = ((k % self.nx) as f64 * STEP, (k / self.nx) as f64 * STEP);
+                self.free[k]
+                    && (p.0 - target.x).hypot(p.1 - target.y) <= target.radius - ROBOT_RADIUS
+            })
+            .collect()
+    }
+
+    /// 4-connected lattice steps from the goal region of target `t` (None: unreachable).
+    fn steps_from_target(&self, lab: &Lab, t: usize) -> Vec<Option<u32>> {
+        let goal = self.goal(lab, t);
+        assert!(!goal.is_empty(), "{}: no free goal position", lab.name);
+        self.steps_from(&goal)
+    }
+
+    /// 4-connected lattice steps through free points from the `sources` (None: unreachable).
+    fn steps_from(&self, sources: &[usize]) -> Vec<Option<u32>> {
         let mut seen: Vec<Option<u32>> = vec![None; self.free.len()];
         let mut queue = VecDeque::new();
-        for (k, (seen_k, &free_k)) in seen.iter_mut().zip(&self.free).enumerate() {
-            let p = ((k % self.nx) as f64 * STEP, (k / self.nx) as f64 * STEP);
-            if free_k && (p.0 - target.x).hypot(p.1 - target.y) <= target.radius - ROBOT_RADIUS {
-                *seen_k = Some(0);
+        for &k in sources {
+            if self.free[k] {
+                seen[k] = Some(0);
                 queue.push_back(k);
             }
         }
-        assert!(!queue.is_empty(), "{}: no free goal position", lab.name);
         while let Some(k) = queue.pop_front() {
             let (i, j) = (k % self.nx, k / self.nx);
             let d = seen[k].unwrap_or(0);
@@ -266,7 +291,7 @@ fn the_target_is_reachable_by_the_robot_disc_from_every_start_and_far_from_the_f
     for seed in SEEDS {
         let g = generated(seed);
         let lattice = FreeLattice::new(&g.lab);
-        let steps = lattice.steps_from_goal(&g.lab);
+        let steps = lattice.steps_from_target(&g.lab, 0);
         for (k, s) in g.grid.positions.iter().enumerate() {
             let at = lattice.index_near((s.x, s.y));
             assert!(lattice.free[at], "seed {seed}: start {k} is not free");
@@ -307,7 +332,7 @@ fn the_lattice_check_does_find_a_closed_off_target() {
         ring(t.x + r, t.y - r - 0.2, t.x + r + 0.2, t.y + r + 0.2),
     ]);
     let lattice = FreeLattice::new(&lab);
-    let steps = lattice.steps_from_goal(&lab);
+    let steps = lattice.steps_from_target(&lab, 0);
     let grid = generated(3).grid;
     for s in &grid.positions {
         assert!(steps[lattice.index_near((s.x, s.y))].is_none());
@@ -622,6 +647,452 @@ fn cli_writes_the_set_and_prints_the_index() {
     for d in [dir, expected] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+// Lab kinds: several beacon targets, a home area.
+
+const KIND_SEEDS: std::ops::Range<u64> = 0..200;
+/// A start's centre is at least this much farther than the radius from a beacon target's centre.
+const START_TARGET_CLEARANCE: f64 = 1.0;
+const EPS: f64 = 1e-9;
+
+fn kinds(beacons: std::ops::RangeInclusive<usize>, home: f64) -> LabGenConfig {
+    LabGenConfig {
+        beacon_targets: beacons,
+        home_area_probability: home,
+        ..LabGenConfig::default()
+    }
+}
+
+fn distance(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (a.0 - b.0).hypot(a.1 - b.1)
+}
+
+/// A lower bound of the robot's path for `steps` 4-connected lattice steps of 0.1 (at most √2
+/// times the shortest path).
+fn path_lower_bound(steps: u32) -> f64 {
+    f64::from(steps) * STEP / std::f64::consts::SQRT_2
+}
+
+/// Beacon k carries target k, every target's disc is clear of walls and at least TARGET_GAP from
+/// the others, and every start reaches every target with the robot's disc (the free lattice is
+/// one graph: every start in start 1's component, and every goal region touching it); returns a
+/// lower bound of the path from start 1 into each target.
+fn check_targets(g: &GeneratedLab) -> Vec<f64> {
+    let (lab, seed) = (&g.lab, g.seed);
+    let beacons = lab.beacons.len();
+    let homes = usize::from(g.home_radius.is_some());
+    assert_eq!(lab.targets.len(), beacons + homes, "seed {seed}");
+    for (k, (b, t)) in lab.beacons.iter().zip(&lab.targets).enumerate() {
+        assert_eq!(
+            (b.x, b.y, b.height),
+            (t.x, t.y, BEACON_HEIGHT),
+            "seed {seed} beacon {k}"
+        );
+        assert!([1.0, 1.5, 2.0].contains(&t.radius), "seed {seed}: {t:?}");
+    }
+    for (k, t) in lab.targets.iter().enumerate() {
+        assert!(
+            clearance((t.x, t.y), lab) >= t.radius,
+            "seed {seed}: target {k} of radius {} touches a wall",
+            t.radius
+        );
+        for u in lab.targets.iter().skip(k + 1) {
+            assert!(
+                distance((t.x, t.y), (u.x, u.y)) >= t.radius + u.radius + TARGET_GAP - EPS,
+                "seed {seed}: targets {t:?} and {u:?} too close"
+            );
+        }
+    }
+    let lattice = FreeLattice::new(lab);
+    let starts = &g.grid.positions;
+    let from_first = lattice.steps_from(&[lattice.index_near((starts[0].x, starts[0].y))]);
+    for (k, s) in starts.iter().enumerate() {
+        let at = lattice.index_near((s.x, s.y));
+        assert!(lattice.free[at], "seed {seed}: start {k} is not free");
+        assert!(
+            from_first[at].is_some(),
+            "seed {seed}: start {k} cannot reach start 1"
+        );
+        assert_eq!(s.dir_deg.fract(), 0.0);
+        assert!((-180.0..180.0).contains(&s.dir_deg));
+        // Clear of every beacon target (as a default lab's starts are).
+        for t in &lab.targets[..beacons] {
+            assert!(
+                distance((s.x, s.y), (t.x, t.y)) >= t.radius + START_TARGET_CLEARANCE - EPS,
+                "seed {seed}: start {k} near {t:?}"
+            );
+        }
+    }
+    (0..lab.targets.len())
+        .map(|t| {
+            let goal = lattice.goal(lab, t);
+            let steps = goal.iter().filter_map(|&k| from_first[k]).min();
+            path_lower_bound(steps.unwrap_or_else(|| panic!("seed {seed}: target {t} unreachable")))
+        })
+        .collect()
+}
+
+#[test]
+fn home_area_labs_put_the_home_on_start_one_and_the_other_starts_around_it() {
+    let config = kinds(1..=2, 1.0);
+    let (mut others, mut outside, mut behind_wall, mut two_beacons) = (0, 0, 0, 0);
+    let mut radii = [0usize; 2];
+    let mut nearest_beacon_target = f64::MAX;
+    for seed in KIND_SEEDS {
+        let g = generate_with_info(seed, &config).expect("generate");
+        let (lab, starts) = (&g.lab, &g.grid.positions);
+        let radius = g.home_radius.expect("every lab has a home area");
+        radii[usize::from(radius == 2.5)] += 1;
+        assert!([2.0, 2.5].contains(&radius));
+        let beacons = lab.beacons.len();
+        two_beacons += usize::from(beacons == 2);
+        assert_eq!(beacons, g.beacon_targets_drawn, "seed {seed}");
+        let to_targets = check_targets(&g);
+        // The home is the last target, on start 1, a clear disc inside the lab.
+        let home = lab.targets[beacons];
+        assert_eq!(home.radius, radius);
+        let centre = (starts[0].x, starts[0].y);
+        assert_eq!((home.x, home.y), centre, "seed {seed}");
+        assert!(
+            clearance(centre, lab) >= radius,
+            "seed {seed}: walls in the home"
+        );
+        assert!(centre.0 >= radius && centre.0 <= lab.width - radius);
+        assert!(centre.1 >= radius && centre.1 <= lab.height - radius);
+        assert_eq!(starts.len(), 5, "seed {seed}");
+        for (k, s) in starts.iter().enumerate() {
+            let p = (s.x, s.y);
+            // Only start 1 is fully inside a target (its disc within the radius).
+            for (t, target) in lab.targets.iter().enumerate() {
+                let inside = distance(p, (target.x, target.y)) <= target.radius - ROBOT_RADIUS;
+                assert_eq!(
+                    inside,
+                    k == 0 && t == beacons,
+                    "seed {seed} start {k} target {t}"
+                );
+            }
+            for q in starts.iter().skip(k + 1) {
+                assert!(
+                    distance(p, (q.x, q.y)) >= HOME_START_SPACING - EPS,
+                    "seed {seed}"
+                );
+            }
+            if k == 0 {
+                continue;
+            }
+            others += 1;
+            let d = distance(p, centre);
+            assert!(
+                (HOME_START_MIN - EPS..=HOME_START_MAX + EPS).contains(&d)
+                    && d > radius - ROBOT_RADIUS + HOME_OUTSIDE_MARGIN - EPS,
+                "seed {seed}: start {k} is {d} from the home's centre"
+            );
+            assert!(
+                clearance(p, lab) >= HOME_START_CLEARANCE - EPS,
+                "seed {seed}: start {k} at {p:?} has clearance {}",
+                clearance(p, lab)
+            );
+            outside += usize::from(d > radius);
+            let geometry = geometry(lab);
+            behind_wall += usize::from((1..100).any(|i| {
+                let f = f64::from(i) / 100.0;
+                let q = (
+                    centre.0 + f * (p.0 - centre.0),
+                    centre.1 + f * (p.1 - centre.1),
+                );
+                geometry.inside_any_wall(Point::new(q.0, q.1))
+            }));
+        }
+        // The beacon targets are far along the free space from start 1.
+        for &units in &to_targets[..beacons] {
+            nearest_beacon_target = nearest_beacon_target.min(units);
+        }
+    }
+    println!(
+        "{others} other starts: {outside} outside the home, {behind_wall} behind a wall; \
+         home radii {radii:?}; {two_beacons} labs with 2 beacons; nearest beacon target \
+         {nearest_beacon_target} from start 1"
+    );
+    // As in the competition labs: most other starts outside the home, some behind a wall.
+    assert!(outside * 2 > others, "{outside} of {others} outside");
+    assert!(behind_wall > 0);
+    assert!(radii.iter().all(|&n| n >= 60), "{radii:?}");
+    assert!((60..=140).contains(&two_beacons), "{two_beacons}");
+    // The shortest of these is about 7.4 units.
+    assert!(nearest_beacon_target >= 5.0, "{nearest_beacon_target}");
+}
+
+#[test]
+fn labs_with_several_beacon_targets_keep_them_apart_reachable_and_far_from_the_starts() {
+    for n in 2..=4usize {
+        let config = kinds(n..=n, 0.0);
+        let mut nearest = f64::MAX;
+        // 100 labs of each count, 300 in all.
+        for seed in KIND_SEEDS.take(100) {
+            let g = generate_with_info(seed, &config).expect("generate");
+            assert_eq!((g.beacon_targets_drawn, g.home_radius), (n, None));
+            // 28 x 14 always has room for 4.
+            assert_eq!(g.lab.beacons.len(), n, "seed {seed}");
+            let to_targets = check_targets(&g);
+            let starts = &g.grid.positions;
+            assert_eq!(starts.len(), 5, "seed {seed}");
+            for (k, s) in starts.iter().enumerate() {
+                assert!(clearance((s.x, s.y), &g.lab) >= ROBOT_RADIUS + MARGIN);
+                for q in starts.iter().skip(k + 1) {
+                    assert!(distance((s.x, s.y), (q.x, q.y)) >= 2.0, "seed {seed}");
+                }
+            }
+            nearest = to_targets.iter().copied().fold(nearest, f64::min);
+        }
+        println!("{n} beacon targets: nearest {nearest} from the first start");
+        // Every target far along the free space from the first start (the shortest of these is
+        // about 6.9 units; over 1000 seeds, 5.7).
+        assert!(
+            nearest >= 5.0,
+            "{n} targets: one only {nearest} from the first start"
+        );
+    }
+}
+
+#[test]
+fn a_lab_that_draws_the_default_kind_is_the_default_lab() {
+    let mixed = kinds(1..=3, 0.5);
+    let mut same = 0;
+    for seed in KIND_SEEDS.take(60) {
+        let g = generate_with_info(seed, &mixed).expect("generate");
+        if g.beacon_targets_drawn == 1 && g.home_radius.is_none() {
+            let d = generated(seed);
+            assert_eq!((&g.lab, &g.grid), (&d.lab, &d.grid), "seed {seed}");
+            assert_ne!(g.notes(), d.notes());
+            assert!(g.notes().starts_with(&d.notes()));
+            same += 1;
+        }
+    }
+    assert!(same >= 3, "{same}");
+}
+
+#[test]
+fn a_mixed_set_notes_separate_the_kinds() {
+    let dir = temp_dir("mixed");
+    let config = LabGenConfig {
+        home_radii: vec![2.5],
+        ..kinds(1..=3, 0.5)
+    };
+    let index = write_set(&dir, 40, 17, &config).expect("write set");
+    let cases = load_cases(&index, None).expect("load");
+    assert_eq!(cases.len(), 40);
+    for case in &cases {
+        let notes = &case.notes;
+        let value = |key: &str| notes.get(key).map(String::as_str);
+        let beacons = case.lab.beacons.len();
+        let home = case.lab.targets.len() > beacons;
+        assert_eq!(
+            value("targets"),
+            Some(case.lab.targets.len().to_string().as_str())
+        );
+        assert_eq!(value("beacons"), Some(beacons.to_string().as_str()));
+        assert_eq!(value("home"), Some(if home { "yes" } else { "no" }));
+        assert_eq!(value("home_radius"), home.then_some("2.5"));
+        // The keys a default set has come first, in their order.
+        let keys: Vec<&str> = case.notes.keys().map(String::as_str).collect();
+        assert!(keys.contains(&"radius") && keys.contains(&"starts"));
+    }
+    let text = std::fs::read_to_string(&index).expect("index");
+    for line in text.lines().skip(1) {
+        let notes = line.split('\t').nth(2).expect("notes");
+        let tail = notes.split_once(" targets=").expect("kind keys").1;
+        assert!(
+            notes
+                .split_once(" targets=")
+                .expect("kind")
+                .0
+                .ends_with(&format!("starts={}", parse_notes(notes)["starts"]))
+        );
+        assert!(
+            tail.contains(" beacons=") && tail.contains(" home="),
+            "{line}"
+        );
+    }
+    let groups = lab_groups(&cases, &["home".to_string(), "targets".to_string()]);
+    let names: Vec<&str> = groups.iter().map(|(name, _)| name.as_str()).collect();
+    println!("{names:?}");
+    // 1–3 beacons, half the labs with a home: five or six kinds among 40 labs.
+    assert!(names.len() >= 5, "{names:?}");
+    assert!(names.contains(&"home=no targets=1") && names.contains(&"home=yes targets=4"));
+    for (name, members) in &groups {
+        let notes = parse_notes(name);
+        for &m in members {
+            let lab = &cases[m].lab;
+            assert_eq!(notes["targets"], lab.targets.len().to_string());
+            assert_eq!(
+                notes["home"] == "yes",
+                lab.targets.len() > lab.beacons.len()
+            );
+        }
+    }
+    assert_eq!(groups.iter().map(|(_, m)| m.len()).sum::<usize>(), 40);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn kind_options_out_of_range_are_errors_and_small_labs_fall_back() {
+    for bad in [
+        kinds(0..=0, 0.0),
+        kinds(0..=2, 0.0),
+        #[allow(clippy::reversed_empty_ranges)]
+        kinds(3..=1, 0.0),
+        kinds(1..=1, 1.5),
+        kinds(1..=1, -0.1),
+        LabGenConfig {
+            home_radii: vec![],
+            ..kinds(1..=1, 1.0)
+        },
+        LabGenConfig {
+            home_radii: vec![2.0, 0.5],
+            ..kinds(1..=1, 1.0)
+        },
+        LabGenConfig {
+            home_radii: vec![f64::NAN],
+            ..kinds(1..=1, 1.0)
+        },
+        LabGenConfig {
+            home_radii: vec![5.0],
+            ..kinds(1..=1, 1.0)
+        },
+    ] {
+        assert!(
+            matches!(generate(1, &bad), Err(LabGenError::InvalidConfig(_))),
+            "{bad:?}"
+        );
+    }
+    assert_eq!(parse_beacon_targets("2").expect("2"), 2..=2);
+    assert_eq!(parse_beacon_targets("1..3").expect("1..3"), 1..=3);
+    assert_eq!(parse_beacon_targets("2..=4").expect("2..=4"), 2..=4);
+    for bad in ["0", "3..1", "0..2", "x", "", "1..", "-1", "2.5"] {
+        assert!(
+            matches!(
+                parse_beacon_targets(bad),
+                Err(LabGenError::InvalidConfig(_))
+            ),
+            "{bad:?}"
+        );
+    }
+    // An 8 x 6 lab has no room for 4 beacon targets: fewer, never an error.
+    let small = LabGenConfig {
+        width: 8.0,
+        height: 6.0,
+        ..kinds(4..=4, 0.0)
+    };
+    let mut fewer = 0;
+    for seed in SEEDS {
+        let g = generate_with_info(seed, &small).expect("fewer targets");
+        assert_eq!(g.beacon_targets_drawn, 4);
+        assert!((1..=4).contains(&g.lab.beacons.len()));
+        fewer += usize::from(g.lab.beacons.len() < 4);
+        check_targets(&g);
+    }
+    assert!(fewer > 0);
+    // A lab one row of cells high has no room for a home of radius 2: a typed error.
+    let flat = LabGenConfig {
+        width: 8.0,
+        height: 3.5,
+        ..kinds(1..=1, 1.0)
+    };
+    assert!(matches!(
+        generate(1, &flat),
+        Err(LabGenError::NoRoomForHome { radius: 2.0, .. })
+    ));
+    // One row of cells 4.5 high has room for a home of 2 but not 2.5: it gets 2; in a lab 8 wide
+    // the beacon target then has no room beside it.
+    let narrow = LabGenConfig {
+        width: 8.0,
+        height: 4.5,
+        cell_size: 2.3..=3.0,
+        ..kinds(1..=1, 1.0)
+    };
+    assert!(matches!(
+        generate(1, &narrow),
+        Err(LabGenError::NoRoomBesideHome {
+            home_radius: 2.0,
+            ..
+        })
+    ));
+    let narrow = LabGenConfig {
+        width: 16.0,
+        ..narrow
+    };
+    for seed in SEEDS.take(20) {
+        let g = generate_with_info(seed, &narrow).expect("home of 2");
+        assert_eq!(g.home_radius, Some(2.0), "seed {seed}");
+        check_targets(&g);
+    }
+}
+
+#[test]
+fn cli_kind_flags_give_the_library_sets() {
+    let dir = temp_dir("cli-kinds");
+    let run = |args: &[&str], out: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_ciberrato"))
+            .args(["labgen", "--count", "6", "--seed", "4"])
+            .args(args)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .expect("run ciberrato")
+    };
+    let cases: [(&[&str], LabGenConfig); 3] = [
+        (
+            &[
+                "--targets",
+                "2..3",
+                "--home-area",
+                "0.5",
+                "--home-radius",
+                "2.5",
+            ],
+            LabGenConfig {
+                home_radii: vec![2.5],
+                ..kinds(2..=3, 0.5)
+            },
+        ),
+        (&["--home-area"], kinds(1..=1, 1.0)),
+        (
+            &["--targets", "3", "--home-radius", "2,2.5"],
+            kinds(3..=3, 0.0),
+        ),
+    ];
+    for (k, (args, config)) in cases.iter().enumerate() {
+        let (got, expected) = (dir.join(format!("got-{k}")), dir.join(format!("want-{k}")));
+        let output = run(args, &got);
+        assert!(output.status.success(), "{args:?}: {output:?}");
+        write_set(&expected, 6, 4, config).expect("write set");
+        assert_eq!(read_dir_files(&got), read_dir_files(&expected), "{args:?}");
+    }
+    let every_home = load_cases(&dir.join("got-1").join("INDEX.tsv"), None).expect("load");
+    assert!(
+        every_home
+            .iter()
+            .all(|c| c.notes["home"] == "yes" && c.lab.targets.len() == 2)
+    );
+    for (args, message) in [
+        (&["--targets", "0"][..], "beacon targets \"0\""),
+        (&["--targets", "4..2"][..], "beacon targets \"4..2\""),
+        (&["--targets", "many"][..], "expected N or A..B"),
+        (&["--home-area", "1.5"][..], "home area probability 1.5"),
+        (
+            &["--home-area", "--home-radius", "0.2"][..],
+            "home radii [0.2]",
+        ),
+    ] {
+        let output = run(args, &dir.join("bad"));
+        assert_eq!(output.status.code(), Some(2), "{args:?}");
+        assert!(
+            String::from_utf8_lossy(&output.stderr).contains(message),
+            "{args:?}: {output:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// FNV-1a 64 of the bytes (a stable checksum with no extra dependency).
