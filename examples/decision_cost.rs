@@ -52,7 +52,7 @@ fn record(
     sim.start();
     let mut cache = SensorCache::new();
     let mut recorded = Vec::new();
-    while sim.time() < sim_time && agent.reached_target().is_none() {
+    while sim.time() < sim_time && agent.reached_beacon().is_none() {
         let measures: Vec<Measures> = sim
             .step()
             .measures

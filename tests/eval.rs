@@ -164,8 +164,12 @@ fn robot_run(outcome: Outcome, reached: Option<u32>, collisions: u32, lb: f64) -
         pos: 1,
         outcome,
         reached_cycle: reached,
+        visited_mask: if reached.is_some() { "1" } else { "0" }.into(),
+        returned: reached == Some(300),
+        home_distance: 0.1,
+        mission_complete: reached == Some(300),
         collisions,
-        score: 0,
+        score: if reached.is_some() { 0 } else { 200 },
         lower_bound_cycles: Some(lb),
         ratio: reached.map(|c| f64::from(c) / lb),
     }
@@ -183,6 +187,8 @@ fn summary_counts_failures_by_cause() {
     assert_eq!(s.runs, 4);
     assert_eq!(s.reached, 2);
     assert_eq!(s.reached_pct, 50.0);
+    assert_eq!((s.mission_complete, s.mission_complete_pct), (1, 25.0));
+    assert_eq!(s.mean_score, 100.0);
     assert_eq!(s.median_cycles, Some(400.0));
     assert_eq!(s.p90_cycles, Some(500.0));
     assert_eq!(s.collisions_per_run, 2.0);
@@ -323,7 +329,7 @@ fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {
             grid: tiny_grid(2),
             notes: Notes::new(),
         }],
-        params: eval_parameters(None, Some(300)).expect("params"),
+        params: eval_parameters(None, Some(900)).expect("params"),
         seeds: 2,
         robots: 1,
         behaviours: default_behaviours(),
@@ -357,7 +363,7 @@ fn the_same_seeds_give_the_same_json_whatever_the_threads() {
     assert_ne!(one.runs[0].sim_seed, other.runs[0].sim_seed);
     let json: serde_json::Value = serde_json::from_str(&one.to_json()).expect("json");
     assert_eq!(json["total"]["runs"], 4);
-    assert_eq!(json["config"]["sim_time"], 300);
+    assert_eq!(json["config"]["sim_time"], 900);
     assert_eq!(json["config"]["beacon_sensor"], true);
     assert!(
         one.table()
@@ -559,7 +565,7 @@ fn groups_sum_up_the_labs_sharing_note_values() {
             group.lab
         );
     }
-    // The tiny lab is easy: every run reaches the target within 300 cycles.
+    // The tiny lab is easy: every run reaches the target within 900 cycles, the search round the start included.
     assert_eq!(report.total.reached, 9);
     assert!(report.groups.iter().all(|g| g.reached_pct == 100.0));
 

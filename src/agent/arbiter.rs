@@ -113,7 +113,7 @@ mod tests {
         ]);
         let cache = SensorCache::new();
         let params = Parameters::default();
-        let p = Percept::from_cache(&cache, &params, &Tuning::default(), [0.0; 4]);
+        let p = Percept::from_cache(&cache, &params, &Tuning::default(), [0.0; 4], 0);
         let mut m = Memory::new(Tuning::default(), params.clone());
         let mut drives = Vec::new();
         for cycle in 1..=4 {

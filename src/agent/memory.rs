@@ -4,9 +4,11 @@
 use crate::protocol::Parameters;
 
 use super::map::OccupancyMap;
+use super::mission::{HOME_POSITION, Home, Mission};
 use super::planner::Covered;
 use super::pose::Pose;
-use super::triangulation::Triangulator;
+use super::sweep::Sweep;
+use super::triangulation::{BearingRay, Triangulator};
 use super::tuning::Tuning;
 
 /// A side of the robot.
@@ -143,9 +145,10 @@ pub enum FinishPhase {
     Returning {
         since: u32,
     },
-    /// VisitingLed sent at `since`, waiting for its echo.
+    /// VisitingLed sent at `since` on `target`, waiting for the visit to show.
     Visiting {
         since: u32,
+        target: usize,
     },
     /// Creeping across the target to park at its far edge.
     Creeping {
@@ -170,13 +173,46 @@ pub enum FinishPhase {
     Homing {
         since: u32,
     },
-    /// Home: braking until the wheels are still (or `Tuning::visit_wait_cycles` passed since
-    /// `since`), then EndLed, so the robot ends where it stopped.
+    /// Home: creeping onto the start pose (from `since`), then `braking` until the wheels are
+    /// still (or `Tuning::visit_wait_cycles` passed since `since`), then EndLed, so the robot
+    /// ends where it stopped.
     Arriving {
         since: u32,
+        braking: bool,
     },
     /// EndLed sent.
     Done,
+}
+
+/// What the robot is about this cycle (outside the visit-and-finish sequence, see
+/// [`FinishPhase`]): the mission's next step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Errand {
+    /// Find beacon k and visit its target.
+    Beacon(usize),
+    /// Search the ground round the start for a home area ([`Sweep`]).
+    SearchHome,
+    /// Drive to where an unvisited target was seen.
+    Visit { x: f64, y: f64 },
+    /// Every target is visited: drive onto the nearest one seen, to switch ReturningLed on.
+    Announce { x: f64, y: f64 },
+    /// Drive to the start (after the return started, or with nothing left to try).
+    Home,
+}
+
+/// How the search for a home area round the start has gone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HomeSearch {
+    /// The cycle it began.
+    pub started: Option<u32>,
+    /// Times no candidate was left to reach (in the current sweep).
+    pub exhausted: u32,
+    /// A home area heard of was not found before setting out: sought again after the beacons.
+    pub deferred: bool,
+    /// Sought again after the beacons.
+    pub again: bool,
+    /// Given up: not found after the beacons either.
+    pub abandoned: bool,
 }
 
 /// Where the goal (beacon) is, relative to the robot, this cycle.
@@ -204,7 +240,18 @@ pub struct Memory {
     /// The box round the start and every pose estimate since the compass gave the heading
     /// (frontier search tells cells outside the lab by it: `PlanTuning::lab_sizes`).
     pub covered: Option<Covered>,
+    /// The triangulation of the beacon sought now ([`Memory::goal_beacon`]).
     pub beacon: Triangulator,
+    /// Which beacon `beacon` triangulates; the others' rays wait in `other_beacons`.
+    goal_beacon: usize,
+    other_beacons: Vec<(usize, Triangulator)>,
+    /// Targets known, visited and where they were seen.
+    pub mission: Mission,
+    /// The mission's next step, decided each cycle (see [`Memory::decide_errand`]).
+    pub errand: Errand,
+    /// The ground covered round the start, for the home-area search.
+    pub sweep: Sweep,
+    pub home_search: HomeSearch,
     /// Bearing of the beacon if seen recently, corrected for turning since it was measured.
     pub beacon_bearing: Option<f64>,
     /// The beacon sensor reported this cycle or within `beacon_max_age` (visible or not): a
@@ -231,6 +278,10 @@ pub struct Memory {
     /// The same for the first such reading since Finish was idle: with `target_pose` it spans
     /// the stretch driven on the target.
     pub target_entry: Option<Pose>,
+    /// The target the latest ground reading showing one showed.
+    pub last_target: Option<usize>,
+    /// The first cycle of the current run of Measures whose LED echo shows VisitingLed on.
+    pub visiting_echo_since: Option<u32>,
     /// Last cycle a robot was heard saying it finished.
     pub finished_heard_at: Option<u32>,
     /// This robot's id (its grid position) when known: team-mates' messages carry theirs.
@@ -256,12 +307,19 @@ pub struct Memory {
 
 impl Memory {
     pub fn new(tuning: Tuning, params: Parameters) -> Memory {
+        let beacons = usize::try_from(params.n_beacons).unwrap_or(1);
         Memory {
             beacon: Triangulator::new(
                 tuning.triangulation_window,
                 tuning.triangulation_baseline,
                 tuning.triangulation_min_angle,
             ),
+            goal_beacon: 0,
+            other_beacons: Vec::new(),
+            mission: Mission::new(beacons),
+            errand: Errand::Beacon(0),
+            sweep: Sweep::new(tuning.home_search_radius),
+            home_search: HomeSearch::default(),
             visited: VisitedGrid::new(tuning.visited_cell),
             map: OccupancyMap::new(tuning.map.clone()),
             tuning,
@@ -281,6 +339,8 @@ impl Memory {
             finish: FinishPhase::Idle,
             target_pose: None,
             target_entry: None,
+            last_target: None,
+            visiting_echo_since: None,
             finished_heard_at: None,
             id: None,
             close_call_at: None,
@@ -298,13 +358,172 @@ impl Memory {
         self.cycle < self.explore_until
     }
 
-    /// The beacon's estimated position, if triangulated.
+    /// The index of the beacon whose readings the percept holds (the one sought, or the last).
+    pub fn goal_beacon(&self) -> usize {
+        self.goal_beacon
+    }
+
+    /// Seek beacon `k` from now on: its triangulation comes back, the previous one waits.
+    pub fn set_goal_beacon(&mut self, k: usize) {
+        if k == self.goal_beacon {
+            return;
+        }
+        let fresh = self.triangulator();
+        let restored = match self.other_beacons.iter().position(|(b, _)| *b == k) {
+            Some(i) => self.other_beacons.swap_remove(i).1,
+            None => fresh,
+        };
+        let previous = std::mem::replace(&mut self.beacon, restored);
+        self.other_beacons.push((self.goal_beacon, previous));
+        self.goal_beacon = k;
+    }
+
+    fn triangulator(&self) -> Triangulator {
+        Triangulator::new(
+            self.tuning.triangulation_window,
+            self.tuning.triangulation_baseline,
+            self.tuning.triangulation_min_angle,
+        )
+    }
+
+    /// A bearing of beacon `k`, not the one sought now.
+    pub fn add_beacon_ray(&mut self, k: usize, ray: BearingRay) {
+        if k == self.goal_beacon {
+            self.beacon.add(ray);
+            return;
+        }
+        let fresh = self.triangulator();
+        let slot = match self.other_beacons.iter().position(|(b, _)| *b == k) {
+            Some(i) => i,
+            None => {
+                self.other_beacons.push((k, fresh));
+                self.other_beacons.len() - 1
+            }
+        };
+        if let Some((_, t)) = self.other_beacons.get_mut(slot) {
+            t.add(ray);
+        }
+    }
+
+    /// The unvisited beacon to seek next: the one sought now until its target is visited, then
+    /// the one whose estimate lies nearest (a beacon without an estimate counts as
+    /// `far`), the lowest index on ties.
+    fn choose_beacon(&self) -> Option<usize> {
+        let m = &self.mission;
+        if self.goal_beacon < m.beacons() && !m.is_visited(self.goal_beacon) {
+            return Some(self.goal_beacon);
+        }
+        const FAR: f64 = 1e6;
+        let distance = |k: usize| {
+            self.other_beacons
+                .iter()
+                .find(|(b, _)| *b == k)
+                .and_then(|(_, t)| t.estimate())
+                .map_or(FAR, |(x, y)| self.pose.distance_to(x, y))
+        };
+        (0..m.beacons())
+            .filter(|&k| !m.is_visited(k))
+            .min_by(|&a, &b| distance(a).total_cmp(&distance(b)).then(a.cmp(&b)))
+    }
+
+    /// Seeking a beacon this cycle (so the beacon seekers may act).
+    pub fn seeking_beacon(&self) -> bool {
+        matches!(self.errand, Errand::Beacon(_))
+    }
+
+    /// The sought beacon's estimated position, if triangulated (none while the robot is about
+    /// something else).
     pub fn beacon_estimate(&self) -> Option<(f64, f64)> {
-        self.beacon.estimate()
+        self.beacon.estimate().filter(|_| self.seeking_beacon())
+    }
+
+    /// The next step of the mission, for a robot that is exploring (the finish sequence decides
+    /// for itself while it runs). Updates the home search's bookkeeping.
+    pub fn decide_errand(&mut self) -> Errand {
+        let errand = self.next_errand();
+        if let Errand::Beacon(k) = errand {
+            self.set_goal_beacon(k);
+        }
+        self.errand = errand;
+        errand
+    }
+
+    fn next_errand(&mut self) -> Errand {
+        let here = (self.pose.x, self.pose.y);
+        if self.homing() {
+            return Errand::Home;
+        }
+        if self.mission.all_visited() {
+            return match self.mission.nearest_place(here) {
+                Some((x, y)) => Errand::Announce { x, y },
+                None => Errand::Home,
+            };
+        }
+        if let Some((x, y)) = self.mission.unvisited_place(here) {
+            return Errand::Visit { x, y };
+        }
+        // A home area round the start is visited before setting out, so the return starts at
+        // a beacon's target, far away (the return term is the share of that distance still to
+        // go). Searched for again once the beacons are done if it was heard of but not found.
+        if self.search_home_first() {
+            return Errand::SearchHome;
+        }
+        if let Some(k) = self.choose_beacon() {
+            return Errand::Beacon(k);
+        }
+        if self.search_home_last() {
+            return Errand::SearchHome;
+        }
+        Errand::Home
+    }
+
+    /// The search round the start, before the beacons: while a home area may exist (robot 1
+    /// knows from its own start) or one was heard of and not found, within the budget.
+    fn search_home_first(&mut self) -> bool {
+        let unknown = self.mission.home() == Home::Unknown && self.id != Some(HOME_POSITION);
+        let wanted = unknown || (self.mission.home_unplaced() && !self.home_search.deferred);
+        if !wanted {
+            return false;
+        }
+        let started = *self.home_search.started.get_or_insert(self.cycle);
+        let over_budget = self.cycle.saturating_sub(started) >= self.tuning.home_search_cycles;
+        let exhausted = self.home_search.exhausted >= if unknown { 1 } else { 2 };
+        if !(over_budget || exhausted) {
+            return true;
+        }
+        if unknown {
+            // Nothing round the start: no home area.
+            self.mission.searched_home_in_vain();
+        } else {
+            self.home_search.deferred = true;
+        }
+        false
+    }
+
+    /// The search round the start once the beacons are done, for a home area heard of but not
+    /// found first; given up after two fruitless sweeps.
+    fn search_home_last(&mut self) -> bool {
+        if !self.mission.home_unplaced() || self.home_search.abandoned {
+            return false;
+        }
+        if !self.home_search.again {
+            // What was covered long ago rests on an older pose estimate.
+            self.home_search.again = true;
+            self.home_search.exhausted = 0;
+            self.sweep.uncover();
+        }
+        if self.home_search.exhausted >= 2 {
+            self.home_search.abandoned = true;
+            return false;
+        }
+        true
     }
 
     /// Where to go: the visible beacon first, else the estimate.
     pub fn goal(&self) -> Option<Goal> {
+        if !self.seeking_beacon() {
+            return None;
+        }
         let distance = self
             .beacon_estimate()
             .map(|(x, y)| self.pose.distance_to(x, y));
@@ -320,6 +539,15 @@ impl Memory {
             distance,
             visible: false,
         })
+    }
+
+    /// The errand's goal point, for the planner (`None`: the beacon seekers' or a search's).
+    pub fn errand_point(&self) -> Option<(f64, f64)> {
+        match self.errand {
+            Errand::Visit { x, y } | Errand::Announce { x, y } => Some((x, y)),
+            Errand::Home => Some((0.0, 0.0)),
+            Errand::Beacon(_) | Errand::SearchHome => None,
+        }
     }
 
     /// Driving home after the visit (FollowPlan drives, Finish ends the run there).

@@ -9,10 +9,12 @@ pub mod arbiter;
 pub mod behaviours;
 pub mod map;
 pub mod memory;
+pub mod mission;
 pub mod motion;
 pub mod percept;
 pub mod planner;
 pub mod pose;
+pub mod sweep;
 pub mod triangulation;
 pub mod tuning;
 
@@ -31,6 +33,10 @@ use planner::Covered;
 use pose::PoseEstimator;
 use triangulation::BearingRay;
 pub use tuning::Tuning;
+
+/// Robots say what lies under their start until this cycle (team-mates in the start area hear
+/// it in the first cycles; later it would only crowd out other words).
+const START_NEWS_CYCLES: u32 = 20;
 
 /// Errors of agent configuration.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -230,7 +236,8 @@ pub struct Agent {
     leds: Leds,
     run_started: bool,
     active: Option<&'static str>,
-    reached_target: Option<u32>,
+    /// The target the ground showed at the start (`Some(None)`: none), once read.
+    start_target: Option<Option<usize>>,
     finished: bool,
 }
 
@@ -247,15 +254,15 @@ impl Agent {
             .iter()
             .map(|k| k.build(config.seed))
             .collect();
+        let ir_angles = config.tuning.ir_angles_deg;
+        let mut memory = Memory::new(config.tuning, params.clone());
+        memory.id = config.id;
         Agent {
             params: params.clone(),
-            ir_angles: config.tuning.ir_angles_deg,
+            ir_angles,
             arbiter: Arbiter::new(behaviours),
-            request_priority: request_priority(params, config.tuning.target_beacon),
-            memory: Memory {
-                id: config.id,
-                ..Memory::new(config.tuning, params.clone())
-            },
+            request_priority: request_priority(params),
+            memory,
             pose: PoseEstimator::new(),
             last_actions: None,
             last_inputs: (0.0, 0.0),
@@ -263,7 +270,7 @@ impl Agent {
             leds: Leds::default(),
             run_started: false,
             active: None,
-            reached_target: None,
+            start_target: None,
             finished: false,
         }
     }
@@ -286,13 +293,17 @@ impl Agent {
         {
             return previous.clone();
         }
-        let percept = Percept::from_cache(cache, &self.params, &self.memory.tuning, self.ir_angles);
+        let percept = Percept::from_cache(
+            cache,
+            &self.params,
+            &self.memory.tuning,
+            self.ir_angles,
+            self.memory.goal_beacon(),
+        );
         let cycle = percept.cycle;
         self.update_pose(&percept);
         self.update_memory(&percept);
-        if self.reached_target.is_none() && percept.on_target().is_some() {
-            self.reached_target = Some(cycle);
-        }
+        self.update_mission(&percept);
 
         let timed_out = self.params.sim_time > 0 && cycle >= self.params.sim_time;
         let command = if percept.started && !timed_out {
@@ -323,12 +334,17 @@ impl Agent {
             left_motor: Some(left),
             right_motor: Some(right),
             end_led: Some(self.leds.end),
-            returning_led: Some(self.leds.returning),
+            // Once echoed, ReturningLed is left out: the simulator restarts the return whenever
+            // it receives the attribute on a target (spec §7.1), so a robot ending inside one
+            // would make the whole way home count as still to go.
+            returning_led: (!(self.leds.returning && percept.leds.is_some_and(|l| l.returning)))
+                .then_some(self.leds.returning),
             visiting_led: Some(self.leds.visiting),
             sensor_requests: self.sensor_requests(cycle),
             say: command.say.or_else(|| {
                 (percept.started && self.memory.jammed())
                     .then(|| make_way::jam_message(self.memory.homing()).to_string())
+                    .or_else(|| self.start_news(cycle))
             }),
         };
         self.last_actions = Some(actions.clone());
@@ -393,11 +409,29 @@ impl Agent {
                 });
             }
         }
+        // The beacons not sought now are triangulated too, to choose the nearest next.
+        let sought = m.goal_beacon();
+        for k in (0..p.beacon_count()).filter(|&k| k != sought) {
+            if let Some(b) = p.beacon_of(k)
+                && b.fresh
+                && let Some(bearing) = b.value
+            {
+                let then = self.pose.pose_at(b.measured_at);
+                m.add_beacon_ray(
+                    k,
+                    BearingRay {
+                        x: then.x,
+                        y: then.y,
+                        direction: then.heading + bearing,
+                    },
+                );
+            }
+        }
         // An estimate reached without finding the target (or the beacon) was wrong.
         if let Some((x, y)) = m.beacon_estimate()
             && m.beacon_bearing.is_none()
             && m.pose.distance_to(x, y) < m.tuning.approx_arrive_distance
-            && p.on_target().is_none()
+            && p.on_target() != i32::try_from(m.goal_beacon()).ok()
         {
             m.beacon.clear();
         }
@@ -455,21 +489,100 @@ impl Agent {
         }
     }
 
+    /// What the ground, the LED echo, the Score sensor and team-mates tell of the mission; then
+    /// the mission's next step.
+    fn update_mission(&mut self, p: &Percept) {
+        let m = &mut self.memory;
+        let visiting = p.leds.is_some_and(|l| l.visiting);
+        m.visiting_echo_since = if visiting {
+            Some(m.visiting_echo_since.unwrap_or(p.cycle))
+        } else {
+            None
+        };
+        if let Some(g) = p.ground
+            && g.fresh
+        {
+            let target = usize::try_from(g.value).ok();
+            if self.start_target.is_none() && !self.run_started {
+                self.start_target = Some(target);
+                if m.id == Some(mission::HOME_POSITION) {
+                    m.mission.heard_start(mission::HOME_POSITION, target);
+                }
+            }
+            if let Some(k) = target {
+                m.mission.saw(k, self.pose.pose_at(g.measured_at));
+                m.last_target = Some(k);
+                // The LED was on in the step this reading describes: the visit scored.
+                if p.started && m.visiting_echo_since.is_some_and(|s| g.measured_at >= s) {
+                    m.mission.visited(k, p.cycle);
+                }
+            }
+        }
+        if let Some(mask) = p.visited_mask {
+            m.mission.score_mask(mask, p.cycle);
+        }
+        for heard in p.heard {
+            if let Some(target) = mission::parse_start_message(&heard.text) {
+                m.mission.heard_start(heard.from, target);
+            }
+        }
+        m.sweep
+            .cover(m.pose.x, m.pose.y, m.tuning.home_detect_radius);
+        let errand = if m.finish == memory::FinishPhase::Idle || m.homing() {
+            m.decide_errand()
+        } else {
+            m.errand
+        };
+        match errand {
+            memory::Errand::Home if m.finish == memory::FinishPhase::Idle && p.started => {
+                // Nothing left to try: drive home and end there, without a return.
+                m.finish = memory::FinishPhase::Homing { since: p.cycle };
+            }
+            memory::Errand::SearchHome
+                if p.cycle.is_multiple_of(m.tuning.plan_period.max(1))
+                    || m.home_search.started == Some(p.cycle) =>
+            {
+                m.sweep.refresh(&m.map, m.tuning.home_clearance);
+            }
+            _ => {}
+        }
+    }
+
+    /// What this robot says of its start while the team sets out: robot 1 always (the home
+    /// area would be centred on its start), any other robot only when it starts on a target
+    /// without a beacon.
+    fn start_news(&self, cycle: u32) -> Option<String> {
+        let target = self.start_target?;
+        let beacons = self.memory.mission.beacons();
+        let worth =
+            self.memory.id == Some(mission::HOME_POSITION) || target.is_some_and(|k| k >= beacons);
+        (worth && cycle <= START_NEWS_CYCLES).then(|| mission::start_message(target))
+    }
+
     fn sensor_requests(&self, cycle: u32) -> Vec<SensorId> {
         let limit = self.params.n_requests_per_cycle as usize;
         let all = &self.request_priority;
         if limit == 0 || all.is_empty() {
             return Vec::new();
         }
-        if all.len() <= limit {
-            return all.clone();
-        }
-        // The first limit−1 every cycle; the last slot takes turns among the rest.
-        let fixed = limit - 1;
-        let rest = &all[fixed..];
-        let mut requests: Vec<SensorId> = all[..fixed].to_vec();
-        if let Some(rotating) = rest.get(cycle as usize % rest.len()) {
-            requests.push(rotating.clone());
+        let mut requests: Vec<SensorId> = if all.len() <= limit {
+            all.clone()
+        } else {
+            // The first limit−1 every cycle; the last slot takes turns among the rest.
+            let fixed = limit - 1;
+            let rest = &all[fixed..];
+            let mut requests = all[..fixed].to_vec();
+            if let Some(rotating) = rest.get(cycle as usize % rest.len()) {
+                requests.push(rotating.clone());
+            }
+            requests
+        };
+        // The beacon asked for is the one sought now.
+        let beacon = u32::try_from(self.memory.goal_beacon()).unwrap_or(0);
+        for id in &mut requests {
+            if let SensorId::Beacon(b) = id {
+                *b = beacon;
+            }
         }
         requests
     }
@@ -484,9 +597,15 @@ impl Agent {
         self.arbiter.counts()
     }
 
-    /// The Time at which the ground sensor first showed a target.
-    pub fn reached_target(&self) -> Option<u32> {
-        self.reached_target
+    /// The Time at which the robot saw its visit of target 0 (the beacon's) scored.
+    pub fn reached_beacon(&self) -> Option<u32> {
+        self.memory.mission.visit_cycle(0)
+    }
+
+    /// The targets the robot saw its visits of scored, as the simulator's VisitedMask (target 0
+    /// first; as many as it knows of).
+    pub fn visited_mask(&self) -> String {
+        self.memory.mission.mask()
     }
 
     /// EndLed has been sent.
@@ -501,8 +620,9 @@ impl Agent {
 }
 
 /// Requestable sensors in the order the behaviours need them: the front IR and the ground first
-/// (avoiding and finishing), then the side IRs, the beacon, the compass, collision, the back IR.
-fn request_priority(params: &Parameters, beacon: usize) -> Vec<SensorId> {
+/// (avoiding and finishing), then the side IRs, the beacon (the one sought replaces index 0 each
+/// cycle), the compass, collision, the back IR.
+fn request_priority(params: &Parameters) -> Vec<SensorId> {
     let mut ids = Vec::new();
     if params.obstacle_requestable {
         ids.push(SensorId::Ir(0));
@@ -514,7 +634,7 @@ fn request_priority(params: &Parameters, beacon: usize) -> Vec<SensorId> {
         ids.extend([SensorId::Ir(1), SensorId::Ir(2)]);
     }
     if params.beacon_requestable && params.beacon_sensor {
-        ids.push(SensorId::Beacon(u32::try_from(beacon).unwrap_or(0)));
+        ids.push(SensorId::Beacon(0));
     }
     if params.compass_requestable && params.compass_sensor {
         ids.push(SensorId::Compass);

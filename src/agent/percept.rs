@@ -67,6 +67,11 @@ pub struct Percept<'a> {
     pub started: bool,
     pub stopped: bool,
     pub heard: &'a [HeardMessage],
+    /// Every beacon's latest reading (see [`Percept::beacon_of`]).
+    beacon_slots: &'a [Option<Stamped<BeaconReading>>],
+    beacon_latency: u32,
+    /// The Score sensor's VisitedMask, when it arrived this cycle.
+    pub visited_mask: Option<&'a str>,
     /// Largest obstacle distance reported (what "far" means).
     pub max_range: f64,
 }
@@ -85,13 +90,40 @@ fn reading<T: Copy, U>(
     })
 }
 
+/// The bearing reading of beacon `k` (radians, positive left; `None` inside = not visible).
+fn beacon_reading(
+    slots: &[Option<Stamped<BeaconReading>>],
+    k: usize,
+    now: u32,
+    latency: u32,
+) -> Option<Reading<Option<f64>>> {
+    slots.get(k).and_then(|slot| {
+        reading(slot, now, latency, |b| match b {
+            BeaconReading::Visible(deg) if deg.is_finite() => Some(wrap_angle(deg.to_radians())),
+            _ => None,
+        })
+    })
+}
+
 impl<'a> Percept<'a> {
-    /// Read the cache. `ir_angles_deg` is the placement sent at registration.
+    /// The reading of beacon `k` (`beacon` is the one sought).
+    pub fn beacon_of(&self, k: usize) -> Option<Reading<Option<f64>>> {
+        beacon_reading(self.beacon_slots, k, self.cycle, self.beacon_latency)
+    }
+
+    /// How many beacons the simulator reports on.
+    pub fn beacon_count(&self) -> usize {
+        self.beacon_slots.len()
+    }
+
+    /// Read the cache. `ir_angles_deg` is the placement sent at registration; `beacon` the
+    /// index of the beacon whose bearing is wanted.
     pub fn from_cache(
         cache: &'a SensorCache,
         params: &Parameters,
         tuning: &Tuning,
         ir_angles_deg: [f64; IR_SENSOR_COUNT],
+        beacon: usize,
     ) -> Percept<'a> {
         let now = cache.time.unwrap_or(0);
         let max_range = tuning.ir_max_range;
@@ -108,14 +140,7 @@ impl<'a> Percept<'a> {
         for (out, slot) in obstacle.iter_mut().zip(&cache.ir) {
             *out = reading(slot, now, params.obstacle_latency, obstacle_distance);
         }
-        let beacon = cache.beacons.get(tuning.target_beacon).and_then(|slot| {
-            reading(slot, now, params.beacon_latency, |b| match b {
-                BeaconReading::Visible(deg) if deg.is_finite() => {
-                    Some(wrap_angle(deg.to_radians()))
-                }
-                _ => None,
-            })
-        });
+        let beacon = beacon_reading(&cache.beacons, beacon, now, params.beacon_latency);
         let buttons = cache.buttons.map(|b| b.value).unwrap_or_default();
         Percept {
             cycle: now,
@@ -134,6 +159,13 @@ impl<'a> Percept<'a> {
             started: buttons.start,
             stopped: buttons.stop,
             heard: &cache.heard,
+            beacon_slots: &cache.beacons,
+            beacon_latency: params.beacon_latency,
+            visited_mask: cache
+                .score
+                .as_ref()
+                .filter(|s| s.cycle == now)
+                .map(|s| s.value.visited_mask.as_str()),
             max_range,
         }
     }
@@ -230,7 +262,13 @@ mod tests {
     use crate::protocol::{BeaconMeasure, Buttons, Measures};
 
     fn percept_of<'a>(cache: &'a SensorCache, params: &Parameters) -> Percept<'a> {
-        Percept::from_cache(cache, params, &Tuning::default(), [0.0, 60.0, -60.0, 180.0])
+        Percept::from_cache(
+            cache,
+            params,
+            &Tuning::default(),
+            [0.0, 60.0, -60.0, 180.0],
+            0,
+        )
     }
 
     #[test]
@@ -307,11 +345,11 @@ mod tests {
         let placement = [0.0, 60.0, -60.0, 120.0];
         let (params, tuning) = (Parameters::default(), Tuning::default());
         let left = std::f64::consts::FRAC_PI_2;
-        let p = Percept::from_cache(&cache, &params, &tuning, placement);
+        let p = Percept::from_cache(&cache, &params, &tuning, placement, 0);
         assert_eq!(p.distance_towards(left), 0.5);
         m.ir = [Some(1.0), Some(0.5), Some(4.0), Some(2.0)];
         cache.update(&m);
-        let p = Percept::from_cache(&cache, &params, &tuning, placement);
+        let p = Percept::from_cache(&cache, &params, &tuning, placement, 0);
         assert_eq!(p.distance_towards(left), 0.5);
     }
 

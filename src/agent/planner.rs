@@ -12,6 +12,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use super::map::{Cell, OccupancyMap};
+use super::sweep::Sweep;
 
 /// What the search looks for.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,6 +41,13 @@ pub enum PlanGoal {
         min_distance: f64,
         heading: Option<f64>,
         skip_pockets: bool,
+        covered: Option<Covered>,
+    },
+    /// The nearest cell where a home area could be centred ([`Sweep::is_candidate`]; only
+    /// [`Planner::plan_sweep`] knows the candidates). With `heading`, turning costs as for a
+    /// frontier; with `covered`, cells no lab of `PlanTuning::lab_sizes` holds are no goal.
+    Sweep {
+        heading: Option<f64>,
         covered: Option<Covered>,
     },
 }
@@ -136,6 +144,10 @@ pub struct PlanTuning {
     /// 99.04 % (`eval --seeds 4`), medians 8 % faster; 0.3 / 0.6 / 0.8 gave 98.90 / 98.98 /
     /// 99.04 %.
     pub frontier_away_weight: f64,
+    /// A sweep candidate costs this much more per cell it lies farther from the origin of the
+    /// agent's frame (the start) than the robot does: the search spirals out from the start
+    /// instead of leaving near places behind (0 = nearest candidate; at most 1).
+    pub sweep_inward_weight: f64,
     /// A frontier cell is a goal only if its cost factor is at most this: far enough from
     /// obstacles for the robot's centre (not just behind a gap in a half-painted wall). The
     /// default, `soft_weight`, admits any cell outside the hard clearance: 1.5 (only roomy
@@ -183,6 +195,7 @@ impl Default for PlanTuning {
             frontier_min_unknown: 320,
             frontier_pocket_cost: 150.0,
             frontier_away_weight: 1.0,
+            sweep_inward_weight: 1.0,
             lab_sizes: vec![(28.0, 14.0), (17.5, 17.5)],
             lab_size_slack: 0.0,
             frontier_outside_cost: 1.0e6,
@@ -293,13 +306,37 @@ impl Planner {
         goal: PlanGoal,
         t: &PlanTuning,
     ) -> Option<Vec<(f64, f64)>> {
+        self.plan_among(map, start, goal, t, None)
+    }
+
+    /// [`Planner::plan`] for a `PlanGoal::Sweep`: to the nearest candidate of `sweep` (refresh
+    /// it first).
+    pub fn plan_sweep(
+        &mut self,
+        map: &OccupancyMap,
+        start: (f64, f64),
+        goal: PlanGoal,
+        t: &PlanTuning,
+        sweep: &Sweep,
+    ) -> Option<Vec<(f64, f64)>> {
+        self.plan_among(map, start, goal, t, Some(sweep))
+    }
+
+    fn plan_among(
+        &mut self,
+        map: &OccupancyMap,
+        start: (f64, f64),
+        goal: PlanGoal,
+        t: &PlanTuning,
+        sweep: Option<&Sweep>,
+    ) -> Option<Vec<(f64, f64)>> {
         let gap_cells = (t.gap_reach / map.cell_size()).round() as i32;
-        let path = self.search(map, start, goal, t, gap_cells);
+        let path = self.search(map, start, goal, t, gap_cells, sweep);
         // A search that closed no gap went exactly as one without the rule would.
         if self.goal_reached || !self.gap_closed {
             return path;
         }
-        self.search(map, start, goal, t, 0)
+        self.search(map, start, goal, t, 0, sweep)
     }
 
     fn search(
@@ -309,13 +346,14 @@ impl Planner {
         goal: PlanGoal,
         t: &PlanTuning,
         gap_cells: i32,
+        sweep: Option<&Sweep>,
     ) -> Option<Vec<(f64, f64)>> {
         self.gap_closed = false;
         self.goal_reached = false;
         let start_cell = map.cell_of(start.0, start.1);
         let goal_cell = match goal {
             PlanGoal::Point { x, y } => Some(map.cell_of(x, y)),
-            PlanGoal::Frontier { .. } => None,
+            PlanGoal::Frontier { .. } | PlanGoal::Sweep { .. } => None,
         };
         let window = window(map, start_cell, goal_cell, t.window_margin)?;
         self.window = Some(window);
@@ -359,6 +397,11 @@ impl Planner {
                         map.observed(n) && !map.occupied(n)
                     })
             }
+            PlanGoal::Sweep { covered, .. } => {
+                let (x, y) = map.centre(c);
+                sweep.is_some_and(|s| s.is_candidate(x, y))
+                    && covered.is_none_or(|b| b.admits(x, y, &t.lab_sizes, t.lab_size_slack))
+            }
         };
 
         self.g[start_index] = 0.0;
@@ -385,6 +428,12 @@ impl Planner {
                 },
                 covered.filter(|_| !t.lab_sizes.is_empty() && outside_cost > 0.0),
             ),
+            PlanGoal::Sweep { heading, .. } => (
+                heading.unwrap_or(0.0),
+                heading.map_or(0.0, |_| t.frontier_turn_cost.max(0.0) as f32),
+                0,
+                None,
+            ),
             PlanGoal::Point { .. } => (0.0, 0.0, 0, None),
         };
         if turn_cost > 0.0 {
@@ -393,7 +442,7 @@ impl Planner {
         }
         let pocket_cost = t.frontier_pocket_cost.max(0.0) as f32;
         let weak_factor = t.weak_weight.min(t.hard_weight) as f32;
-        let scored = matches!(goal, PlanGoal::Frontier { .. })
+        let scored = matches!(goal, PlanGoal::Frontier { .. } | PlanGoal::Sweep { .. })
             && (turn_cost > 0.0 || (min_unknown > 0 && pocket_cost > 0.0) || covered.is_some());
         let mut best = (f32::INFINITY, None);
         // Frontier search: step costs shaped by the potential −away·|c| (c in cells from the
@@ -402,6 +451,7 @@ impl Planner {
         // the search stays a Dijkstra, and the first frontier it closes is still the best.
         let away = match goal {
             PlanGoal::Frontier { .. } => t.frontier_away_weight.clamp(0.0, 1.0) as f32,
+            PlanGoal::Sweep { .. } => -(t.sweep_inward_weight.clamp(0.0, 1.0) as f32),
             PlanGoal::Point { .. } => 0.0,
         };
         let reach = |c: Cell| (c.0 as f32).hypot(c.1 as f32);
@@ -427,7 +477,9 @@ impl Planner {
             }
             let roomy = match goal {
                 PlanGoal::Point { .. } => true,
-                PlanGoal::Frontier { .. } => f64::from(self.factor[i]) <= t.frontier_max_factor,
+                PlanGoal::Frontier { .. } | PlanGoal::Sweep { .. } => {
+                    f64::from(self.factor[i]) <= t.frontier_max_factor
+                }
             };
             let g_here = self.g[i];
             if scored && g_here >= best.0 {
@@ -462,7 +514,7 @@ impl Planner {
                 continue;
             }
             let factor_here = self.factor[i];
-            let reach_here = if away > 0.0 { reach(c) } else { 0.0 };
+            let reach_here = if away != 0.0 { reach(c) } else { 0.0 };
             let (w, h) = (window.width, window.height);
             let (x, y) = (c.0 - window.lo.0, c.1 - window.lo.1);
             for &(dx, dy, step) in &NEIGHBOURS {
@@ -489,7 +541,7 @@ impl Planner {
                     continue;
                 }
                 let mut g_new = g_here + step * 0.5 * (factor_here + factor_there);
-                if away > 0.0 {
+                if away != 0.0 {
                     g_new -= away * (reach((c.0 + dx, c.1 + dy)) - reach_here);
                 }
                 if g_new < self.g[j] {

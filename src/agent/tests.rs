@@ -131,7 +131,12 @@ fn what_the_ir_sees_before_start_stays_out_of_the_map() {
 #[test]
 fn stands_still_before_start_then_drives_and_dead_reckons() {
     let params = Parameters::default();
-    let mut agent = Agent::new(AgentConfig::default(), &params);
+    // Robot 1, on no target at its start: no home area to look for first.
+    let config = AgentConfig {
+        id: Some(1),
+        ..AgentConfig::default()
+    };
+    let mut agent = Agent::new(config, &params);
     assert_eq!(agent.ir_angles_deg(), [0.0, 60.0, -60.0, 180.0]);
     let mut cache = SensorCache::new();
     let mut before = running(0);
@@ -241,7 +246,11 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
         beacon_sensor: true,
         ..Parameters::default()
     };
-    let mut config = AgentConfig::default();
+    // Robot 1: the ground at its start shows whether there is a home area.
+    let mut config = AgentConfig {
+        id: Some(1),
+        ..AgentConfig::default()
+    };
     config.tuning.park_deep = false;
     // Backing out, not driving home (that is `closed_loop_team_of_three_shares_a_small_target`).
     config.tuning.return_home = false;
@@ -260,7 +269,7 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
     on.ground = Some(0);
     let a = agent.decide(cache_with(&mut cache, &on), Freshness::NewCycle);
     assert_eq!(agent.active_behaviour(), Some("finish"));
-    assert_eq!(agent.reached_target(), Some(2));
+    assert_eq!(agent.reached_beacon(), None, "not before the visit shows");
     assert_eq!((a.visiting_led, a.end_led), (Some(true), Some(false)));
     // Brake: inputs cancel the lagged outputs of the inputs sent at cycle 1.
     let (out_l, out_r) = agent.memory().wheel_outputs;
@@ -274,6 +283,8 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
     });
     // The visit echoed: ReturningLed (still on the target), then backing out once it echoes.
     let a = agent.decide(cache_with(&mut cache, &echo), Freshness::NewCycle);
+    assert_eq!(agent.reached_beacon(), Some(3));
+    assert_eq!(agent.visited_mask(), "1");
     assert_eq!((a.returning_led, a.end_led), (Some(true), Some(false)));
     let mut returning = echo.clone();
     returning.time = 4;

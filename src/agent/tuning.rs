@@ -60,8 +60,6 @@ pub struct Tuning {
     pub beacon_rotate_bearing: f64,
     /// Beacon: a bearing reading older than this many cycles is no longer used.
     pub beacon_max_age: u32,
-    /// Index of the beacon to go to.
-    pub target_beacon: usize,
 
     /// Triangulation: minimum distance between two poses whose bearings are combined.
     pub triangulation_baseline: f64,
@@ -168,7 +166,28 @@ pub struct Tuning {
     /// and sends EndLed once the wheels are still, so the run's last step moves nothing (a
     /// robot ending on the move made two runs with one seed record different last positions).
     pub return_home: bool,
-    /// Finish: the start pose counts as reached within this distance.
+    /// Home-area search: candidate centres lie within this distance of the start (the other
+    /// starts of the 2011–2014 labs lie up to 5.5 from the home area's centre, spec §7.1).
+    pub home_search_radius: f64,
+    /// Home-area search: a candidate is ruled out once the robot's centre passed this close
+    /// (a home area of radius 2 shows on the ground within 1.5 of its centre; the rest is
+    /// margin for the pose estimate).
+    pub home_detect_radius: f64,
+    /// Home-area search: a candidate has no obstacle of the map this close (the home areas are
+    /// open floor of radius 2 or more).
+    pub home_clearance: f64,
+    /// Home-area search: cycles it may take before the robot concludes there is none (only when
+    /// no team-mate said).
+    pub home_search_cycles: u32,
+    /// Home-area search: a candidate headed for this many cycles without reaching it is ruled
+    /// out (it lies beyond a wall the map has not shown, or outside the lab).
+    pub sweep_give_up_cycles: u32,
+    /// Finish, driving home: closer than this to the start pose it brakes and ends.
+    pub home_arrive_distance: f64,
+    /// Finish, driving home: the creep onto the start pose ends after this many cycles.
+    pub home_arrive_cycles: u32,
+    /// Finish: within this distance of the start pose Finish takes over from FollowPlan and
+    /// creeps onto it.
     pub home_tolerance: f64,
     /// Finish: cycles of backing out at `careful_speed` before EndLed, at most.
     pub vacate_cycles: u32,
@@ -278,7 +297,6 @@ impl Default for Tuning {
             beacon_turn_gain: 0.25,
             beacon_rotate_bearing: 1.2,
             beacon_max_age: 3,
-            target_beacon: 0,
             triangulation_baseline: 0.5,
             triangulation_min_angle: 0.2,
             triangulation_window: 24,
@@ -319,6 +337,13 @@ impl Default for Tuning {
             vacate_cycles: 30,
             return_home: true,
             home_tolerance: 0.5,
+            home_arrive_distance: 0.05,
+            home_arrive_cycles: 60,
+            home_search_radius: 5.8,
+            home_detect_radius: 1.2,
+            home_clearance: 1.7,
+            home_search_cycles: 300,
+            sweep_give_up_cycles: 25,
             vacate_clear_cycles: 8,
             give_way_memory: 40,
             give_way_distance: 0.8,

@@ -99,6 +99,41 @@ pub struct RobotSnapshot {
     /// Wheel outputs of the latest running step.
     pub left_out: f64,
     pub right_out: f64,
+    /// Where the robot was placed at registration (its grid position).
+    pub start_x: f64,
+    pub start_y: f64,
+    /// The simulator accepted its return at least once (RUNNING → RETURNING, spec §7.1).
+    pub returned: bool,
+}
+
+/// A robot that ends this close to its start (centre to centre) is home: its disc covers the
+/// start point.
+pub const HOME_TOLERANCE: f64 = ROBOT_RADIUS;
+
+impl RobotSnapshot {
+    /// Distance from where it stands to its start.
+    pub fn home_distance(&self) -> f64 {
+        (self.x - self.start_x).hypot(self.y - self.start_y)
+    }
+
+    /// Within [`HOME_TOLERANCE`] of its start.
+    pub fn home(&self) -> bool {
+        self.home_distance() <= HOME_TOLERANCE
+    }
+
+    /// Target 0 (the beacon's) is visited: the simulator's VisitedMask\[0\].
+    pub fn reached_beacon(&self) -> bool {
+        self.score.visited_mask.starts_with('1')
+    }
+
+    /// The whole competitive mission of spec §7.1: every target visited, the return accepted,
+    /// and home.
+    pub fn mission_complete(&self) -> bool {
+        !self.score.visited_mask.is_empty()
+            && self.score.visited_mask.bytes().all(|b| b == b'1')
+            && self.returned
+            && self.home()
+    }
 }
 
 /// A latency line of L+1 slots (spec §2.3): the oldest measurement is reported, the default
@@ -167,6 +202,10 @@ struct Robot {
     out_right: f64,
     leds: Leds,
     returning_led_received: bool,
+    /// The grid position it was placed at.
+    start: Point,
+    /// The state has been RETURNING at least once.
+    returned: bool,
     say: Option<String>,
     requested: Requested,
     requests_granted: u32,
@@ -808,6 +847,9 @@ impl Simulator {
             collision_robot: r.collision_robot,
             left_out: r.out_left,
             right_out: r.out_right,
+            start_x: r.start.x,
+            start_y: r.start.y,
+            returned: r.returned,
         })
     }
 
@@ -833,6 +875,9 @@ impl Simulator {
                     s.collision_robot = r.collision_robot;
                     s.left_out = r.out_left;
                     s.right_out = r.out_right;
+                    s.start_x = r.start.x;
+                    s.start_y = r.start.y;
+                    s.returned = r.returned;
                 }
                 None => out.extend(self.robots().skip(count).take(1)),
             }
@@ -1107,6 +1152,8 @@ impl Simulator {
             out_right: 0.0,
             leds: Leds::default(),
             returning_led_received: false,
+            start: pos,
+            returned: false,
             say: None,
             requested: Requested {
                 beacons: vec![false; self.lab.beacons.len()],
@@ -1714,6 +1761,7 @@ impl Simulator {
                 if new_state == RobotState::Stopped {
                     robot.resume_state = robot.state;
                 }
+                robot.returned |= new_state == RobotState::Returning;
                 robot.state = new_state;
             }
         }

@@ -21,7 +21,7 @@ use crate::sim::server::{self, ServerConfig, ServerError, Snapshot, StepMode};
 use crate::sim::{SimConfig, SimError, SimState, Simulator};
 use crate::tools::episode::TrajectoryPoint;
 
-pub use report::{EndReason, RobotReport, RobotStatus, TeamReport};
+pub use report::{EndReason, RobotReport, RobotStatus, Source, TeamReport};
 
 /// How to field a team.
 #[derive(Debug, Clone)]
@@ -133,8 +133,7 @@ pub async fn run_team(
             }
         }
     }
-    let mut view_scores: std::collections::HashMap<u32, crate::protocol::ViewRobot> =
-        Default::default();
+    let mut views: std::collections::HashMap<u32, ViewTrack> = Default::default();
 
     let mut robots = Vec::new();
     let mut interrupted = false;
@@ -154,7 +153,7 @@ pub async fn run_team(
                 }
             } => {
                 if let Some(SimMessage::ViewRobot(robot)) = message {
-                    view_scores.insert(robot.id, *robot);
+                    views.entry(robot.id).or_insert_with(|| ViewTrack::new(&robot)).update(*robot);
                 }
             }
             Some((pos, status)) = events.recv() => {
@@ -172,9 +171,8 @@ pub async fn run_team(
 
     robots.sort_by_key(|r| r.pos);
     for robot in &mut robots {
-        if let Some(view) = view_scores.get(&robot.pos) {
-            robot.score = Some(view.score.score);
-            robot.collisions = view.score.collisions;
+        if let Some(view) = views.get(&robot.pos) {
+            view.apply(robot);
         }
     }
     if let ScoreSource::Embedded(watch) = &scores {
@@ -184,12 +182,57 @@ pub async fn run_team(
     report::assemble(robots, interrupted, view_error)
 }
 
-/// Take scores, collisions and the finished state from the simulator itself.
+/// What the View stream showed of one robot: where it stood first (its start), whether it was
+/// ever RETURNING, and its latest state.
+struct ViewTrack {
+    start: (f64, f64),
+    returned: bool,
+    last: crate::protocol::ViewRobot,
+}
+
+impl ViewTrack {
+    fn new(first: &crate::protocol::ViewRobot) -> ViewTrack {
+        ViewTrack {
+            start: (first.x, first.y),
+            returned: false,
+            last: first.clone(),
+        }
+    }
+
+    fn update(&mut self, robot: crate::protocol::ViewRobot) {
+        self.returned |= robot.state == RobotState::Returning;
+        self.last = robot;
+    }
+
+    fn apply(&self, robot: &mut RobotReport) {
+        let last = &self.last;
+        robot.set_score(last.score.score, last.score.collisions, Source::View);
+        robot.set_visits(&last.score.visited_mask, Source::View);
+        robot.set_returned(self.returned, Source::View);
+        let distance = (last.x - self.start.0).hypot(last.y - self.start.1);
+        robot.set_home_distance(distance, Source::View);
+        if !robot.reached_beacon {
+            robot.arrival_cycle = None;
+        }
+    }
+}
+
+/// Take everything the simulator itself knows: scores, collisions, visits, the return, where
+/// each robot ended and the finished state.
 fn apply_snapshot(robots: &mut [RobotReport], snapshot: &Snapshot) {
     for robot in robots {
         if let Some(sim_robot) = snapshot.robots.iter().find(|r| r.id == robot.pos) {
-            robot.score = Some(sim_robot.score.score);
-            robot.collisions = sim_robot.score.collisions;
+            robot.set_score(
+                sim_robot.score.score,
+                sim_robot.score.collisions,
+                Source::Embedded,
+            );
+            robot.set_visits(&sim_robot.score.visited_mask, Source::Embedded);
+            robot.set_returned(sim_robot.returned, Source::Embedded);
+            robot.set_home_distance(sim_robot.home_distance(), Source::Embedded);
+            if !robot.reached_beacon {
+                robot.arrival_cycle = None;
+            }
             if sim_robot.state == RobotState::Finished {
                 robot.status = RobotStatus::Finished;
             }
@@ -340,6 +383,7 @@ impl RobotTask {
         let mut cache = SensorCache::new();
         let mut started = false;
         let mut last_collision = false;
+        let mut observed = Observed::default();
         report.status = RobotStatus::Running;
         loop {
             let received = tokio::select! {
@@ -387,12 +431,9 @@ impl RobotTask {
                 }
                 last_collision = collision;
             }
-            if let Some(score) = &measures.score {
-                report.score = Some(score.score);
-                report.collisions = score.collisions;
-            }
+            observed.update(&measures);
             if report.arrival_cycle.is_none() {
-                report.arrival_cycle = agent.reached_target();
+                report.arrival_cycle = agent.reached_beacon();
             }
             if agent.finished() && report.status == RobotStatus::Running {
                 report.status = RobotStatus::Finished;
@@ -414,9 +455,45 @@ impl RobotTask {
             report.behaviours = agent.behaviour_cycles();
         }
         report.link = link.stats();
-        if report.collisions == 0 {
-            report.collisions = report.collisions_seen;
-        }
+        report.collisions = report.collisions_seen;
+        observed.apply(&mut report, &agent);
         report
+    }
+}
+
+/// What a robot's own Measures showed of its mission: the Score sensor, and the GPS at the
+/// start and at the end.
+#[derive(Debug, Default)]
+struct Observed {
+    score: Option<crate::protocol::ScoreReport>,
+    returned: bool,
+    gps_start: Option<(f64, f64)>,
+    gps_last: Option<(f64, f64)>,
+}
+
+impl Observed {
+    fn update(&mut self, measures: &crate::protocol::Measures) {
+        if let Some(score) = &measures.score {
+            self.returned |= score.returning_time > 0;
+            self.score = Some(score.clone());
+        }
+        if let Some(gps) = measures.gps {
+            self.gps_start.get_or_insert((gps.x, gps.y));
+            self.gps_last = Some((gps.x, gps.y));
+        }
+    }
+
+    fn apply(&self, report: &mut RobotReport, agent: &Agent) {
+        match &self.score {
+            Some(score) => {
+                report.set_visits(&score.visited_mask, Source::ScoreSensor);
+                report.set_score(score.score, score.collisions, Source::ScoreSensor);
+                report.set_returned(self.returned, Source::ScoreSensor);
+            }
+            None => report.set_visits(&agent.visited_mask(), Source::Robot),
+        }
+        if let (Some(a), Some(b)) = (self.gps_start, self.gps_last) {
+            report.set_home_distance((b.0 - a.0).hypot(b.1 - a.1), Source::Gps);
+        }
     }
 }

@@ -1,5 +1,10 @@
 //! The final report of a team run: a table for people, JSON for scripts.
 //!
+//! Every figure says what the simulator scored (spec §7.1), and where it was learnt: the
+//! embedded simulator itself, the View stream (`--start` registers one), the robot's Score
+//! sensor, or only what the robot observed (its ground sensor with the LED echo, its GPS). A
+//! figure nothing observed is `null`, never a guess.
+//!
 //! JSON schema (`--json FILE`):
 //! ```text
 //! { "end_reason": "all_finished" | "sim_time" | "interrupted" | "simulator_vanished" | "no_robot",
@@ -7,10 +12,20 @@
 //!   "cycles": u32,              // the Time at which the last robot ended (finished, timed out, lost)
 //!   "robots": [ { "pos": u32, "name": str,
 //!                 "status": "finished" | "timed_out" | "lost" | "refused" | "running",
-//!                 "reached_target": bool, "arrival_cycle": u32 | null,
+//!                 "visited_mask": str | null,   // as VisitedMask: one 0/1 per target, target 0 first
+//!                 "reached_beacon": bool,       // target 0 visited
+//!                 "reached_target": bool,       // the same, under its old name (until 0.3)
+//!                 "arrival_cycle": u32 | null,  // the cycle target 0's visit was seen
+//!                 "returned": bool | null,      // the simulator accepted the return
+//!                 "home": bool | null,          // ended within 0.5 of its start
+//!                 "home_distance": f64 | null,
+//!                 "mission_complete": bool | null,   // all three
 //!                 "score": i64 | null, "collisions": u32,
+//!                 "sources": { "visits": Source, "returned": Source, "home": Source,
+//!                              "score": Source },
 //!                 "behaviours": { "<behaviour>": share of cycles in [0,1], ... },
 //!                 "error": str | null } ] }
+//! Source = "embedded" | "view" | "score_sensor" | "robot" | "gps" | "none"
 //! ```
 
 use std::fmt::Write as _;
@@ -18,6 +33,7 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use crate::link::LinkStats;
+use crate::sim::engine::HOME_TOLERANCE;
 
 /// Where a robot ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -64,16 +80,52 @@ pub enum EndReason {
     NoRobot,
 }
 
+/// Where a figure of the report was learnt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// The embedded simulator's own state.
+    Embedded,
+    /// The reference simulator's View stream.
+    View,
+    /// The robot's Score sensor.
+    ScoreSensor,
+    /// The robot's own readings: the ground sensor with the LED echo.
+    Robot,
+    /// The robot's GPS.
+    Gps,
+    /// Nothing observed it.
+    #[default]
+    None,
+}
+
+/// Where each figure came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct Sources {
+    pub visits: Source,
+    pub returned: Source,
+    pub home: Source,
+    pub score: Source,
+}
+
 /// One robot's line of the report.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobotReport {
     pub pos: u32,
     pub name: String,
     pub status: RobotStatus,
+    pub visited_mask: Option<String>,
+    pub reached_beacon: bool,
+    /// `reached_beacon` under its old name, kept for one release.
     pub reached_target: bool,
     pub arrival_cycle: Option<u32>,
+    pub returned: Option<bool>,
+    pub home: Option<bool>,
+    pub home_distance: Option<f64>,
+    pub mission_complete: Option<bool>,
     pub score: Option<i64>,
     pub collisions: u32,
+    pub sources: Sources,
     /// Share of the decided cycles each behaviour acted, in priority order.
     #[serde(serialize_with = "shares_as_map")]
     pub behaviours: Vec<(&'static str, u64)>,
@@ -107,15 +159,63 @@ fn shares_as_map<S: serde::Serializer>(
 }
 
 impl RobotReport {
+    /// The visits as `source` saw them (target 0 first).
+    pub fn set_visits(&mut self, mask: &str, source: Source) {
+        self.visited_mask = Some(mask.to_string());
+        self.reached_beacon = mask.starts_with('1');
+        self.sources.visits = source;
+    }
+
+    pub fn set_returned(&mut self, returned: bool, source: Source) {
+        self.returned = Some(returned);
+        self.sources.returned = source;
+    }
+
+    /// The final distance to its start as `source` measured it.
+    pub fn set_home_distance(&mut self, distance: f64, source: Source) {
+        self.home_distance = Some((distance * 1e4).round() / 1e4);
+        self.home = Some(distance <= HOME_TOLERANCE);
+        self.sources.home = source;
+    }
+
+    pub fn set_score(&mut self, score: i64, collisions: u32, source: Source) {
+        self.score = Some(score);
+        self.collisions = collisions;
+        self.sources.score = source;
+    }
+
+    /// The mission is complete when every target is visited (as far as the source's mask
+    /// tells: a robot's own mask holds only the targets it knows of), the return was accepted and
+    /// it is home; unknown while any of those is.
+    fn judge_mission(&mut self) {
+        self.reached_target = self.reached_beacon;
+        let visited_all = self
+            .visited_mask
+            .as_ref()
+            .map(|m| !m.is_empty() && m.bytes().all(|b| b == b'1'));
+        self.mission_complete = match (visited_all, self.returned, self.home) {
+            (Some(false), _, _) | (_, Some(false), _) | (_, _, Some(false)) => Some(false),
+            (Some(true), Some(true), Some(true)) => Some(true),
+            _ => None,
+        };
+    }
+
     pub fn new(pos: u32, name: &str) -> Self {
         RobotReport {
             pos,
             name: name.to_string(),
             status: RobotStatus::Registering,
+            visited_mask: None,
+            reached_beacon: false,
             reached_target: false,
             arrival_cycle: None,
+            returned: None,
+            home: None,
+            home_distance: None,
+            mission_complete: None,
             score: None,
             collisions: 0,
+            sources: Sources::default(),
             behaviours: Vec::new(),
             error: None,
             cycles: 0,
@@ -161,9 +261,23 @@ impl TeamReport {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "{:>3}  {:<14} {:<20} {:>7} {:>7} {:>5}  behaviours",
-            "pos", "name", "status", "arrival", "score", "coll"
+            "{:>3}  {:<14} {:<20} {:>7} {:>4} {:>4} {:>7} {:>7} {:>7} {:>5}  behaviours",
+            "pos",
+            "name",
+            "status",
+            "visited",
+            "ret",
+            "home",
+            "mission",
+            "arrival",
+            "score",
+            "coll"
         );
+        let yes_no = |v: Option<bool>| match v {
+            Some(true) => "yes",
+            Some(false) => "no",
+            None => "?",
+        };
         for r in &self.robots {
             let arrival = r.arrival_cycle.map_or("-".into(), |c| c.to_string());
             let score = r.score.map_or("-".into(), |s| s.to_string());
@@ -176,10 +290,14 @@ impl TeamReport {
                 .collect();
             let _ = writeln!(
                 out,
-                "{:>3}  {:<14} {:<20} {:>7} {:>7} {:>5}  {}",
+                "{:>3}  {:<14} {:<20} {:>7} {:>4} {:>4} {:>7} {:>7} {:>7} {:>5}  {}",
                 r.pos,
                 r.name,
                 r.status.label(),
+                r.visited_mask.as_deref().unwrap_or("?"),
+                yes_no(r.returned),
+                yes_no(r.home),
+                yes_no(r.mission_complete),
                 arrival,
                 score,
                 r.collisions,
@@ -189,16 +307,31 @@ impl TeamReport {
                 let _ = writeln!(out, "     {e}");
             }
         }
-        let reached = self.robots.iter().filter(|r| r.reached_target).count();
-        let _ = writeln!(
+        let reached = self.robots.iter().filter(|r| r.reached_beacon).count();
+        let complete = self
+            .robots
+            .iter()
+            .filter(|r| r.mission_complete == Some(true))
+            .count();
+        let unknown = self
+            .robots
+            .iter()
+            .filter(|r| r.status != RobotStatus::Refused && r.mission_complete.is_none())
+            .count();
+        let _ = write!(
             out,
-            "end: {:?} at cycle {} of {}; {} of {} robots reached the beacon",
+            "end: {:?} at cycle {} of {}; {} of {} robots reached the beacon, {} completed the mission",
             self.end_reason,
             self.cycles,
             self.sim_time,
             reached,
-            self.robots.len()
+            self.robots.len(),
+            complete,
         );
+        if unknown > 0 {
+            let _ = write!(out, " ({unknown} not observed)");
+        }
+        let _ = writeln!(out);
         out
     }
 }
@@ -210,7 +343,7 @@ pub fn assemble(
     view_error: Option<String>,
 ) -> TeamReport {
     for r in &mut robots {
-        r.reached_target = r.arrival_cycle.is_some();
+        r.judge_mission();
     }
     let sim_time = robots.iter().map(|r| r.sim_time).max().unwrap_or(0);
     let cycles = robots.iter().map(|r| r.cycles).max().unwrap_or(0);

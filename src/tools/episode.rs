@@ -18,7 +18,8 @@ pub struct Episode {
     pub agent: AgentConfig,
     /// Keep every robot's true pose of every running step.
     pub record_trajectories: bool,
-    /// End as soon as every robot reached its target (instead of running to SimTime).
+    /// End as soon as every robot has visited target 0 (instead of running to SimTime, or
+    /// until every robot has finished, after which nothing changes).
     pub stop_when_all_reached: bool,
 }
 
@@ -31,13 +32,21 @@ pub struct TrajectoryPoint {
     pub collision: bool,
 }
 
-/// How one robot did.
+/// How one robot did, as the simulator scored it.
 #[derive(Debug, Clone)]
 pub struct EpisodeRobot {
     pub pos: u32,
-    /// First cycle at which its disc was fully inside a target.
+    /// First cycle at which the simulator had target 0 (the beacon's) visited.
     pub reached_cycle: Option<u32>,
     pub finished: bool,
+    /// The simulator's VisitedMask, target 0 first.
+    pub visited_mask: String,
+    /// The simulator accepted the return (RUNNING → RETURNING).
+    pub returned: bool,
+    /// Final distance to its start.
+    pub home_distance: f64,
+    /// Every target visited, the return accepted and home ([`RobotSnapshot::mission_complete`]).
+    pub mission_complete: bool,
     pub collisions: u32,
     pub score: i64,
     pub behaviours: Vec<(&'static str, u64)>,
@@ -147,6 +156,10 @@ pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
                 pos,
                 reached_cycle: None,
                 finished: false,
+                visited_mask: String::new(),
+                returned: false,
+                home_distance: 0.0,
+                mission_complete: false,
                 collisions: 0,
                 score: 0,
                 behaviours: Vec::new(),
@@ -191,10 +204,13 @@ pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
             r.collisions = robot.score.collisions;
             r.score = robot.score.score;
             r.finished = robot.state == RobotState::Finished;
-            if r.reached_cycle.is_none() && time > 0 && inside_a_target(sim.lab(), robot.x, robot.y)
-            {
+            r.returned = robot.returned;
+            r.home_distance = robot.home_distance();
+            r.mission_complete = robot.mission_complete();
+            if r.reached_cycle.is_none() && robot.reached_beacon() {
                 r.reached_cycle = Some(time);
             }
+            r.visited_mask.clone_from(&robot.score.visited_mask);
             if episode.record_trajectories
                 && time > 0
                 && r.trajectory.last().is_none_or(|p| p.time != time)
@@ -210,9 +226,14 @@ pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
         let all_reached = players
             .iter()
             .all(|p| p.result.refused || p.result.reached_cycle.is_some());
+        // Scores and poses of finished robots never change again.
+        let all_finished = players
+            .iter()
+            .all(|p| p.result.refused || p.result.finished);
         if sim.state() == SimState::Finished
             || (sim_time > 0 && time >= sim_time)
             || (episode.stop_when_all_reached && all_reached)
+            || (started && all_finished)
         {
             break;
         }

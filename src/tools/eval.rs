@@ -10,9 +10,13 @@
 //! is the same whatever the number of threads and whatever else is evaluated beside it.
 //!
 //! # Outcomes
-//! Each robot of each run ends in one outcome: `reached` (its disc fully inside a target at some
-//! cycle), `stuck` (not reached, and it stayed within [`STUCK_RADIUS`] of its final position for
-//! the last [`STUCK_WINDOW`] cycles), `timeout` (not reached and still moving at the end),
+//! What counts is what the simulator scored (spec §7.1). A robot *reached* the beacon when the
+//! simulator had target 0 visited (VisitedMask\[0\]), and completed the *mission* when it had
+//! every target visited, accepted the return and the robot ended within
+//! [`HOME_TOLERANCE`](crate::sim::engine::HOME_TOLERANCE) of its start. A run goes on until
+//! every robot has finished (EndLed) or SimTime. Each robot of each run ends in one outcome:
+//! `reached`, `stuck` (not reached, and it stayed within [`STUCK_RADIUS`] of its final position
+//! for the last [`STUCK_WINDOW`] cycles), `timeout` (not reached and still moving at the end),
 //! `refused` (the simulator refused its registration) or `error` (the run could not start).
 //!
 //! # JSON schema (`--json`)
@@ -28,17 +32,23 @@
 //!               "agent_seed": u64, "sim_seed": u64, "cycles": u32,
 //!               "error": String|null,
 //!               "robots": [{ "pos": u32, "outcome": "reached"|"timeout"|"stuck"|"refused"|"error",
-//!                            "reached_cycle": u32|null, "collisions": u32, "score": i64,
+//!                            "reached_cycle": u32|null,   // target 0 first visited
+//!                            "visited_mask": String, "returned": bool,
+//!                            "home_distance": f64, "mission_complete": bool,
+//!                            "collisions": u32, "score": i64,   // the official score
 //!                            "lower_bound_cycles": f64|null, "ratio": f64|null }] }]
 //! }
 //! Summary = { "lab": String, "runs": usize,        // robot-runs
-//!             "reached": usize, "reached_pct": f64,
+//!             "reached": usize, "reached_pct": f64,              // target 0 visited
+//!             "mission_complete": usize, "mission_complete_pct": f64,
+//!             "mean_score": f64,                   // official score, lower is better
 //!             "median_cycles": f64|null, "p90_cycles": f64|null,   // over reached robot-runs
 //!             "collisions_per_run": f64,
 //!             "failures": { "timeout": usize, "stuck": usize, "refused": usize, "error": usize },
 //!             "lower_bound_cycles": f64|null,      // median over the robot-runs' starts
 //!             "ratio": f64|null }                  // median_cycles / lower_bound_cycles
 //! ```
+//! Refused and error robot-runs count in `runs` but not in `mean_score`.
 //! Medians are the mean of the two middle values; p90 is the nearest rank (⌈0.9 n⌉-th value).
 //! The JSON holds no timing, so the same seeds give byte-identical JSON.
 //!
@@ -314,6 +324,10 @@ pub struct RobotRun {
     pub pos: u32,
     pub outcome: Outcome,
     pub reached_cycle: Option<u32>,
+    pub visited_mask: String,
+    pub returned: bool,
+    pub home_distance: f64,
+    pub mission_complete: bool,
     pub collisions: u32,
     pub score: i64,
     pub lower_bound_cycles: Option<f64>,
@@ -350,6 +364,9 @@ pub struct Summary {
     pub runs: usize,
     pub reached: usize,
     pub reached_pct: f64,
+    pub mission_complete: usize,
+    pub mission_complete_pct: f64,
+    pub mean_score: f64,
     pub median_cycles: Option<f64>,
     pub p90_cycles: Option<f64>,
     pub collisions_per_run: f64,
@@ -428,14 +445,30 @@ pub fn summarise<'a>(name: &str, robots: impl Iterator<Item = &'a RobotRun>) -> 
     }
     let median_cycles = median(&cycles);
     let lower_bound_cycles = median(&bounds);
+    let pct = |n: usize| {
+        if runs == 0 {
+            0.0
+        } else {
+            100.0 * n as f64 / runs as f64
+        }
+    };
+    let complete = robots.iter().filter(|r| r.mission_complete).count();
+    let scored: Vec<f64> = robots
+        .iter()
+        .filter(|r| !matches!(r.outcome, Outcome::Refused | Outcome::Error))
+        .map(|r| r.score as f64)
+        .collect();
     Summary {
         lab: name.to_string(),
         runs,
         reached: cycles.len(),
-        reached_pct: if runs == 0 {
+        reached_pct: pct(cycles.len()),
+        mission_complete: complete,
+        mission_complete_pct: pct(complete),
+        mean_score: if scored.is_empty() {
             0.0
         } else {
-            100.0 * cycles.len() as f64 / runs as f64
+            scored.iter().sum::<f64>() / scored.len() as f64
         },
         median_cycles,
         p90_cycles: percentile(&cycles, 90.0),
@@ -623,7 +656,7 @@ fn run_job(
             ..AgentConfig::default()
         },
         record_trajectories: true,
-        stop_when_all_reached: true,
+        stop_when_all_reached: false,
     };
     let bound_of = |pos: u32| {
         bounds
@@ -651,6 +684,10 @@ fn run_job(
                     pos: robot.pos,
                     outcome: outcome_of(robot),
                     reached_cycle: robot.reached_cycle,
+                    visited_mask: robot.visited_mask.clone(),
+                    returned: robot.returned,
+                    home_distance: (robot.home_distance * 1e4).round() / 1e4,
+                    mission_complete: robot.mission_complete,
                     collisions: robot.collisions,
                     score: robot.score,
                     lower_bound_cycles,
@@ -691,6 +728,10 @@ fn run_job(
                     pos,
                     outcome: Outcome::Error,
                     reached_cycle: None,
+                    visited_mask: String::new(),
+                    returned: false,
+                    home_distance: 0.0,
+                    mission_complete: false,
                     collisions: 0,
                     score: 0,
                     lower_bound_cycles: bound_of(pos),
@@ -879,10 +920,12 @@ impl EvalReport {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "{:<width$}  {:>4}  {:>6}  {:>6}  {:>6}  {:>5}  {:>4} {:>4} {:>4} {:>4}  {:>6}  {:>5}",
+            "{:<width$}  {:>4}  {:>6}  {:>8}  {:>6}  {:>6}  {:>6}  {:>5}  {:>4} {:>4} {:>4} {:>4}  {:>6}  {:>5}",
             "lab",
             "runs",
             "reach%",
+            "mission%",
+            "score",
             "median",
             "p90",
             "coll",
@@ -896,10 +939,12 @@ impl EvalReport {
         let line = |out: &mut String, s: &Summary| {
             let _ = writeln!(
                 out,
-                "{:<width$}  {:>4}  {:>6.1}  {:>6}  {:>6}  {:>5.2}  {:>4} {:>4} {:>4} {:>4}  {:>6}  {:>5}",
+                "{:<width$}  {:>4}  {:>6.1}  {:>8.1}  {:>6.1}  {:>6}  {:>6}  {:>5.2}  {:>4} {:>4} {:>4} {:>4}  {:>6}  {:>5}",
                 s.lab,
                 s.runs,
                 s.reached_pct,
+                s.mission_complete_pct,
+                s.mean_score,
                 opt(s.median_cycles, 0),
                 opt(s.p90_cycles, 0),
                 s.collisions_per_run,
@@ -911,7 +956,7 @@ impl EvalReport {
                 opt(s.ratio, 2),
             );
         };
-        let separator = "-".repeat(width + 74);
+        let separator = "-".repeat(width + 92);
         for s in &self.labs {
             line(&mut out, s);
         }

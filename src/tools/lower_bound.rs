@@ -1,6 +1,7 @@
 //! The lower bound of a run: the shortest collision-free path of a disc of radius 0.5 from a start
-//! point to the goal region (the set of centres whose disc lies fully inside a target, i.e. within
-//! `radius - 0.5` of a target's centre), divided by the top speed of 0.15 per cycle.
+//! point to the goal region (the set of centres whose disc lies fully inside target 0, the
+//! beacon's, i.e. within `radius - 0.5` of its centre), divided by the top speed of 0.15 per
+//! cycle.
 //!
 //! The path search is the simulator's visibility graph ([`crate::sim::path::PathGraph`]: tangent
 //! points around the convex wall corners, arcs of radius 0.5 around them, Dijkstra). The goal
@@ -35,12 +36,13 @@ pub struct LowerBound {
 }
 
 impl LowerBound {
-    /// Build the visibility graph of a lab. Targets smaller than the robot have no goal region.
+    /// Build the visibility graph of a lab. A target 0 smaller than the robot has no goal region.
     pub fn new(lab: &Lab) -> LowerBound {
         let geometry = WorldGeometry::from_lab(lab);
         let goals = lab
             .targets
             .iter()
+            .take(1)
             .filter(|t| t.radius >= ROBOT_RADIUS && t.x.is_finite() && t.y.is_finite())
             .map(|t| Goal {
                 centre: Point::new(t.x, t.y),
@@ -53,7 +55,7 @@ impl LowerBound {
         }
     }
 
-    /// The shortest path length from `start` to any goal region; `None` when none is reachable.
+    /// The shortest path length from `start` to the goal region; `None` when none is reachable.
     pub fn distance_from(&self, start: Point) -> Option<f64> {
         let field = self.graph.field_from(start);
         let mut best = f64::INFINITY;

@@ -1,18 +1,19 @@
-//! Finish: the ground sensor shows a target → stop, VisitingLed on for the visit, then (after
-//! leaving room, below) EndLed in a later cycle, once the LED echo shows the visit was applied (spec §7.1: the visit must be
-//! scored first, and two intents must never land in the same step).
+//! Finish: the visit-and-finish sequence of spec §7.1. The ground sensor shows a target the
+//! robot has not visited → stop, VisitingLed on; once the LED echo and the ground show the visit
+//! scored (`Mission::visited`), VisitingLed off again (one intent per step, the LED off between
+//! targets), and the robot goes on with its mission. Once every target is visited as far as it
+//! can tell (`Mission::all_visited`) and it stands on one, ReturningLed goes on in a later step
+//! (in competitive scoring that starts the return and takes 100 off the penalty), then it drives
+//! home (`Tuning::return_home`: FollowPlan plans the way to the start pose, Finish brakes there
+//! and sends EndLed once the wheels are still). With `return_home` off it instead backs out the
+//! way it came until `vacate_clear_cycles` after the ground sensor reads no target (at most
+//! `vacate_cycles`), and then sends EndLed. Without `vacate_target`, it parks where it entered
+//! (braking at once, so at the edge of the valid disc), or with `Tuning::park_deep` creeps on
+//! across the target until the ground sensor says it left, backs in again and parks at the far
+//! edge. Either way it then says `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
 //!
-//! Leaving room: a FINISHED robot never moves again and is an obstacle to the others, and a
-//! target of radius 1 holds one robot. By default (`Tuning::vacate_target`) the robot, after
-//! the visit, switches ReturningLed on while still on the target (in competitive scoring that
-//! starts its return and takes 100 off its penalty), then drives home (`Tuning::return_home`:
-//! FollowPlan plans the way to the start pose, Finish brakes there and sends EndLed once the
-//! wheels are still). With `return_home` off it instead backs out the way it came until
-//! `vacate_clear_cycles` after the ground sensor reads no target (at most `vacate_cycles`), and
-//! then sends EndLed. Without `vacate_target`, it parks where it entered (braking at once, so at the edge
-//! of the valid disc), or with `Tuning::park_deep` creeps on across the target until the ground
-//! sensor says it left, backs in again and parks at the far edge. Either way it then says
-//! `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
+//! A FINISHED robot never moves again and is an obstacle to the others, and a target of radius
+//! 1 holds one robot: leaving room is why the return drives home.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{FinishPhase, Memory};
@@ -49,16 +50,53 @@ const RETURN_TOLERANCE: f64 = 0.05;
 /// Cycles to try reaching it before visiting anyway.
 const RETURN_MAX_CYCLES: u32 = 80;
 
+/// Beyond this bearing (radians) off the line to a point, `go_to` turns in place first: an arc
+/// at creeping speed would circle the point.
+const GO_TO_TURN_FIRST: f64 = 0.35;
+
 /// Drive slowly to a point, backwards when it is behind.
 fn go_to(m: &Memory, x: f64, y: f64) -> Command {
     let distance = m.pose.distance_to(x, y);
     let bearing = m.pose.bearing_to(x, y);
     let speed = (0.5 * distance).min(0.05);
-    if bearing.abs() <= std::f64::consts::FRAC_PI_2 {
-        Command::arc(speed, (0.5 * bearing).clamp(-0.1, 0.1))
+    let (speed, off) = if bearing.abs() <= std::f64::consts::FRAC_PI_2 {
+        (speed, bearing)
     } else {
-        let back = wrap_angle(bearing - std::f64::consts::PI);
-        Command::arc(-speed, (0.5 * back).clamp(-0.1, 0.1))
+        (-speed, wrap_angle(bearing - std::f64::consts::PI))
+    };
+    if off.abs() > GO_TO_TURN_FIRST {
+        Command::rotate((0.5 * off).clamp(-0.1, 0.1))
+    } else {
+        Command::arc(speed, (0.5 * off).clamp(-0.1, 0.1))
+    }
+}
+
+/// Whether the target under the robot is Finish's business: one it has not visited, or any once
+/// every target is visited (to switch ReturningLed on there).
+pub fn calls_for_finish(p: &Percept, m: &Memory) -> bool {
+    p.on_target()
+        .and_then(|k| usize::try_from(k).ok())
+        .is_some_and(|k| !m.mission.is_visited(k) || m.mission.all_visited())
+}
+
+/// Cycles past the LED echo that a visit may take to show in the ground reading: its latency.
+fn confirm_cycles(m: &Memory) -> u32 {
+    m.tuning.visit_wait_cycles + m.params.ground_latency
+}
+
+/// ReturningLed on (and VisitingLed off), or the visit over and the mission going on.
+fn after_visit(m: &mut Memory, now: u32) -> Command {
+    if m.mission.all_visited() && m.tuning.vacate_target {
+        m.finish = FinishPhase::Announcing { since: now };
+        Command::brake().with_visiting(false).with_returning(true)
+    } else if m.mission.all_visited() && m.tuning.park_deep && m.params.ground_latency == 0 {
+        m.finish = FinishPhase::Creeping { since: now };
+        creep(m)
+    } else if m.mission.all_visited() {
+        done(m)
+    } else {
+        m.finish = FinishPhase::Idle;
+        Command::brake().with_visiting(false)
     }
 }
 
@@ -81,7 +119,7 @@ impl Behaviour for Finish {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         match m.finish {
-            FinishPhase::Idle => p.on_target().is_some(),
+            FinishPhase::Idle => calls_for_finish(p, m),
             // The way home is FollowPlan's; Finish only ends the run there.
             FinishPhase::Homing { .. } => m.pose.distance_to(0.0, 0.0) < m.tuning.home_tolerance,
             _ => true,
@@ -94,6 +132,11 @@ impl Behaviour for Finish {
         let left_target = p.ground.is_some_and(|g| g.fresh && g.value < 0);
         match m.finish {
             FinishPhase::Idle => {
+                let here = p.on_target().and_then(|k| usize::try_from(k).ok());
+                if here.is_some_and(|k| m.mission.is_visited(k)) {
+                    // Every target visited, and on one: the return starts here.
+                    return after_visit(m, now);
+                }
                 // With ground latency the reading is L cycles old: go back to where it was taken.
                 if let Some((x, y)) = returning_target(m)
                     && m.pose.distance_to(x, y) > RETURN_TOLERANCE
@@ -101,7 +144,10 @@ impl Behaviour for Finish {
                     m.finish = FinishPhase::Returning { since: now };
                     return go_to(m, x, y);
                 }
-                m.finish = FinishPhase::Visiting { since: now };
+                m.finish = FinishPhase::Visiting {
+                    since: now,
+                    target: here.unwrap_or(0),
+                };
                 Command::brake().with_visiting(true)
             }
             FinishPhase::Returning { since } => match returning_target(m) {
@@ -112,30 +158,32 @@ impl Behaviour for Finish {
                     go_to(m, x, y)
                 }
                 _ => {
-                    m.finish = FinishPhase::Visiting { since: now };
+                    let target = m.last_target.unwrap_or(0);
+                    m.finish = FinishPhase::Visiting { since: now, target };
                     Command::brake().with_visiting(true)
                 }
             },
-            FinishPhase::Visiting { since } => {
-                let echoed = p.leds.is_some_and(|l| l.visiting);
-                let waited = now.saturating_sub(since) >= t.visit_wait_cycles;
-                if !(echoed || waited) {
-                    return Command::brake().with_visiting(true);
+            FinishPhase::Visiting { since, target } => {
+                if m.mission.is_visited(target) {
+                    return after_visit(m, now);
                 }
-                if left_target {
-                    // Slid off before the visit registered: start over when back on it.
+                // Off the target in a step the LED was on: slid off before the visit scored;
+                // start over when back on it.
+                let slid_off = p.ground.is_some_and(|g| {
+                    g.fresh
+                        && g.value < 0
+                        && m.visiting_echo_since.is_some_and(|s| g.measured_at >= s)
+                });
+                if slid_off {
                     m.finish = FinishPhase::Idle;
                     return Command::brake().with_visiting(false);
                 }
-                if t.vacate_target {
-                    m.finish = FinishPhase::Announcing { since: now };
-                    Command::brake().with_visiting(false).with_returning(true)
-                } else if t.park_deep && m.params.ground_latency == 0 {
-                    m.finish = FinishPhase::Creeping { since: now };
-                    creep(m)
-                } else {
-                    done(m)
+                if now.saturating_sub(since) < confirm_cycles(m) {
+                    return Command::brake().with_visiting(true);
                 }
+                // No echo in time (an old simulator, a lost datagram): take the visit as made.
+                m.mission.visited(target, now);
+                after_visit(m, now)
             }
             FinishPhase::Creeping { since } => {
                 if left_target {
@@ -189,10 +237,26 @@ impl Behaviour for Finish {
                 }
             }
             FinishPhase::Homing { .. } => {
-                m.finish = FinishPhase::Arriving { since: now };
-                Command::brake()
+                m.finish = FinishPhase::Arriving {
+                    since: now,
+                    braking: false,
+                };
+                go_to(m, 0.0, 0.0)
             }
-            FinishPhase::Arriving { since } => {
+            FinishPhase::Arriving { since, braking } => {
+                // Creep onto the start pose (the return term falls to 0 only there), then brake
+                // until the wheels are still and end.
+                if !braking
+                    && m.pose.distance_to(0.0, 0.0) > t.home_arrive_distance
+                    && now.saturating_sub(since) < t.home_arrive_cycles
+                {
+                    return go_to(m, 0.0, 0.0);
+                }
+                let since = if braking { since } else { now };
+                m.finish = FinishPhase::Arriving {
+                    since,
+                    braking: true,
+                };
                 let (left, right) = m.wheel_outputs;
                 if left.abs().max(right.abs()) < STILL_POWER
                     || now.saturating_sub(since) >= t.visit_wait_cycles
@@ -230,7 +294,9 @@ mod tests {
         assert_eq!(c.drive, Drive::Brake);
         assert_eq!((c.visiting_led, c.end_led), (Some(true), None));
 
-        // The echo shows the visit: VisitingLed off, creep on.
+        // The echo and the ground show the visit (the agent tells the mission): VisitingLed
+        // off, creep on.
+        m.mission.visited(0, 11);
         let echoed = Scene::new(11)
             .ground(0)
             .leds(Leds {
@@ -271,19 +337,72 @@ mod tests {
     #[test]
     fn without_vacating_or_parking_it_ends_after_the_echo() {
         let mut finish = Finish::new();
-        let on = Scene::new(10).ground(1).build();
+        let on = Scene::new(10).ground(0).build();
         let mut m = on.memory();
         m.tuning.park_deep = false;
         m.tuning.vacate_target = false;
         finish.command(&on.percept(), &mut m);
         // No echo yet at 11: keep visiting and braking.
         m.cycle = 11;
-        let c = finish.command(&Scene::new(11).ground(1).build().percept(), &mut m);
+        let c = finish.command(&Scene::new(11).ground(0).build().percept(), &mut m);
         assert_eq!((c.visiting_led, c.end_led), (Some(true), None));
-        // Three cycles without echo: end anyway.
+        // Three cycles without echo: the visit is taken as made, and it ends.
         m.cycle = 13;
-        let c = finish.command(&Scene::new(13).ground(1).build().percept(), &mut m);
+        let c = finish.command(&Scene::new(13).ground(0).build().percept(), &mut m);
         assert_eq!(c.end_led, Some(true));
+        assert!(m.mission.is_visited(0));
+    }
+
+    #[test]
+    fn with_a_target_left_it_visits_switches_the_led_off_and_goes_on() {
+        let mut finish = Finish::new();
+        let on = Scene::new(10).ground(0).build();
+        let mut m = on.memory();
+        m.mission = crate::agent::mission::Mission::new(2);
+        m.mission
+            .heard_start(crate::agent::mission::HOME_POSITION, None);
+        assert!(finish.wants_control(&on.percept(), &m));
+        let c = finish.command(&on.percept(), &mut m);
+        assert_eq!((c.visiting_led, c.returning_led), (Some(true), None));
+        m.cycle = 11;
+        m.mission.visited(0, 11);
+        let c = finish.command(&Scene::new(11).ground(0).build().percept(), &mut m);
+        assert_eq!(
+            (c.visiting_led, c.returning_led, c.end_led),
+            (Some(false), None, None),
+            "beacon 1's target is still to visit: no return"
+        );
+        assert_eq!(m.finish, FinishPhase::Idle);
+        m.cycle = 12;
+        let still_on = Scene::new(12).ground(0).build();
+        assert!(
+            !finish.wants_control(&still_on.percept(), &m),
+            "a visited target is no business of Finish while targets are left"
+        );
+        // On target 1 later: visited, and now the return starts there.
+        m.cycle = 40;
+        let on_one = Scene::new(40).ground(1).build();
+        assert!(finish.wants_control(&on_one.percept(), &m));
+        finish.command(&on_one.percept(), &mut m);
+        m.cycle = 41;
+        m.mission.visited(1, 41);
+        let c = finish.command(&Scene::new(41).ground(1).build().percept(), &mut m);
+        assert_eq!((c.visiting_led, c.returning_led), (Some(false), Some(true)));
+    }
+
+    #[test]
+    fn sliding_off_before_the_visit_scored_starts_over() {
+        let mut finish = Finish::new();
+        let on = Scene::new(10).ground(0).build();
+        let mut m = on.memory();
+        finish.command(&on.percept(), &mut m);
+        // The LED echoes at 11, but the ground of that step shows no target.
+        m.cycle = 11;
+        m.visiting_echo_since = Some(11);
+        let c = finish.command(&Scene::new(11).ground(-1).build().percept(), &mut m);
+        assert_eq!(c.visiting_led, Some(false), "no +5 a step off the target");
+        assert_eq!(m.finish, FinishPhase::Idle);
+        assert!(!m.mission.is_visited(0));
     }
 
     #[test]
@@ -321,6 +440,7 @@ mod tests {
             ..Leds::default()
         };
         m.cycle = 11;
+        m.mission.visited(0, 11);
         let c = finish.command(
             &Scene::new(11).ground(0).leds(visited).build().percept(),
             &mut m,
@@ -392,14 +512,23 @@ mod tests {
         assert!(!finish.wants_control(&Scene::new(12).ground(0).build().percept(), &m));
         m.pose.x = 0.6;
         assert!(!finish.wants_control(&Scene::new(12).build().percept(), &m));
-        // Home, still moving: brake first; EndLed once the wheels are still.
+        // Near home: it creeps onto the start pose (behind it: backwards).
         m.pose.x = 0.4;
         m.wheel_outputs = (0.1, 0.1);
         let home = Scene::new(12).build();
         assert!(finish.wants_control(&home.percept(), &m));
-        let c = finish.command(&home.percept(), &mut m);
-        assert_eq!((c.drive, c.end_led), (Drive::Brake, None));
+        let (l, r) = wheels(&finish.command(&home.percept(), &mut m));
+        assert!(l < 0.0 && r < 0.0, "{l} {r}");
+        assert_eq!(
+            m.finish,
+            FinishPhase::Arriving {
+                since: 12,
+                braking: false
+            }
+        );
+        // On it: brake; EndLed once the wheels are still.
         m.cycle = 13;
+        m.pose.x = 0.03;
         let c = finish.command(&Scene::new(13).build().percept(), &mut m);
         assert_eq!((c.drive, c.end_led), (Drive::Brake, None));
         m.cycle = 14;

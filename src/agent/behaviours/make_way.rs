@@ -60,7 +60,7 @@ impl Behaviour for MakeWay {
     }
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
-        if !m.on_the_move() || p.on_target().is_some() {
+        if !m.on_the_move() || crate::agent::behaviours::finish::calls_for_finish(p, m) {
             self.since = None;
             return false;
         }
@@ -177,7 +177,10 @@ mod tests {
         assert!(!w.wants_control(&p, &m));
         // Visiting the target: never.
         m.close_call_at = Some(100);
-        m.finish = FinishPhase::Visiting { since: 90 };
+        m.finish = FinishPhase::Visiting {
+            since: 90,
+            target: 0,
+        };
         assert!(!w.wants_control(&p, &m));
         // Driving home it gives way like an explorer.
         m.finish = FinishPhase::Homing { since: 90 };

@@ -120,12 +120,15 @@ pub(crate) mod testkit {
                 &self.params,
                 &self.tuning,
                 self.tuning.ir_angles_deg,
+                0,
             )
         }
 
-        /// A memory at this cycle; the beacon bearing copied from the beacon reading.
+        /// A memory at this cycle; the beacon bearing copied from the beacon reading. The lab
+        /// is known to have no home area, so visiting target 0 visits every target.
         pub fn memory(&self) -> Memory {
             let mut m = Memory::new(self.tuning.clone(), self.params.clone());
+            m.mission.searched_home_in_vain();
             m.cycle = self.measures.time;
             m.beacon_bearing = self.percept().beacon.and_then(|b| b.value);
             m

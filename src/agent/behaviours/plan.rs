@@ -1,4 +1,7 @@
-//! FollowPlan: plan a path on the occupancy map (`map`, `planner`) to the beacon — its
+//! FollowPlan: plan a path on the occupancy map (`map`, `planner`) to where the mission's
+//! errand leads (`Memory::errand`): a point (the start, a target seen, the nearest target to
+//! switch ReturningLed on), the nearest place a home area could hide round the start
+//! (`PlanGoal::Sweep`), or, seeking a beacon, to the beacon — its
 //! triangulated estimate, or a point along its bearing, short of the first wall on it until the
 //! beacon has been seen over a wall (`bearing_point`) — or, when the beacon tells nothing,
 //! to a frontier (the nearest in time, pulled away from the start: `PlanGoal::Frontier`), and
@@ -9,8 +12,10 @@
 //! obstacle lies on the remaining path, or the robot left the path.
 
 use crate::agent::arbiter::Behaviour;
+use crate::agent::behaviours::finish::calls_for_finish;
 use crate::agent::behaviours::steer_towards;
-use crate::agent::memory::{FinishPhase, Memory};
+use crate::agent::memory::{Errand, FinishPhase, Memory};
+use crate::agent::mission::Home;
 use crate::agent::motion::Command;
 use crate::agent::percept::{Percept, wrap_angle};
 use crate::agent::planner::{PlanGoal, Planner};
@@ -39,6 +44,12 @@ pub struct FollowPlan {
     /// The bearing goal short of the first wall along the bearing, kept while the beacon's
     /// bearing points at it (see `bearing_point`).
     short_goal: Option<(f64, f64)>,
+    /// The beacon the bearing state above is about.
+    beacon: usize,
+    /// The latest sweep search found no candidate to reach (told to the memory in `command`).
+    sweep_exhausted: bool,
+    /// The sweep candidate headed for and the cycle it was first chosen.
+    sweep_goal: Option<((f64, f64), u32)>,
     /// Searches run (for cost reports).
     pub plans: u64,
 }
@@ -65,10 +76,31 @@ impl FollowPlan {
         self.path.get(self.progress..).unwrap_or(&[])
     }
 
+    /// The errand's goal: a point, the sweep, or the beacon's (`beacon_goal`).
+    fn goal(&mut self, m: &Memory) -> PlanGoal {
+        if let Some((x, y)) = m.errand_point() {
+            return PlanGoal::Point { x, y };
+        }
+        match m.errand {
+            Errand::SearchHome => PlanGoal::Sweep {
+                heading: Some(m.pose.heading),
+                covered: m.covered,
+            },
+            _ => self.beacon_goal(m),
+        }
+    }
+
     /// The estimate when it agrees with what the beacon sensor shows (or nothing is shown), else
     /// a point along the bearing (seen now, or within `plan_bearing_memory` cycles; see
     /// `bearing_point`), else a frontier.
-    fn goal(&mut self, m: &Memory) -> PlanGoal {
+    fn beacon_goal(&mut self, m: &Memory) -> PlanGoal {
+        if self.beacon != m.goal_beacon() {
+            // Another beacon: what was seen of the last one says nothing of it.
+            self.beacon = m.goal_beacon();
+            self.bearing_goal = None;
+            self.beacon_over_walls = false;
+            self.short_goal = None;
+        }
         let t = &m.tuning;
         if let Some((x, y)) = m.beacon_estimate()
             && m.beacon_bearing.is_none_or(|b| {
@@ -243,6 +275,11 @@ impl FollowPlan {
                 (x - a).hypot(y - b) > (0.2 * far).max(1.0)
             }
             (Some(PlanGoal::Frontier { .. }), PlanGoal::Frontier { .. }) => false,
+            // The candidate it heads for was covered on the way.
+            (Some(PlanGoal::Sweep { .. }), PlanGoal::Sweep { .. }) => self
+                .path
+                .last()
+                .is_none_or(|&(x, y)| !m.sweep.is_candidate(x, y)),
             _ => true,
         };
         if goal_moved {
@@ -262,7 +299,15 @@ impl FollowPlan {
         self.progress = 0;
         let start = (m.pose.x, m.pose.y);
         self.leg_start = start;
-        match self.planner.plan(&m.map, start, goal, &m.tuning.plan) {
+        let planned = match goal {
+            PlanGoal::Sweep { .. } => {
+                self.planner
+                    .plan_sweep(&m.map, start, goal, &m.tuning.plan, &m.sweep)
+            }
+            _ => self.planner.plan(&m.map, start, goal, &m.tuning.plan),
+        };
+        self.sweep_exhausted = matches!(goal, PlanGoal::Sweep { .. }) && planned.is_none();
+        match planned {
             Some(cells) if !cells.is_empty() => {
                 self.path = self.planner.simplify(
                     &m.map,
@@ -286,6 +331,23 @@ impl FollowPlan {
         }
     }
 
+    /// A sweep candidate headed for `sweep_give_up_cycles` without being reached lies beyond a
+    /// wall the map has not shown yet (or outside the lab): it is ruled out.
+    fn give_up_unreachable_candidate(&mut self, m: &mut Memory) {
+        let Some(&goal) = self.path.last() else {
+            return;
+        };
+        let since = match self.sweep_goal {
+            Some((g, since)) if (g.0 - goal.0).hypot(g.1 - goal.1) < 1.0 => since,
+            _ => m.cycle,
+        };
+        self.sweep_goal = Some((goal, since));
+        if m.cycle.saturating_sub(since) >= m.tuning.sweep_give_up_cycles {
+            m.sweep.cover(goal.0, goal.1, 1.0);
+            self.sweep_goal = None;
+        }
+    }
+
     /// Waypoints within reach count as reached.
     fn track(&mut self, m: &Memory) {
         while let Some(&(x, y)) = self.path.get(self.progress)
@@ -304,27 +366,37 @@ impl Behaviour for FollowPlan {
 
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let homing = m.homing();
-        if !homing && (m.finish != FinishPhase::Idle || p.on_target().is_some()) {
+        if !homing && (m.finish != FinishPhase::Idle || calls_for_finish(p, m)) {
             self.path.clear();
             return false;
         }
         self.track(m);
-        let goal = if homing {
-            PlanGoal::Point { x: 0.0, y: 0.0 }
-        } else {
-            self.goal(m)
-        };
+        let goal = self.goal(m);
         if m.cycle >= self.retry_at && self.needs_plan(goal, m) {
             self.replan(goal, m);
             self.track(m);
         }
-        !self.path().is_empty()
+        self.sweep_exhausted || !self.path().is_empty()
     }
 
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
+        if self.sweep_exhausted {
+            // No place left where a home area could be: the mission decides anew next cycle.
+            self.sweep_exhausted = false;
+            self.retry_at = m.cycle;
+            m.home_search.exhausted += 1;
+            if matches!(m.mission.home(), Home::Present(_)) {
+                // It exists: look again with fresh eyes.
+                m.sweep.uncover();
+            }
+            return Command::brake();
+        }
         let Some(&(x, y)) = self.path().first() else {
             return Command::idle();
         };
+        if m.errand == Errand::SearchHome {
+            self.give_up_unreachable_candidate(m);
+        }
         m.wall_error = None;
         m.waypoint = Some((x, y));
         m.plan_end = self.path.last().copied();

@@ -212,7 +212,10 @@ mod tests {
             m.pose.x = f64::from(step) * 0.05;
             assert!(!u.wants_control(&p, &m));
         }
-        m.finish = FinishPhase::Visiting { since: 200 };
+        m.finish = FinishPhase::Visiting {
+            since: 200,
+            target: 0,
+        };
         m.cycle = 1000;
         assert!(!u.wants_control(&p, &m));
     }
