@@ -238,3 +238,127 @@ async fn cancellation_stops_every_task_and_the_motors() {
     }
     assert_eq!(metrics.num_alive_tasks(), 0);
 }
+
+/// The home-area lab of `tests/mission.rs`: target 1 centred on start 1.
+fn home_area_world(params: ciberrato::protocol::Parameters, seed: u64) -> SimConfig {
+    use ciberrato::tools::labgen::{LabGenConfig, generate};
+    let config = LabGenConfig {
+        home_area_probability: 1.0,
+        ..LabGenConfig::default()
+    };
+    let (lab, grid) = generate(7_873_903_700_171_320_322, &config).expect("lab");
+    SimConfig {
+        lab,
+        grid,
+        params,
+        seed,
+        scoring: 0,
+    }
+}
+
+fn beacon_on() -> ciberrato::protocol::Parameters {
+    ciberrato::protocol::Parameters {
+        beacon_sensor: true,
+        ..ciberrato::protocol::Parameters::default()
+    }
+}
+
+#[tokio::test]
+async fn the_report_says_what_the_embedded_simulator_scored_of_the_whole_mission() {
+    let report = team::run_embedded(
+        home_area_world(beacon_on(), 3),
+        StepMode::Lockstep,
+        team((1..=5).collect(), 2000),
+        CancellationToken::new(),
+        None,
+    )
+    .await
+    .expect("run");
+    let table = report.table();
+    let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
+    for robot in json["robots"].as_array().unwrap() {
+        let who = format!("{robot}\n{table}");
+        assert_eq!(robot["visited_mask"], "11", "{who}");
+        assert_eq!(robot["reached_beacon"], true, "{who}");
+        assert_eq!(robot["reached_target"], true, "the old name stays: {who}");
+        assert_eq!(robot["returned"], true, "{who}");
+        assert_eq!(robot["home"], true, "{who}");
+        assert!(robot["home_distance"].as_f64().unwrap() <= 0.5, "{who}");
+        assert_eq!(robot["mission_complete"], true, "{who}");
+        assert!(robot["arrival_cycle"].is_u64(), "{who}");
+        for figure in ["visits", "returned", "home", "score"] {
+            assert_eq!(robot["sources"][figure], "embedded", "{figure}: {who}");
+        }
+        let collisions = robot["collisions"].as_i64().unwrap();
+        let score = robot["score"].as_i64().unwrap();
+        assert!(
+            (2 * collisions..=2 * collisions + 3).contains(&score),
+            "{who}"
+        );
+    }
+    assert!(
+        table.contains("5 of 5 robots reached the beacon, 5 completed the mission"),
+        "{table}"
+    );
+}
+
+#[tokio::test]
+async fn against_a_remote_simulator_only_what_the_robots_observed_is_claimed() {
+    // The Score sensor off: the robots see their visits (ground and LED echo), nothing else.
+    let report = one_robot_remotely(beacon_on()).await;
+    let robot = &report.robots[0];
+    assert_eq!(
+        robot.visited_mask.as_deref(),
+        Some("11"),
+        "{}",
+        report.table()
+    );
+    assert!(robot.reached_beacon && robot.reached_target);
+    assert_eq!(robot.sources.visits, team::Source::Robot);
+    assert_eq!(
+        (robot.returned, robot.home, robot.mission_complete),
+        (None, None, None)
+    );
+    assert_eq!(robot.sources.returned, team::Source::None);
+    assert!(
+        report
+            .table()
+            .contains("1 of 1 robots reached the beacon, 0 completed the mission (1 not observed)"),
+        "{}",
+        report.table()
+    );
+
+    // With the Score sensor on, the visits, the return and the score come from it.
+    let report = one_robot_remotely(ciberrato::protocol::Parameters {
+        score_sensor: true,
+        ..beacon_on()
+    })
+    .await;
+    let robot = &report.robots[0];
+    assert_eq!(
+        robot.visited_mask.as_deref(),
+        Some("11"),
+        "{}",
+        report.table()
+    );
+    assert_eq!(robot.returned, Some(true));
+    assert_eq!(robot.sources.visits, team::Source::ScoreSensor);
+    assert_eq!(robot.sources.returned, team::Source::ScoreSensor);
+    assert_eq!(robot.sources.score, team::Source::ScoreSensor);
+    assert_eq!(robot.home, None, "no GPS, no View: home is not observed");
+}
+
+/// Robot 1 on the home-area lab, served like a remote simulator: no scores from the simulator.
+async fn one_robot_remotely(params: ciberrato::protocol::Parameters) -> TeamReport {
+    let handle = embedded(home_area_world(params, 3), 500, 1).await;
+    let report = team::run_team(
+        handle.addr(),
+        team(vec![1], 1000),
+        ScoreSource::Robots,
+        CancellationToken::new(),
+        None,
+    )
+    .await;
+    handle.shutdown().await.unwrap();
+    report
+}

@@ -194,6 +194,67 @@ fn cache_with<'a>(cache: &'a mut SensorCache, m: &Measures) -> &'a SensorCache {
 }
 
 #[test]
+fn robot_one_says_what_lies_under_its_start_and_the_others_settle_the_home_area_by_it() {
+    use crate::agent::memory::Errand;
+    use crate::agent::mission::Home;
+    use crate::protocol::HeardMessage;
+    let params = Parameters::default();
+    let with_id = |id| AgentConfig {
+        id: Some(id),
+        ..AgentConfig::default()
+    };
+    // Robot 1 on no target: it says so, and needs no search itself.
+    let mut one = Agent::new(with_id(1), &params);
+    let mut cache = SensorCache::new();
+    let a = one.decide(cache_with(&mut cache, &running(1)), Freshness::NewCycle);
+    assert_eq!(a.say.as_deref(), Some("ciberrato:start:-"));
+    assert_eq!(one.memory().mission.home(), Home::Absent);
+    assert_eq!(one.memory().errand, Errand::Beacon(0));
+    // Robot 3, not told: it searches round its start; told by robot 1, it goes for the beacon.
+    let mut three = Agent::new(with_id(3), &params);
+    let mut cache = SensorCache::new();
+    let a = three.decide(cache_with(&mut cache, &running(1)), Freshness::NewCycle);
+    assert_eq!(
+        a.say, None,
+        "only robot 1, or a robot on a home area, tells"
+    );
+    assert_eq!(three.memory().errand, Errand::SearchHome);
+    let mut told = running(2);
+    told.messages = vec![HeardMessage {
+        from: 1,
+        text: "ciberrato:start:-".into(),
+    }];
+    three.decide(cache_with(&mut cache, &told), Freshness::NewCycle);
+    assert_eq!(three.memory().mission.home(), Home::Absent);
+    assert_eq!(three.memory().errand, Errand::Beacon(0));
+    // Told of a home area by robot 1: it searches for it before setting out, without a budget
+    // ending in "none".
+    let mut four = Agent::new(with_id(4), &params);
+    let mut cache = SensorCache::new();
+    let mut told = running(1);
+    told.messages = vec![HeardMessage {
+        from: 1,
+        text: "ciberrato:start:1".into(),
+    }];
+    four.decide(cache_with(&mut cache, &told), Freshness::NewCycle);
+    assert_eq!(four.memory().mission.home(), Home::Present(1));
+    assert_eq!(four.memory().errand, Errand::SearchHome);
+    // Words from another team (or garbage) change nothing.
+    let mut five = Agent::new(with_id(5), &params);
+    let mut cache = SensorCache::new();
+    let mut noise = running(1);
+    noise.messages = ["ciberrato:start:", "start:-", "ciberrato:start:9999", "]]>"]
+        .iter()
+        .map(|text| HeardMessage {
+            from: 1,
+            text: (*text).into(),
+        })
+        .collect();
+    five.decide(cache_with(&mut cache, &noise), Freshness::NewCycle);
+    assert_eq!(five.memory().mission.home(), Home::Unknown);
+}
+
+#[test]
 fn same_cycle_and_stale_change_nothing_and_repeat_the_actions() {
     let params = Parameters::default();
     let mut agent = Agent::new(AgentConfig::default(), &params);
@@ -297,6 +358,12 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
         a.left_motor < Some(0.0) && a.right_motor < Some(0.0),
         "{a:?}"
     );
+    // Echoed: the attribute is left out (the LED stays on); received again on a target it
+    // would restart the return.
+    assert_eq!(a.returning_led, None);
+    let mut bytes = Vec::new();
+    crate::protocol::encode::encode_actions(&a, &mut bytes);
+    assert!(!String::from_utf8_lossy(&bytes).contains("ReturningLed"));
     // Off the target from cycle 5: EndLed `vacate_clear_cycles` later, not before.
     let clear = AgentConfig::default().tuning.vacate_clear_cycles;
     let mut off = returning.clone();

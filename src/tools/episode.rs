@@ -4,7 +4,7 @@
 //! prompt client of the reference.
 
 use crate::agent::{Agent, AgentConfig};
-use crate::protocol::{Lab, RobotState};
+use crate::protocol::{Actions, Lab, RobotState};
 use crate::sensors::SensorCache;
 use crate::sim::{RegistrationOutcome, RobotSnapshot, SimConfig, SimError, SimState, Simulator};
 
@@ -133,8 +133,33 @@ impl TrajectoryRecorder {
     }
 }
 
+/// One robot's answer in one step, for [`run_episode_observed`]: the Actions its agent sent in
+/// answer to the Measures of `time`, and the simulator's VisitedMask for it then.
+#[derive(Debug, Clone, Copy)]
+pub struct Answer<'a> {
+    pub time: u32,
+    pub pos: u32,
+    pub actions: &'a Actions,
+    pub visited_mask: &'a str,
+}
+
 /// Run one episode to SimTime (or until every robot reached its target, if asked).
 pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
+    run(episode, None)
+}
+
+/// [`run_episode`], showing every answer to `observe` before it is applied.
+pub fn run_episode_observed(
+    episode: &Episode,
+    observe: &mut dyn FnMut(Answer<'_>),
+) -> Result<EpisodeResult, EpisodeError> {
+    run(episode, Some(observe))
+}
+
+fn run(
+    episode: &Episode,
+    mut observe: Option<&mut dyn FnMut(Answer<'_>)>,
+) -> Result<EpisodeResult, EpisodeError> {
     let mut sim = Simulator::new(episode.sim.clone())?;
     let sim_time = sim.params().sim_time;
     let mut players: Vec<Player> = Vec::with_capacity(episode.positions.len());
@@ -190,6 +215,19 @@ pub fn run_episode(episode: &Episode) -> Result<EpisodeResult, EpisodeError> {
             }
         }
         for (robot_id, actions) in answers.drain(..) {
+            if let Some(observe) = observe.as_mut() {
+                let mask = sim
+                    .robots()
+                    .find(|r| r.id == robot_id)
+                    .map(|r| r.score.visited_mask)
+                    .unwrap_or_default();
+                observe(Answer {
+                    time: sim.time(),
+                    pos: robot_id,
+                    actions: &actions,
+                    visited_mask: &mask,
+                });
+            }
             sim.queue_actions(robot_id, actions);
         }
         let time = sim.time();
