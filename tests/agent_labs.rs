@@ -5,7 +5,7 @@
 //! `cargo run --release --example measure_agent`.
 
 mod common;
-use common::shared_dir;
+use common::fixtures_dir;
 
 use ciberrato::agent::AgentConfig;
 use ciberrato::sim::setup::WorldSpec;
@@ -19,7 +19,7 @@ const SAMPLE: usize = 10;
 const DRAW_SEED: u64 = 20261214;
 
 fn spec(lab: &str, grid: &str, seed: u64) -> WorldSpec {
-    let labs = shared_dir().join("labs");
+    let labs = fixtures_dir().join("labs");
     WorldSpec {
         lab: Some(labs.join(lab)),
         grid: Some(labs.join(grid)),
@@ -36,7 +36,7 @@ fn spec(lab: &str, grid: &str, seed: u64) -> WorldSpec {
 
 #[test]
 fn one_robot_reaches_the_beacon_in_at_least_90_percent_of_a_seeded_sample_of_lab_runs() {
-    let index = std::fs::read_to_string(shared_dir().join("labs").join("INDEX.tsv"))
+    let index = std::fs::read_to_string(fixtures_dir().join("labs").join("INDEX.tsv"))
         .unwrap_or_else(|e| panic!("INDEX.tsv: {e}"));
     let labs: Vec<(&str, &str)> = index
         .lines()

@@ -17,7 +17,7 @@ use ciberrato::tools::eval::{
     lab_groups, load_cases, median, parse_notes, percentile, run_eval, run_seed, summarise,
 };
 use ciberrato::tools::lower_bound::{LowerBound, TOP_SPEED};
-use common::shared_dir;
+use common::fixtures_dir;
 
 fn lab(walls: Vec<Wall>, target: Target) -> Lab {
     Lab {
@@ -249,7 +249,7 @@ fn run_seeds_depend_on_every_coordinate() {
 
 #[test]
 fn the_index_and_a_directory_load_the_competition_labs() {
-    let labs = shared_dir().join("labs");
+    let labs = fixtures_dir().join("labs");
     let all = load_cases(&labs.join("INDEX.tsv"), None).expect("index");
     assert_eq!(all.len(), 23);
     assert_eq!(all[0].name, "CiberRato2001/Ciber2001Final.xml");

@@ -2,7 +2,7 @@
 //! Row patterns, CCW re-ordering, errors with line:column, and the LabReq/GridReq layouts.
 
 mod common;
-use common::shared_dir;
+use common::fixtures_dir;
 
 use ciberrato::protocol::files::{
     FileError, apply_parameters, decode_grid, decode_lab, encode_grid, encode_lab,
@@ -546,7 +546,7 @@ fn signed_area(corners: &[(f64, f64)]) -> f64 {
 
 #[test]
 fn every_shared_lab_loads_with_expected_values() {
-    let shared = shared_dir();
+    let shared = fixtures_dir();
     for case in LABS {
         let lab = load_lab(&shared.join(case.path)).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(lab.name, case.name, "{}", case.path);
@@ -578,7 +578,7 @@ fn every_shared_lab_loads_with_expected_values() {
 
 #[test]
 fn every_shared_lab_file_is_covered() {
-    let shared = shared_dir();
+    let shared = fixtures_dir();
     let mut on_disk = Vec::new();
     for entry in std::fs::read_dir(shared.join("labs")).unwrap() {
         let dir = entry.unwrap().path();
@@ -611,7 +611,7 @@ fn every_shared_lab_file_is_covered() {
 
 #[test]
 fn every_shared_grid_loads_with_expected_positions() {
-    let shared = shared_dir();
+    let shared = fixtures_dir();
     for case in GRIDS {
         let grid = load_grid(&shared.join(case.path)).unwrap_or_else(|e| panic!("{e}"));
         let positions: Vec<Xyz> = grid
@@ -625,7 +625,7 @@ fn every_shared_grid_loads_with_expected_positions() {
 
 #[test]
 fn lab_answer_is_byte_identical_to_the_reference() {
-    let shared = shared_dir();
+    let shared = fixtures_dir();
     let lab = load_lab(&shared.join("wire/inputs/wire-lab.xml")).unwrap();
     // The file gives the corners clockwise; they are stored counter-clockwise.
     assert_eq!(
@@ -868,7 +868,7 @@ fn parameters_encode_reads_back() {
 fn trace_parameter_file_loads() {
     let mut params = Parameters::default();
     load_parameters(
-        &shared_dir().join("traces/inputs/zero-noise.xml"),
+        &fixtures_dir().join("traces/inputs/zero-noise.xml"),
         &mut params,
     )
     .unwrap();

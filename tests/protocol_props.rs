@@ -3,7 +3,7 @@
 //! rounded), and no input, random or mutated from a real datagram, makes a decoder panic.
 
 mod common;
-use common::shared_dir;
+use common::fixtures_dir;
 
 use std::path::PathBuf;
 
@@ -381,7 +381,7 @@ fn client_message() -> impl Strategy<Value = ClientMessage> {
 }
 
 fn real_datagrams() -> Vec<Vec<u8>> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(shared_dir().join("wire"))
+    let mut files: Vec<PathBuf> = std::fs::read_dir(fixtures_dir().join("wire"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "bin"))
@@ -510,7 +510,7 @@ proptest! {
 
     #[test]
     fn mutated_lab_files_never_panic(mutations in vec(mutation(), 1..8)) {
-        let lab = std::fs::read(shared_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml")).unwrap();
+        let lab = std::fs::read(fixtures_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml")).unwrap();
         decode_everything(&mutate(lab, &mutations));
     }
 }

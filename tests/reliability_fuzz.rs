@@ -83,15 +83,9 @@ fn allocation_peak<T>(f: impl FnOnce() -> T) -> (T, usize) {
 
 // ---------------------------------------------------------------- corpus
 
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
+/// The test fixtures (`tests/fixtures/`).
+fn fixtures_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
 
 fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -114,7 +108,7 @@ fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// The real datagrams and files, plus datagrams of every type from our encoder.
 fn corpus() -> Vec<Vec<u8>> {
-    let shared = shared_dir();
+    let shared = fixtures_dir();
     let mut paths = Vec::new();
     files_under(&shared.join("wire"), &mut paths);
     files_under(&shared.join("labs"), &mut paths);

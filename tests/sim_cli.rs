@@ -2,7 +2,7 @@
 //! registration and refusal, and a clear error for a missing file.
 
 mod common;
-use common::shared_dir;
+use common::fixtures_dir;
 
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
@@ -41,7 +41,7 @@ fn register(port: u16, xml: &str) -> Reply {
 
 #[test]
 fn sim_prints_the_reference_registration_lines() {
-    let inputs = shared_dir().join("traces/inputs");
+    let inputs = fixtures_dir().join("traces/inputs");
     let port = free_udp_port();
     let child = Command::new(env!("CARGO_BIN_EXE_ciberrato"))
         .arg("sim")

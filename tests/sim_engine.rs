@@ -2,7 +2,7 @@
 
 mod sim_common;
 
-use sim_common::shared_dir;
+use sim_common::fixtures_dir;
 
 use ciberrato::protocol::{
     Actions, Beacon, BeaconReading, Grid, GridPosition, IrPlacement, Lab, Measures, Parameters,
@@ -810,7 +810,7 @@ fn return_starts_at_full_path_ratio_and_timeout_while_returning_costs_fifteen() 
 #[test]
 fn score_sequence_matches_wire_scenario_04() {
     use ciberrato::protocol::files::{load_grid, load_lab, load_parameters};
-    let dir = shared_dir().join("wire/inputs");
+    let dir = fixtures_dir().join("wire/inputs");
     let mut params = Parameters::default();
     load_parameters(&dir.join("p-score.xml"), &mut params).unwrap();
     let mut s = Simulator::new(SimConfig {

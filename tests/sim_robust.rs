@@ -11,7 +11,7 @@ use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::sim::path::PathGraph;
 use ciberrato::sim::{SimConfig, Simulator};
 use proptest::prelude::*;
-use sim_common::shared_dir;
+use sim_common::fixtures_dir;
 
 fn any_motor() -> impl Strategy<Value = Option<f64>> {
     prop_oneof![
@@ -80,7 +80,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     #[test]
     fn arbitrary_input_never_panics(inputs in proptest::collection::vec(any_input(), 1..120)) {
-        let traces = shared_dir().join("traces/inputs");
+        let traces = fixtures_dir().join("traces/inputs");
         let params = Parameters {
             sim_time: 60,
             n_requests_per_cycle: 3,
@@ -140,7 +140,7 @@ proptest! {
 
 #[test]
 fn path_distance_in_the_ciber2005_maze() {
-    let labs = shared_dir().join("labs/CiberRato2005");
+    let labs = fixtures_dir().join("labs/CiberRato2005");
     let lab = load_lab(&labs.join("Ciber2005_FinalLab.xml")).unwrap();
     let grid = load_grid(&labs.join("Ciber2005_FinalGrid.xml")).unwrap();
     let geometry = WorldGeometry::from_lab(&lab);

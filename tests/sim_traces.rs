@@ -7,10 +7,10 @@ use ciberrato::protocol::Parameters;
 use ciberrato::protocol::files::{load_grid, load_lab, load_parameters};
 use ciberrato::sim::trace::{Script, Trace, first_mismatch, replay_on_engine};
 use ciberrato::sim::{SimConfig, Simulator};
-use sim_common::shared_dir;
+use sim_common::fixtures_dir;
 
 fn check(name: &str) {
-    let traces = shared_dir().join("traces");
+    let traces = fixtures_dir().join("traces");
     let trace_text = std::fs::read_to_string(traces.join(format!("{name}.jsonl"))).unwrap();
     let trace = Trace::from_jsonl(&trace_text).unwrap();
     let script_text = std::fs::read_to_string(traces.join(format!("scripts/{name}.json"))).unwrap();

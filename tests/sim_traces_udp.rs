@@ -4,7 +4,7 @@
 //! and compare with the trace. Also: determinism of a noisy lockstep run over UDP.
 
 mod common;
-use common::shared_dir;
+use common::fixtures_dir;
 
 mod udp_common;
 
@@ -131,7 +131,7 @@ async fn replay_udp(
 }
 
 fn load(name: &str) -> (Trace, Script, SimConfig) {
-    let traces = shared_dir().join("traces");
+    let traces = fixtures_dir().join("traces");
     let trace_text = std::fs::read_to_string(traces.join(format!("{name}.jsonl"))).unwrap();
     let trace = Trace::from_jsonl(&trace_text).unwrap();
     let script_text = std::fs::read_to_string(traces.join(format!("scripts/{name}.json"))).unwrap();

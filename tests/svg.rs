@@ -13,7 +13,7 @@ use ciberrato::tools::episode::{
     Episode, TrajectoryPoint, TrajectoryRecorder, first_arrival, run_episode,
 };
 use ciberrato::tools::svg::{RobotTrack, SCALE, render};
-use common::shared_dir;
+use common::fixtures_dir;
 use quick_xml::Reader;
 use quick_xml::events::Event;
 
@@ -190,7 +190,7 @@ fn svg_is_well_formed_with_one_path_per_robot_and_every_lab_element() {
 
 #[test]
 fn svg_of_a_real_episode_has_one_path_per_robot() {
-    let labs = shared_dir().join("labs").join("CiberRato2005");
+    let labs = fixtures_dir().join("labs").join("CiberRato2005");
     let lab = load_lab(&labs.join("Ciber2005_FinalLab.xml")).expect("lab");
     let grid = load_grid(&labs.join("Ciber2005_FinalGrid.xml")).expect("grid");
     let result = run_episode(&Episode {
@@ -232,7 +232,7 @@ fn svg_of_a_real_episode_has_one_path_per_robot() {
 
 #[test]
 fn recorder_keeps_one_point_per_cycle_per_robot() {
-    let labs = shared_dir().join("labs").join("CiberRato2005");
+    let labs = fixtures_dir().join("labs").join("CiberRato2005");
     let lab = load_lab(&labs.join("Ciber2005_FinalLab.xml")).expect("lab");
     let grid = load_grid(&labs.join("Ciber2005_FinalGrid.xml")).expect("grid");
     let mut sim = ciberrato::sim::Simulator::new(SimConfig {

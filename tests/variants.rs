@@ -21,7 +21,7 @@ fn temp_dir(tag: &str) -> PathBuf {
 }
 
 fn shared_index() -> PathBuf {
-    common::shared_dir().join("labs").join("INDEX.tsv")
+    common::fixtures_dir().join("labs").join("INDEX.tsv")
 }
 
 /// How far (steps of 0.2) a disc of radius 0.5 rolls from within `reach` of `from`, by point

@@ -3,13 +3,13 @@
 //! and our encoding of it decodes to the same value; the deliberately bad ones fail as they must.
 
 mod common;
-use common::shared_dir;
+use common::fixtures_dir;
 
 use ciberrato::protocol::*;
 
 /// Every `.bin` file of the wire directory whose name contains `kind`, sorted.
 fn wire_files(kind: &str) -> Vec<(String, Vec<u8>)> {
-    let dir = shared_dir().join("wire");
+    let dir = fixtures_dir().join("wire");
     let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -364,7 +364,7 @@ fn every_rx_datagram_decodes_to_its_values_and_reencodes_byte_for_byte() {
 fn the_reply_without_files_is_the_spec_text() {
     let mut out = Vec::new();
     encode_reply(&Reply::Ok(Box::default()), &mut out);
-    let wire = std::fs::read(shared_dir().join("wire/01-register-rx-reply.bin")).unwrap();
+    let wire = std::fs::read(fixtures_dir().join("wire/01-register-rx-reply.bin")).unwrap();
     let text = String::from_utf8(wire).unwrap();
     let without_paths = text.replace(
         "\n\t\tLab=\"inputs/wire-lab.xml\"\n\t\tGrid=\"inputs/wire-grid.xml\"",
@@ -499,7 +499,7 @@ fn every_tx_datagram_decodes_to_its_values_and_our_encoding_agrees() {
 
 #[test]
 fn oversized_datagrams_behave_as_truncated_by_the_reference() {
-    let dir = shared_dir().join("wire");
+    let dir = fixtures_dir().join("wire");
     let padded = std::fs::read(dir.join("10-bad-tx-actions-2000bytes-padded.bin")).unwrap();
     assert_eq!(
         decode_actions(&padded[..MAX_CLIENT_DATAGRAM]).unwrap(),
@@ -526,10 +526,10 @@ fn exact_client_encodings() {
     assert_eq!(out, b"<Actions LeftMotor=\"0.15\" RightMotor=\"0.15\"/>");
     out.clear();
     encode_client(&robot("R1", 1), &mut out);
-    let wire = std::fs::read(shared_dir().join("wire/01-register-tx-robot.bin")).unwrap();
+    let wire = std::fs::read(fixtures_dir().join("wire/01-register-tx-robot.bin")).unwrap();
     assert_eq!(out, wire[..wire.len() - 1]);
     out.clear();
     encode_view_command(&ViewCommand::RemoveRobot { id: 1 }, &mut out);
-    let wire = std::fs::read(shared_dir().join("wire/09-view-tx-remove.bin")).unwrap();
+    let wire = std::fs::read(fixtures_dir().join("wire/09-view-tx-remove.bin")).unwrap();
     assert_eq!(out, wire[..wire.len() - 1]);
 }

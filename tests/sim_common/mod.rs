@@ -1,6 +1,6 @@
 //! Shared helpers of the simulator tests.
 
-/// The shared material: `CIBERRATO_SHARED`, else `<crate>/../shared`, else `/work/shared`.
+/// The test fixtures (`tests/fixtures/`).
 #[path = "../common/mod.rs"]
 mod common;
-pub use common::shared_dir;
+pub use common::fixtures_dir;
