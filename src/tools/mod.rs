@@ -1,8 +1,9 @@
 //! Tools on top of the team and the simulator: stress, eval, seeded lab generation, variants of
-//! existing labs, SVG.
+//! existing labs, SVG, the course judge.
 
 pub mod episode;
 pub mod eval;
+pub mod judge;
 pub mod labgen;
 pub mod lossy;
 pub mod lower_bound;
