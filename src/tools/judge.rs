@@ -410,7 +410,7 @@ mod tests {
     fn numbers_print_as_awk_prints_them() {
         assert_eq!(awk_number(3110.0), "3110");
         assert_eq!(awk_number(2643.5), "2643.5");
-        assert_eq!(awk_number(2246.968_75), "2246.97");
+        assert_eq!(awk_number(2_246.968_75), "2246.97");
         assert_eq!(awk_number(2.0 / 3.0), "0.666667");
         assert_eq!(awk_number(0.75), "0.75");
         assert_eq!(awk_number(0.0), "0");
