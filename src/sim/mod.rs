@@ -94,6 +94,7 @@
 //!   the R = 0.5 circles of convex corners, arcs around corners, Dijkstra); it is exact for the
 //!   disc but may differ in the last digits from the reference's graph, which only affects f.
 
+pub mod course_map;
 pub mod engine;
 pub mod geometry;
 pub mod log;
