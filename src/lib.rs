@@ -11,7 +11,7 @@
 //! | [`sensors`] | the sensor cache: latest value of each sensor and the cycle it was measured in |
 //! | [`agent`] | percept, motion, pose estimate, the subsumption arbiter and its behaviours; Measures in, Actions out, no I/O |
 //! | [`link`] | one robot's async UDP link to a simulator: registration, the port switch, timeouts |
-//! | [`sim`] | the embedded simulator: world, physics, sensors, scoring, step engine, UDP server; knows no agent |
+//! | [`sim`] | the embedded simulator: world, physics, sensors, scoring, step engine, true trajectories, UDP server; knows no agent, team or tools |
 //! | [`team`] | the supervisor: one task per robot wiring link + cache + agent, timeouts, the final report |
 //! | [`tools`] | what sits on top: timing stress test, batch evaluation, seeded random labs, variants of existing labs, SVG pictures |
 

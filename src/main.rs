@@ -446,7 +446,7 @@ fn write_run_svg(
     path: &std::path::Path,
     lab: &ciberrato::protocol::Lab,
     grid: &ciberrato::protocol::Grid,
-    trajectories: &[(u32, Vec<ciberrato::tools::episode::TrajectoryPoint>)],
+    trajectories: &[(u32, Vec<ciberrato::sim::TrajectoryPoint>)],
 ) -> Result<()> {
     use ciberrato::tools::{episode::first_arrival, svg};
     let tracks: Vec<svg::RobotTrack> = trajectories

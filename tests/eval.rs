@@ -10,8 +10,8 @@ use std::process::Command;
 use ciberrato::agent::default_behaviours;
 use ciberrato::protocol::files::{encode_grid, encode_lab};
 use ciberrato::protocol::{Grid, GridPosition, Lab, Target, Wall};
+use ciberrato::sim::TrajectoryPoint;
 use ciberrato::sim::geometry::Point;
-use ciberrato::tools::episode::TrajectoryPoint;
 use ciberrato::tools::eval::{
     EvalConfig, EvalError, LabCase, Notes, Outcome, RobotRun, barely_moved, eval_parameters,
     lab_groups, load_cases, median, parse_notes, percentile, run_eval, run_seed, summarise,

@@ -5,10 +5,10 @@
 use std::time::Duration;
 
 use ciberrato::sim::SimConfig;
+use ciberrato::sim::TrajectoryPoint;
 use ciberrato::sim::server::StepMode;
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::team::{self, TeamConfig};
-use ciberrato::tools::episode::TrajectoryPoint;
 use tokio_util::sync::CancellationToken;
 
 fn default_map(seed: u64, sim_time: u32) -> SimConfig {

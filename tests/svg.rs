@@ -8,10 +8,8 @@ use std::collections::HashMap;
 use ciberrato::agent::AgentConfig;
 use ciberrato::protocol::files::{load_grid, load_lab};
 use ciberrato::protocol::{Beacon, Grid, GridPosition, Lab, Parameters, Target, Wall};
-use ciberrato::sim::SimConfig;
-use ciberrato::tools::episode::{
-    Episode, TrajectoryPoint, TrajectoryRecorder, first_arrival, run_episode,
-};
+use ciberrato::sim::{SimConfig, TrajectoryPoint, TrajectoryRecorder};
+use ciberrato::tools::episode::{Episode, first_arrival, run_episode};
 use ciberrato::tools::svg::{RobotTrack, SCALE, render};
 use common::shared_dir;
 use quick_xml::Reader;

@@ -95,14 +95,9 @@ pub fn point_segment_distance_squared(p: Point, a: Point, b: Point) -> f64 {
     q.dot(q)
 }
 
-/// Distance along the ray from `p` in direction `angle` to the segment `a`–`b` (inclusive at the
-/// endpoints); `None` when the ray misses. When the ray runs along the segment, the nearer
-/// endpoint in front of `p` is used.
-pub fn ray_segment_distance(p: Point, angle: f64, a: Point, b: Point) -> Option<f64> {
-    ray_segment_distance_dir(p, Point::polar(angle), a, b)
-}
-
-/// [`ray_segment_distance`] with the ray's unit direction `d` given.
+/// Distance along the ray from `p` in the unit direction `d` to the segment `a`–`b` (inclusive
+/// at the endpoints); `None` when the ray misses. When the ray runs along the segment, the
+/// nearer endpoint in front of `p` is used.
 pub fn ray_segment_distance_dir(p: Point, d: Point, a: Point, b: Point) -> Option<f64> {
     let e = b.minus(a);
     let denom = d.cross(e);
@@ -199,12 +194,6 @@ impl WallShape {
             .fold(f64::INFINITY, f64::min)
     }
 
-    pub fn ray_distance(&self, p: Point, angle: f64) -> Option<f64> {
-        self.edges()
-            .filter_map(|(a, b)| ray_segment_distance(p, angle, a, b))
-            .reduce(f64::min)
-    }
-
     /// Even-odd point-in-polygon test.
     pub fn contains(&self, p: Point) -> bool {
         if p.x < self.min.x || p.x > self.max.x || p.y < self.min.y || p.y > self.max.y {
@@ -294,13 +283,6 @@ impl WorldGeometry {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Ray distance to the first solid wall edge, if any.
-    pub fn ray_distance_solid(&self, p: Point, angle: f64) -> Option<f64> {
-        self.solid_walls()
-            .filter_map(|w| w.ray_distance(p, angle))
-            .reduce(f64::min)
-    }
-
     /// Whether `p` lies inside any wall polygon other than the border, of any height.
     pub fn inside_any_wall(&self, p: Point) -> bool {
         self.walls.iter().any(|w| !w.is_border && w.contains(p))
@@ -324,10 +306,11 @@ mod tests {
         let a = Point::new(1.0, -1.0);
         let b = Point::new(1.0, 1.0);
         let p = Point::new(0.0, 0.0);
-        assert!((ray_segment_distance(p, 0.0, a, b).unwrap() - 1.0).abs() < 1e-12);
-        let d = ray_segment_distance(p, PI / 4.0, a, b).unwrap();
+        let ray = |angle: f64| ray_segment_distance_dir(p, Point::polar(angle), a, b);
+        assert!((ray(0.0).unwrap() - 1.0).abs() < 1e-12);
+        let d = ray(PI / 4.0).unwrap();
         assert!((d - 2f64.sqrt()).abs() < 1e-9);
-        assert_eq!(ray_segment_distance(p, PI, a, b), None);
+        assert_eq!(ray(PI), None);
     }
 
     #[test]

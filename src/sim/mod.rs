@@ -2,6 +2,21 @@
 //! simulator's step engine (world, physics, sensors, scoring, state machines). It knows no
 //! sockets and no agent: a server feeds it typed messages and sends what [`StepOutput`] holds.
 //!
+//! # Files
+//! - `engine.rs`: the [`Simulator`], its public types and the order of one step;
+//! - `robot.rs`: one robot's state, its noise streams and latency FIFOs;
+//! - `actions.rs`: reading the queued actions (motors, LEDs, sensor requests, Say);
+//! - `registration.rs`: check-in of robots, viewers and panels;
+//! - `viewers.rs`: viewer commands (Reset included) and the views sent to viewers;
+//! - `physics.rs`: motors, collisions with walls and robots, the commit of a running step;
+//! - `sensing.rs`: every sensor's reading into its FIFO, and the Measures built from them;
+//! - [`scoring`]: the modes, their maps and loops, the path distance D and the score updates;
+//! - `world.rs`: the wall queries the steps make, through the uniform grid of [`spatial`];
+//! - [`geometry`], [`path`], [`rng`]: plane geometry, the path distance graph, seeded noise;
+//! - [`TrajectoryPoint`], [`TrajectoryRecorder`]: true poses of every running step;
+//! - [`server`]: the UDP server around the engine, writing the [`log`] file;
+//! - [`setup`]: a configuration from files and switches; [`trace`]: golden traces.
+//!
 //! Every scoring mode of spec §7.3 is implemented (see below); numbers above 7 are refused with
 //! [`SimError::UnsupportedScoring`].
 //!
@@ -94,20 +109,29 @@
 //!   the R = 0.5 circles of convex corners, arcs around corners, Dijkstra); it is exact for the
 //!   disc but may differ in the last digits from the reference's graph, which only affects f.
 
+mod actions;
 pub mod engine;
 pub mod geometry;
 pub mod log;
 pub mod path;
+mod physics;
+mod registration;
 pub mod rng;
+mod robot;
 pub mod scoring;
+mod sensing;
 pub mod server;
 pub mod setup;
 pub mod spatial;
 pub mod trace;
+mod trajectory;
+mod viewers;
+mod world;
 
 pub use engine::{
     ClientToken, RegistrationOutcome, RobotSnapshot, SimConfig, SimState, Simulator, StepOutput,
 };
+pub use trajectory::{TrajectoryPoint, TrajectoryRecorder};
 
 /// Why a simulator cannot be built.
 #[derive(Debug, thiserror::Error, Clone, PartialEq)]

@@ -1,10 +1,16 @@
-//! The scoring modes other than the competitive one (spec §7.3): which mode `--scoring N` means,
-//! the CONTROL loop, the cells of the LINE CONTROL path and the ground-truth map files of the
-//! MAPPING and PLANNING modes. The score updates themselves live in the engine; what we assumed
-//! where the spec is thin is listed in the module docs of [`crate::sim`].
+//! Scoring: which mode `--scoring N` means (spec §7.3), the CONTROL loop, the cells of the LINE
+//! CONTROL path, the ground-truth map files of the MAPPING and PLANNING modes, the path distance
+//! D of every start (spec §7.2), and each running step's score updates of every mode (the
+//! competitive function of spec §7.1 included). What we assumed where the spec is thin is listed
+//! in the module docs of [`crate::sim`].
 
 use super::SimError;
+use super::engine::Simulator;
 use super::geometry::{Point, WorldGeometry};
+use super::path::{PathField, PathGraph};
+use super::robot::{ROBOT_RADIUS, Robot};
+use crate::protocol::{GridPosition, RobotState};
+use std::collections::HashSet;
 
 /// `--scoring N`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,7 +134,7 @@ pub fn control_loop(geometry: &WorldGeometry, start: Point) -> Option<Vec<(i64, 
 
 /// The cells of the LINE CONTROL path: side 1 (mode 4) or 0.5 (mode 7), those whose centre lies
 /// on a line.
-pub fn line_cells(geometry: &WorldGeometry, size: f64) -> std::collections::HashSet<(i64, i64)> {
+pub fn line_cells(geometry: &WorldGeometry, size: f64) -> HashSet<(i64, i64)> {
     let nx = (geometry.width / size).ceil() as i64;
     let ny = (geometry.height / size).ceil() as i64;
     let mut cells = std::collections::HashSet::new();
@@ -329,5 +335,312 @@ fn permutations(items: &mut Vec<usize>, k: usize, visit: &mut dyn FnMut(&[usize]
         items.swap(k, i);
         permutations(items, k + 1, visit);
         items.swap(k, i);
+    }
+}
+
+/// CONTROL: every grid position's loop; empty in the other modes.
+pub(super) fn control_loops(
+    mode: ScoringMode,
+    geometry: &WorldGeometry,
+    positions: &[GridPosition],
+) -> Result<Vec<Vec<(i64, i64)>>, SimError> {
+    let mut loops = Vec::new();
+    if mode == ScoringMode::Control {
+        for (k, start) in positions.iter().enumerate() {
+            let start = Point::new(start.x, start.y);
+            match control_loop(geometry, start) {
+                Some(cells) => loops.push(cells),
+                None => return Err(SimError::NoControlLoop { position: k + 1 }),
+            }
+        }
+    }
+    Ok(loops)
+}
+
+/// LINE CONTROL: the cells of the path; empty in the other modes.
+pub(super) fn line_path(mode: ScoringMode, geometry: &WorldGeometry) -> HashSet<(i64, i64)> {
+    match mode {
+        ScoringMode::LineControl { diagonal } => {
+            line_cells(geometry, ScoringMode::line_cell_size(diagonal))
+        }
+        _ => Default::default(),
+    }
+}
+
+/// CONTROL: 10 for entering the next cell of the loop, laps going on round it.
+fn follow_loop(robot: &mut Robot, cells: Option<&Vec<(i64, i64)>>) {
+    if let Some(cells) = cells
+        && !cells.is_empty()
+    {
+        let next = cells.get(robot.loop_entered % cells.len()).copied();
+        if next == Some(cell_of(robot.pos, 2.0)) {
+            robot.loop_entered += 1;
+            robot.penalty += 10;
+        }
+    }
+}
+
+/// LINE CONTROL: −10 off the path, 10 for a path cell not entered before.
+fn follow_line(robot: &mut Robot, path: &HashSet<(i64, i64)>, diagonal: bool) {
+    let size = ScoringMode::line_cell_size(diagonal);
+    let cell = cell_of(robot.pos, size);
+    if !path.contains(&cell) {
+        robot.penalty -= 10;
+    } else if robot.line_entered.insert(cell) {
+        robot.penalty += 10;
+    }
+}
+
+/// LINE MAPPING / PLANNING: 10 for a step with the centre more than the radius from every
+/// wall, line and border.
+fn keep_clear(robot: &mut Robot, geometry: &WorldGeometry) {
+    let clear = !geometry
+        .walls
+        .iter()
+        .any(|w| w.distance_to(robot.pos) <= ROBOT_RADIUS);
+    if clear {
+        robot.penalty += 10;
+    }
+}
+
+/// VisitingLed: on a target not visited yet, mark it and take 100 off P; off every target,
+/// add 5.
+fn visit(robot: &mut Robot, on_target: Option<usize>) {
+    match on_target {
+        Some(k) => {
+            if let Some(v) = robot.visited.get_mut(k)
+                && !*v
+            {
+                *v = true;
+                robot.penalty -= 100;
+                robot.refresh_mask();
+            }
+        }
+        None => robot.penalty += 5,
+    }
+}
+
+impl Simulator {
+    /// The map file of a MAPPING or PLANNING mode into [`super::StepOutput::map_file`], in the first
+    /// running step only.
+    pub(super) fn emit_map_file_once(&mut self) {
+        if self.map_written {
+            return;
+        }
+        self.map_written = true;
+        self.output.map_file = self.scoring.map_file_name().and_then(|name| {
+            let targets: Vec<Point> = self
+                .lab
+                .targets
+                .iter()
+                .map(|t| Point::new(t.x, t.y))
+                .collect();
+            ground_truth_map(&self.world.geometry, &targets, self.scoring).map(|text| (name, text))
+        });
+    }
+
+    /// This running step's scores, by the mode's rules.
+    pub(super) fn update_scores(&mut self) {
+        match self.scoring {
+            ScoringMode::Competitive | ScoringMode::Mapping | ScoringMode::Planning => {
+                self.update_competitive_scores()
+            }
+            _ => self.update_other_scores(),
+        }
+    }
+
+    /// Build the path graph and the distance field of every start position now, instead of
+    /// lazily at the first step that needs D (a real-time server should call this before
+    /// running, so that the first return does not stall a cycle).
+    pub fn prepare_path_distances(&mut self) {
+        for slot in 0..self.path_fields.len() {
+            let _ = self.path_field(slot);
+        }
+    }
+
+    /// Slot `slot`'s distance field, built at the first use.
+    fn path_field(&mut self, slot: usize) -> Option<(&PathGraph, &PathField)> {
+        let graph = self
+            .path_graph
+            .get_or_insert_with(|| PathGraph::build(&self.world.geometry));
+        let start = self.grid.positions.get(slot)?;
+        let start = Point::new(start.x, start.y);
+        let field = self
+            .path_fields
+            .get_mut(slot)?
+            .get_or_insert_with(|| graph.field_from(start));
+        Some((graph, field))
+    }
+
+    /// D of spec §7.2 from slot `slot`'s start to `query`.
+    fn path_distance(&mut self, slot: usize, query: Point) -> f64 {
+        match self.path_field(slot) {
+            Some((graph, field)) => graph.distance(field, query),
+            None => f64::MAX,
+        }
+    }
+
+    /// f of spec §7.2: the path distance from the start now, in percent of D at arrival.
+    fn path_ratio(&mut self, slot: usize) -> i64 {
+        let Some((pos, d_arrival)) = self.slots[slot].as_ref().map(|r| (r.pos, r.d_arrival)) else {
+            return 0;
+        };
+        let current = self.path_distance(slot, pos) as f32 as f64;
+        let ratio = (100.0 * current / d_arrival).floor();
+        if ratio.is_finite() && ratio >= 0.0 && ratio <= u32::MAX as f64 {
+            ratio as i64
+        } else {
+            0
+        }
+    }
+
+    /// The first target whose area holds the whole disc centred at `p`.
+    pub(super) fn on_target_lowest(&self, p: Point) -> Option<usize> {
+        self.lab
+            .targets
+            .iter()
+            .position(|t| p.dist(Point::new(t.x, t.y)) <= t.radius - ROBOT_RADIUS)
+    }
+
+    /// The competitive score function (modes 0, 2 and 3; spec §7.1).
+    fn update_competitive_scores(&mut self) {
+        let t = self.time;
+        let sim_time = self.params.sim_time;
+        let wall_penalty = self.params.collision_wall_penalty as i64;
+        let robot_penalty = self.params.collision_robot_penalty as i64;
+        for slot in 0..self.slots.len() {
+            let Some(robot) = self.slots[slot].as_mut() else {
+                continue;
+            };
+            if matches!(robot.state, RobotState::Finished | RobotState::Removed) {
+                continue;
+            }
+            robot.penalty += robot.collision_edge(wall_penalty, robot_penalty);
+            let state = robot.state;
+            let pos = robot.pos;
+            let on_target = self.on_target_lowest(pos);
+            match state {
+                RobotState::Running => self.score_running(slot, t, on_target),
+                RobotState::Returning => self.score_returning(slot, t, sim_time, on_target),
+                _ => {}
+            }
+        }
+    }
+
+    /// The score of modes 1 and 4–7 (spec §7.3; our reading in the module docs of
+    /// [`crate::sim`]).
+    fn update_other_scores(&mut self) {
+        let wall_penalty = self.params.collision_wall_penalty as i64;
+        let robot_penalty = self.params.collision_robot_penalty as i64;
+        let mode = self.scoring;
+        for slot in 0..self.slots.len() {
+            let Some(robot) = self.slots[slot].as_mut() else {
+                continue;
+            };
+            if matches!(robot.state, RobotState::Finished | RobotState::Removed) {
+                continue;
+            }
+            let collision_cost = robot.collision_edge(wall_penalty, robot_penalty);
+            match mode {
+                ScoringMode::Control => {
+                    robot.penalty -= collision_cost;
+                    follow_loop(robot, self.control_loops.get(slot));
+                }
+                ScoringMode::LineControl { diagonal } => {
+                    follow_line(robot, &self.line_path, diagonal);
+                }
+                ScoringMode::LineMapping { .. } => {
+                    robot.penalty -= collision_cost;
+                    keep_clear(robot, &self.world.geometry);
+                }
+                _ => {}
+            }
+            robot.score = robot.penalty;
+        }
+    }
+
+    /// A RUNNING robot's score: EndLed (arrival) or ReturningLed (the return begins, P − 100)
+    /// on a target with every target visited fixes D there and scores P + f; otherwise
+    /// VisitingLed visits.
+    fn score_running(&mut self, slot: usize, t: u32, on_target: Option<usize>) {
+        let Some(robot) = self.slots[slot].as_mut() else {
+            return;
+        };
+        robot.score = robot.penalty;
+        let all = robot.all_visited();
+        if robot.leds.end && on_target.is_some() && all {
+            let pos = robot.pos;
+            let d = self.path_distance(slot, pos);
+            let f = {
+                let Some(robot) = self.slots[slot].as_mut() else {
+                    return;
+                };
+                robot.d_arrival = d;
+                robot.arrival_time = t;
+                robot.returning_time = 0;
+                self.path_ratio(slot)
+            };
+            if let Some(robot) = self.slots[slot].as_mut() {
+                robot.score = robot.penalty + f;
+            }
+        } else if robot.leds.returning && on_target.is_some() && all {
+            let pos = robot.pos;
+            let d = self.path_distance(slot, pos);
+            if let Some(robot) = self.slots[slot].as_mut() {
+                robot.d_arrival = d;
+                robot.return_start = t;
+                robot.returning_time = 0;
+                robot.penalty -= 100;
+            }
+            let f = self.path_ratio(slot);
+            if let Some(robot) = self.slots[slot].as_mut() {
+                robot.score = robot.penalty + f;
+            }
+        } else if robot.leds.visiting {
+            visit(robot, on_target);
+            robot.score = 100 + robot.penalty;
+        }
+        if let Some(robot) = self.slots[slot].as_mut()
+            && !robot.visited.iter().any(|&v| v)
+        {
+            robot.arrival_time = t;
+        }
+    }
+
+    /// A RETURNING robot's score P + f, with 15 more at SimTime without EndLed; ReturningLed
+    /// received again on a target with every target visited restarts the return there.
+    fn score_returning(&mut self, slot: usize, t: u32, sim_time: u32, on_target: Option<usize>) {
+        let Some(robot) = self.slots[slot].as_mut() else {
+            return;
+        };
+        if t == sim_time && !robot.leds.end {
+            robot.penalty += 15;
+        }
+        robot.returning_time = t.saturating_sub(robot.return_start);
+        let f = self.path_ratio(slot);
+        let Some(robot) = self.slots[slot].as_mut() else {
+            return;
+        };
+        robot.score = robot.penalty + f;
+        let all = robot.all_visited();
+        if robot.leds.returning && robot.returning_led_received && on_target.is_some() && all {
+            let pos = robot.pos;
+            let d = self.path_distance(slot, pos);
+            if let Some(robot) = self.slots[slot].as_mut() {
+                robot.d_arrival = d;
+                robot.return_start = t;
+                robot.returning_time = 0;
+            }
+            let f = self.path_ratio(slot);
+            if let Some(robot) = self.slots[slot].as_mut() {
+                robot.score = robot.penalty + f;
+            }
+        } else if robot.leds.visiting {
+            visit(robot, on_target);
+            let f = self.path_ratio(slot);
+            if let Some(robot) = self.slots[slot].as_mut() {
+                robot.score = robot.penalty + f;
+            }
+        }
     }
 }

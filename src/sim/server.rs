@@ -34,13 +34,15 @@ use tokio::time::{Instant, MissedTickBehavior};
 use tokio_util::sync::CancellationToken;
 
 use super::log::{LogError, SimLog};
-use super::{ClientToken, RegistrationOutcome, RobotSnapshot, SimState, Simulator};
+use super::{
+    ClientToken, RegistrationOutcome, RobotSnapshot, SimState, Simulator, TrajectoryPoint,
+    TrajectoryRecorder,
+};
 use crate::protocol::{
     MAX_CLIENT_DATAGRAM, MAX_SIM_DATAGRAM, MAX_VIEW_COMMAND, Registration, Reply, SimMessage,
     decode_actions, decode_registration, decode_view_command, encode_measures, encode_sim,
     encode_view_robot,
 };
-use crate::tools::episode::{TrajectoryPoint, TrajectoryRecorder};
 
 /// How the server keeps time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -208,11 +210,6 @@ impl SimHandle {
             .unwrap_or_default()
     }
 
-    /// A token that stops the server when cancelled.
-    pub fn shutdown_token(&self) -> CancellationToken {
-        self.shutdown.clone()
-    }
-
     /// Stop the server and wait for it; its sockets are closed when this returns.
     pub async fn shutdown(self) -> Result<(), ServerError> {
         self.shutdown.cancel();
@@ -247,7 +244,7 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
     let recorder = config
         .record_trajectories
         .then(|| Arc::new(Mutex::new(TrajectoryRecorder::default())));
-    let task = tokio::spawn(run_with_log(
+    let task = tokio::spawn(run(
         sim,
         reception,
         config,
@@ -328,34 +325,6 @@ struct Server {
     answers: HashMap<u32, AnswerCount>,
 }
 
-/// Run the server on an already bound reception socket until `shutdown` is cancelled.
-pub async fn run(
-    sim: Simulator,
-    reception: UdpSocket,
-    config: ServerConfig,
-    shutdown: CancellationToken,
-    snapshot: watch::Sender<Snapshot>,
-    counters: Arc<ServerCounters>,
-) -> Result<(), ServerError> {
-    let log = match &config.log {
-        Some(path) => Some(SimLog::create_now(
-            path,
-            sim.params(),
-            sim.lab(),
-            sim.grid(),
-        )?),
-        None => None,
-    };
-    let records = Records {
-        log,
-        recorder: None,
-    };
-    run_with_log(
-        sim, reception, config, records, shutdown, snapshot, counters,
-    )
-    .await
-}
-
 enum Event {
     Shutdown,
     Inbound,
@@ -368,7 +337,8 @@ struct Records {
     recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
 }
 
-async fn run_with_log(
+/// Serve until `shutdown` is cancelled: step on the clock or in lockstep, and close the log.
+async fn run(
     sim: Simulator,
     reception: UdpSocket,
     config: ServerConfig,
@@ -606,8 +576,35 @@ impl Server {
         self.send_out(token);
     }
 
+    /// One step of the simulator and everything it sends: replies, Measures, views, viewer
+    /// answers and restarts; then sockets of robots that are gone are closed, the run may
+    /// start by itself, and the snapshot is published.
     fn step(&mut self, snapshot: &watch::Sender<Snapshot>) {
         self.pending_registrations = 0;
+        self.log_step();
+        self.sim.step();
+        bump(&self.counters.steps);
+        self.answer_registrations();
+        self.write_map_file();
+        self.send_measures();
+        self.send_views();
+        self.restart_viewers();
+        self.forget_gone_robots();
+        if let Some(n) = self.config.autostart
+            && self.sim.state() == SimState::Stopped
+            && self.robot_tokens.len() >= n
+        {
+            self.sim.start();
+        }
+        if self.sim.state() == SimState::Finished {
+            // The reference closes its log when the run finishes.
+            self.close_log();
+        }
+        self.publish(snapshot);
+    }
+
+    /// The log's record of a running step, written before the step runs.
+    fn log_step(&mut self) {
         if self.sim.state() == SimState::Running
             && let Some(log) = &mut self.log
         {
@@ -617,9 +614,9 @@ impl Server {
                 self.log = None;
             }
         }
-        self.sim.step();
-        bump(&self.counters.steps);
+    }
 
+    fn answer_registrations(&mut self) {
         // Registrations are rare: take them out of the output before borrowing the rest.
         let mut replies = std::mem::take(&mut self.replies);
         replies.clear();
@@ -628,14 +625,20 @@ impl Server {
             self.answer_registration(token, outcome);
         }
         self.replies = replies;
+    }
 
-        let output = self.sim.last_output();
-        if let Some((name, text)) = &output.map_file {
+    fn write_map_file(&self) {
+        if let Some((name, text)) = &self.sim.last_output().map_file {
             let path = self.config.map_dir.join(name);
             if let Err(e) = std::fs::write(&path, text) {
                 tracing::error!(error = %e, path = %path.display(), "cannot write the map file");
             }
         }
+    }
+
+    /// Every robot's Measures from its socket; the robots sent one are awaited.
+    fn send_measures(&mut self) {
+        let output = self.sim.last_output();
         self.awaited.clear();
         for (robot_id, m) in &output.measures {
             let Some(&token) = self.robot_tokens.get(robot_id) else {
@@ -647,6 +650,11 @@ impl Server {
             encode_measures(m, &mut self.out);
             send_bytes(&self.clients, &self.counters, token, &self.out);
         }
+    }
+
+    /// Every robot's view to every viewer, then the Lab and Grid answers.
+    fn send_views(&mut self) {
+        let output = self.sim.last_output();
         self.viewers.clear();
         self.viewers.extend(
             self.clients
@@ -668,6 +676,11 @@ impl Server {
             encode_sim(answer, &mut self.out);
             send_bytes(&self.clients, &self.counters, *token, &self.out);
         }
+    }
+
+    /// Viewers of a Reset get `<Restart/>` and are forgotten.
+    fn restart_viewers(&mut self) {
+        let output = self.sim.last_output();
         if !output.restarted_viewers.is_empty() {
             let restarted = output.restarted_viewers.clone();
             for token in restarted {
@@ -675,8 +688,10 @@ impl Server {
                 self.clients.remove(&token);
             }
         }
+    }
 
-        // Robots the simulator no longer has (after a Reset) lose their sockets.
+    /// Robots the simulator no longer has (after a Reset) lose their sockets.
+    fn forget_gone_robots(&mut self) {
         if self.robot_tokens.len() != self.sim.robot_count() {
             let live: Vec<u32> = self.sim.robots().map(|r| r.id).collect();
             let gone: Vec<u32> = self
@@ -691,18 +706,10 @@ impl Server {
                 }
             }
         }
+    }
 
-        if let Some(n) = self.config.autostart
-            && self.sim.state() == SimState::Stopped
-            && self.robot_tokens.len() >= n
-        {
-            self.sim.start();
-        }
-        if self.sim.state() == SimState::Finished {
-            // The reference closes its log when the run finishes.
-            self.close_log();
-        }
-
+    /// The counters, the trajectories and the snapshot after the step.
+    fn publish(&self, snapshot: &watch::Sender<Snapshot>) {
         self.counters
             .clients
             .store(self.clients.len() as u64, Ordering::Relaxed);

@@ -307,18 +307,34 @@ pub fn compare_records(
     let (Some(eo), Some(ao)) = (em.as_object(), am.as_object()) else {
         return vec!["Measures not an object".into()];
     };
-    let ek: Vec<&String> = eo.keys().collect();
-    let ak: Vec<&String> = ao.keys().collect();
-    let mut eks = ek.clone();
-    let mut aks = ak.clone();
+    let ev = expected.get("View");
+    let av = actual.get("View");
+    let true_heading = ev.and_then(|v| num(v.get("Dir")));
+    compare_field_names(eo, ao, &mut diffs);
+    compare_exact_fields(eo, ao, &mut diffs);
+    compare_compass(eo, ao, true_heading, &mut diffs);
+    compare_arrays("IR", eo, ao, &mut diffs, |x, y| {
+        (x - y).abs() <= IR_TOLERANCE + 1e-9
+    });
+    compare_arrays("Beacon", eo, ao, &mut diffs, |x, y| deg_diff(x, y) <= 1.0);
+    compare_gps(eo, ao, first_gps, &mut diffs);
+    compare_views(ev, av, &mut diffs);
+    diffs
+}
+
+/// The two Measures carry the same fields.
+fn compare_field_names(eo: &Map<String, Value>, ao: &Map<String, Value>, diffs: &mut Vec<String>) {
+    let mut eks: Vec<&String> = eo.keys().collect();
+    let mut aks: Vec<&String> = ao.keys().collect();
     eks.sort();
     aks.sort();
     if eks != aks {
         diffs.push(format!("Measures fields: expected {eks:?}, got {aks:?}"));
     }
-    let ev = expected.get("View");
-    let av = actual.get("View");
-    let true_heading = ev.and_then(|v| num(v.get("Dir")));
+}
+
+/// Fields that must be equal (numbers compared as numbers).
+fn compare_exact_fields(eo: &Map<String, Value>, ao: &Map<String, Value>, diffs: &mut Vec<String>) {
     for key in [
         "Time",
         "Collision",
@@ -342,6 +358,15 @@ pub fn compare_records(
             diffs.push(format!("{key}: expected {e:?}, got {a:?}"));
         }
     }
+}
+
+/// The compass must be equal, or one degree off where the true heading sits on a rounding tie.
+fn compare_compass(
+    eo: &Map<String, Value>,
+    ao: &Map<String, Value>,
+    true_heading: Option<f64>,
+    diffs: &mut Vec<String>,
+) {
     match (num(eo.get("Compass")), num(ao.get("Compass"))) {
         (Some(e), Some(a)) => {
             let d = deg_diff(e, a);
@@ -356,102 +381,113 @@ pub fn compare_records(
         (None, None) => {}
         (e, a) => diffs.push(format!("Compass: expected {e:?}, got {a:?}")),
     }
-    if let (Some(e), Some(a)) = (eo.get("IR"), ao.get("IR")) {
-        let (ea, aa) = (e.as_array(), a.as_array());
-        let same_len = ea.map(Vec::len) == aa.map(Vec::len);
-        let ok = same_len
-            && ea
-                .into_iter()
-                .flatten()
-                .zip(aa.into_iter().flatten())
-                .all(|(x, y)| match (x.as_f64(), y.as_f64()) {
-                    (Some(x), Some(y)) => (x - y).abs() <= IR_TOLERANCE + 1e-9,
-                    _ => x == y,
-                });
-        if !ok {
-            diffs.push(format!("IR: expected {e}, got {a}"));
-        }
+}
+
+/// An array field present in both: same length, numbers `close`, anything else equal.
+fn compare_arrays(
+    key: &str,
+    eo: &Map<String, Value>,
+    ao: &Map<String, Value>,
+    diffs: &mut Vec<String>,
+    close: impl Fn(f64, f64) -> bool,
+) {
+    let (Some(e), Some(a)) = (eo.get(key), ao.get(key)) else {
+        return;
+    };
+    let (ea, aa) = (e.as_array(), a.as_array());
+    let same_len = ea.map(Vec::len) == aa.map(Vec::len);
+    let ok = same_len
+        && ea
+            .into_iter()
+            .flatten()
+            .zip(aa.into_iter().flatten())
+            .all(|(x, y)| match (x.as_f64(), y.as_f64()) {
+                (Some(x), Some(y)) => close(x, y),
+                _ => x == y,
+            });
+    if !ok {
+        diffs.push(format!("{key}: expected {e}, got {a}"));
     }
-    if let (Some(e), Some(a)) = (eo.get("Beacon"), ao.get("Beacon")) {
-        let (ea, aa) = (e.as_array(), a.as_array());
-        let same_len = ea.map(Vec::len) == aa.map(Vec::len);
-        let ok = same_len
-            && ea
-                .into_iter()
-                .flatten()
-                .zip(aa.into_iter().flatten())
-                .all(|(x, y)| match (x.as_f64(), y.as_f64()) {
-                    (Some(x), Some(y)) => deg_diff(x, y) <= 1.0,
-                    _ => x == y,
-                });
-        if !ok {
-            diffs.push(format!("Beacon: expected {e}, got {a}"));
-        }
-    }
-    if let (Some(e), Some(a), Some(((e0x, e0y), (a0x, a0y)))) =
+}
+
+/// GPS readings are compared as displacements from each run's first reading (the offsets
+/// differ), within one rounding step and the position tolerance at both ends.
+fn compare_gps(
+    eo: &Map<String, Value>,
+    ao: &Map<String, Value>,
+    first_gps: Option<GpsPair>,
+    diffs: &mut Vec<String>,
+) {
+    let (Some(e), Some(a), Some(((e0x, e0y), (a0x, a0y)))) =
         (eo.get("GPS"), ao.get("GPS"), first_gps)
-    {
-        let get = |v: &Value, k: &str| num(v.get(k)).unwrap_or(f64::NAN);
-        let dex = get(e, "X") - e0x;
-        let dey = get(e, "Y") - e0y;
-        let dax = get(a, "X") - a0x;
-        let day = get(a, "Y") - a0y;
-        let tol = 0.1 + 2.0 * POSITION_TOLERANCE + 1e-9;
-        if !((dex - dax).abs() <= tol && (dey - day).abs() <= tol) {
-            diffs.push(format!(
-                "GPS displacement: expected ({dex:.3},{dey:.3}), got ({dax:.3},{day:.3})"
-            ));
+    else {
+        return;
+    };
+    let get = |v: &Value, k: &str| num(v.get(k)).unwrap_or(f64::NAN);
+    let dex = get(e, "X") - e0x;
+    let dey = get(e, "Y") - e0y;
+    let dax = get(a, "X") - a0x;
+    let day = get(a, "Y") - a0y;
+    let tol = 0.1 + 2.0 * POSITION_TOLERANCE + 1e-9;
+    if !((dex - dax).abs() <= tol && (dey - day).abs() <= tol) {
+        diffs.push(format!(
+            "GPS displacement: expected ({dex:.3},{dey:.3}), got ({dax:.3},{day:.3})"
+        ));
+    }
+}
+
+/// The viewer records: identity, score and state equal, the pose within the tolerances.
+fn compare_views(ev: Option<&Value>, av: Option<&Value>, diffs: &mut Vec<String>) {
+    let (e, a) = match (ev, av) {
+        (Some(e), Some(a)) => (e, a),
+        (None, None) => return,
+        _ => {
+            diffs.push("View present in one record only".into());
+            return;
+        }
+    };
+    for key in [
+        "Name",
+        "Id",
+        "Time",
+        "Score",
+        "ArrivalTime",
+        "ReturningTime",
+        "Collisions",
+        "Collision",
+        "VisitedMask",
+        "State",
+    ] {
+        let (x, y) = (e.get(key), a.get(key));
+        let equal = match (x.and_then(Value::as_f64), y.and_then(Value::as_f64)) {
+            (Some(p), Some(q)) => p == q,
+            _ => x == y,
+        };
+        if !equal {
+            diffs.push(format!("View.{key}: expected {x:?}, got {y:?}"));
         }
     }
-    match (ev, av) {
-        (Some(e), Some(a)) => {
-            for key in [
-                "Name",
-                "Id",
-                "Time",
-                "Score",
-                "ArrivalTime",
-                "ReturningTime",
-                "Collisions",
-                "Collision",
-                "VisitedMask",
-                "State",
-            ] {
-                let (x, y) = (e.get(key), a.get(key));
-                let equal = match (x.and_then(Value::as_f64), y.and_then(Value::as_f64)) {
-                    (Some(p), Some(q)) => p == q,
-                    _ => x == y,
-                };
-                if !equal {
-                    diffs.push(format!("View.{key}: expected {x:?}, got {y:?}"));
-                }
-            }
-            let get = |v: &Value, k: &str| num(v.get(k)).unwrap_or(f64::NAN);
-            let dx = get(e, "X") - get(a, "X");
-            let dy = get(e, "Y") - get(a, "Y");
-            let position_ok = dx.hypot(dy) <= POSITION_TOLERANCE;
-            if !position_ok {
-                diffs.push(format!(
-                    "View position: expected ({}, {}), got ({}, {})",
-                    get(e, "X"),
-                    get(e, "Y"),
-                    get(a, "X"),
-                    get(a, "Y")
-                ));
-            }
-            let heading_ok = deg_diff(get(e, "Dir"), get(a, "Dir")) <= HEADING_TOLERANCE_DEG;
-            if !heading_ok {
-                diffs.push(format!(
-                    "View Dir: expected {}, got {}",
-                    get(e, "Dir"),
-                    get(a, "Dir")
-                ));
-            }
-        }
-        (None, None) => {}
-        _ => diffs.push("View present in one record only".into()),
+    let get = |v: &Value, k: &str| num(v.get(k)).unwrap_or(f64::NAN);
+    let dx = get(e, "X") - get(a, "X");
+    let dy = get(e, "Y") - get(a, "Y");
+    let position_ok = dx.hypot(dy) <= POSITION_TOLERANCE;
+    if !position_ok {
+        diffs.push(format!(
+            "View position: expected ({}, {}), got ({}, {})",
+            get(e, "X"),
+            get(e, "Y"),
+            get(a, "X"),
+            get(a, "Y")
+        ));
     }
-    diffs
+    let heading_ok = deg_diff(get(e, "Dir"), get(a, "Dir")) <= HEADING_TOLERANCE_DEG;
+    if !heading_ok {
+        diffs.push(format!(
+            "View Dir: expected {}, got {}",
+            get(e, "Dir"),
+            get(a, "Dir")
+        ));
+    }
 }
 
 /// The first difference between two traces: (Time, Id) and everything that differs there.

@@ -18,8 +18,7 @@ use crate::link::{Link, LinkConfig, LinkError};
 use crate::protocol::{Actions, Registration, RobotState, SimMessage, ViewCommand};
 use crate::sensors::{Freshness, SensorCache};
 use crate::sim::server::{self, ServerConfig, ServerError, Snapshot, StepMode};
-use crate::sim::{SimConfig, SimError, SimState, Simulator};
-use crate::tools::episode::TrajectoryPoint;
+use crate::sim::{SimConfig, SimError, SimState, Simulator, TrajectoryPoint};
 
 pub use report::{EndReason, RobotReport, RobotStatus, Source, TeamReport};
 

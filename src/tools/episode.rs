@@ -6,7 +6,7 @@
 use crate::agent::{Agent, AgentConfig};
 use crate::protocol::{Actions, Lab, RobotState};
 use crate::sensors::SensorCache;
-use crate::sim::{RegistrationOutcome, RobotSnapshot, SimConfig, SimError, SimState, Simulator};
+use crate::sim::{RegistrationOutcome, SimConfig, SimError, SimState, Simulator, TrajectoryPoint};
 
 /// What to run.
 #[derive(Debug, Clone)]
@@ -23,15 +23,6 @@ pub struct Episode {
     pub stop_when_all_reached: bool,
 }
 
-/// One true pose of a trajectory.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrajectoryPoint {
-    pub time: u32,
-    pub x: f64,
-    pub y: f64,
-    pub collision: bool,
-}
-
 /// How one robot did, as the simulator scored it.
 #[derive(Debug, Clone)]
 pub struct EpisodeRobot {
@@ -45,7 +36,7 @@ pub struct EpisodeRobot {
     pub returned: bool,
     /// Final distance to its start.
     pub home_distance: f64,
-    /// Every target visited, the return accepted and home ([`RobotSnapshot::mission_complete`]).
+    /// Every target visited, the return accepted and home ([`crate::sim::RobotSnapshot::mission_complete`]).
     pub mission_complete: bool,
     pub collisions: u32,
     pub score: i64,
@@ -93,44 +84,6 @@ pub fn first_arrival(lab: &Lab, trajectory: &[TrajectoryPoint]) -> Option<u32> {
         .iter()
         .find(|p| inside_a_target(lab, p.x, p.y))
         .map(|p| p.time)
-}
-
-/// The true poses of every robot, one point per running step, in order of first appearance.
-/// The embedded UDP server keeps one when asked (`ServerConfig::record_trajectories`).
-#[derive(Debug, Clone, Default)]
-pub struct TrajectoryRecorder {
-    tracks: Vec<(u32, Vec<TrajectoryPoint>)>,
-}
-
-impl TrajectoryRecorder {
-    /// Add the poses of cycle `time` (a repeated time is ignored).
-    pub fn record(&mut self, time: u32, robots: impl Iterator<Item = RobotSnapshot>) {
-        for robot in robots {
-            let index = match self.tracks.iter().position(|(id, _)| *id == robot.id) {
-                Some(index) => index,
-                None => {
-                    self.tracks.push((robot.id, Vec::new()));
-                    self.tracks.len() - 1
-                }
-            };
-            let Some((_, track)) = self.tracks.get_mut(index) else {
-                continue;
-            };
-            if track.last().is_none_or(|p| p.time < time) {
-                track.push(TrajectoryPoint {
-                    time,
-                    x: robot.x,
-                    y: robot.y,
-                    collision: robot.collision_wall || robot.collision_robot,
-                });
-            }
-        }
-    }
-
-    /// Every robot's trajectory, by robot id.
-    pub fn tracks(&self) -> &[(u32, Vec<TrajectoryPoint>)] {
-        &self.tracks
-    }
 }
 
 /// One robot's answer in one step, for [`run_episode_observed`]: the Actions its agent sent in

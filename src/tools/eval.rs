@@ -551,7 +551,7 @@ pub fn lab_groups(labs: &[LabCase], keys: &[String]) -> Vec<(String, Vec<usize>)
 
 /// Whether a trajectory stayed within [`STUCK_RADIUS`] of its end over the last
 /// [`STUCK_WINDOW`] cycles (a run shorter than the window is not judged stuck).
-pub fn barely_moved(points: &[super::episode::TrajectoryPoint]) -> bool {
+pub fn barely_moved(points: &[crate::sim::TrajectoryPoint]) -> bool {
     let Some(last) = points.last() else {
         return false;
     };

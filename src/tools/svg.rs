@@ -7,8 +7,8 @@
 
 use std::fmt::Write as _;
 
-use super::episode::TrajectoryPoint;
 use crate::protocol::{Grid, Lab};
+use crate::sim::TrajectoryPoint;
 
 /// Pixels per lab unit.
 pub const SCALE: f64 = 40.0;
