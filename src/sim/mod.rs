@@ -14,7 +14,8 @@
 //! - `world.rs`: the wall queries the steps make, through the uniform grid of [`spatial`];
 //! - [`geometry`], [`path`], [`rng`]: plane geometry, the path distance graph, seeded noise;
 //! - [`TrajectoryPoint`], [`TrajectoryRecorder`]: true poses of every running step;
-//! - [`server`]: the UDP server around the engine, writing the [`log`] file;
+//! - [`server`]: the UDP server around the engine (`server/inbound.rs`: the datagrams in),
+//!   writing the [`log`] file;
 //! - [`setup`]: a configuration from files and switches; [`trace`]: golden traces.
 //!
 //! Every scoring mode of spec §7.3 is implemented (see below); numbers above 7 are refused with
