@@ -4,12 +4,12 @@
 //! The noise of one robot is drawn in a fixed order (IR 0..3, beacons, compass, GPS, line
 //! sensor) so that a seed gives the same readings whatever else changes.
 
-use super::engine::Simulator;
+use super::SimState;
+use super::engine::{Simulator, StepOutput};
 use super::geometry::{Point, angle_diff_abs, normalize, wrap_once};
 use super::rng::SimRng;
 use super::robot::{ROBOT_RADIUS, Robot};
 use super::world::{Cone, IR_HALF_CONE, World};
-use super::{SimState, engine::StepOutput};
 use crate::protocol::{
     Beacon, BeaconMeasure, BeaconReading, Buttons, Gps, HeardMessage, IR_SENSOR_COUNT, Lab,
     Measures, Parameters, RobotState, ScoreReport,
