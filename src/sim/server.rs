@@ -23,10 +23,8 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::task::{Context, Poll};
 use std::time::Duration;
 
-use tokio::io::ReadBuf;
 use tokio::net::UdpSocket;
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
@@ -34,13 +32,15 @@ use tokio::time::{Instant, MissedTickBehavior};
 use tokio_util::sync::CancellationToken;
 
 use super::log::{LogError, SimLog};
-use super::{ClientToken, RegistrationOutcome, RobotSnapshot, SimState, Simulator};
-use crate::protocol::{
-    MAX_CLIENT_DATAGRAM, MAX_SIM_DATAGRAM, MAX_VIEW_COMMAND, Registration, Reply, SimMessage,
-    decode_actions, decode_registration, decode_view_command, encode_measures, encode_sim,
-    encode_view_robot,
+use super::{
+    ClientToken, RegistrationOutcome, RobotSnapshot, SimState, Simulator, TrajectoryPoint,
+    TrajectoryRecorder,
 };
-use crate::tools::episode::{TrajectoryPoint, TrajectoryRecorder};
+use crate::protocol::{
+    MAX_SIM_DATAGRAM, Reply, SimMessage, encode_measures, encode_sim, encode_view_robot,
+};
+
+mod inbound;
 
 /// How the server keeps time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -208,11 +208,6 @@ impl SimHandle {
             .unwrap_or_default()
     }
 
-    /// A token that stops the server when cancelled.
-    pub fn shutdown_token(&self) -> CancellationToken {
-        self.shutdown.clone()
-    }
-
     /// Stop the server and wait for it; its sockets are closed when this returns.
     pub async fn shutdown(self) -> Result<(), ServerError> {
         self.shutdown.cancel();
@@ -247,7 +242,7 @@ pub async fn spawn(sim: Simulator, config: ServerConfig) -> Result<SimHandle, Se
     let recorder = config
         .record_trajectories
         .then(|| Arc::new(Mutex::new(TrajectoryRecorder::default())));
-    let task = tokio::spawn(run_with_log(
+    let task = tokio::spawn(run(
         sim,
         reception,
         config,
@@ -289,19 +284,6 @@ struct Client {
     reply: Option<Vec<u8>>,
 }
 
-/// Datagrams taken from one socket in one poll at most, so a flood cannot starve the others.
-const PER_SOCKET_BUDGET: usize = 64;
-
-/// The reference reads at most `limit` bytes of a datagram; the rest is lost.
-fn truncated<'a>(bytes: &'a [u8], limit: usize, counters: &ServerCounters) -> &'a [u8] {
-    if bytes.len() > limit {
-        counters.oversized.fetch_add(1, Ordering::Relaxed);
-        bytes.get(..limit).unwrap_or(bytes)
-    } else {
-        bytes
-    }
-}
-
 fn bump(counter: &AtomicU64) {
     counter.fetch_add(1, Ordering::Relaxed);
 }
@@ -328,34 +310,6 @@ struct Server {
     answers: HashMap<u32, AnswerCount>,
 }
 
-/// Run the server on an already bound reception socket until `shutdown` is cancelled.
-pub async fn run(
-    sim: Simulator,
-    reception: UdpSocket,
-    config: ServerConfig,
-    shutdown: CancellationToken,
-    snapshot: watch::Sender<Snapshot>,
-    counters: Arc<ServerCounters>,
-) -> Result<(), ServerError> {
-    let log = match &config.log {
-        Some(path) => Some(SimLog::create_now(
-            path,
-            sim.params(),
-            sim.lab(),
-            sim.grid(),
-        )?),
-        None => None,
-    };
-    let records = Records {
-        log,
-        recorder: None,
-    };
-    run_with_log(
-        sim, reception, config, records, shutdown, snapshot, counters,
-    )
-    .await
-}
-
 enum Event {
     Shutdown,
     Inbound,
@@ -368,7 +322,8 @@ struct Records {
     recorder: Option<Arc<Mutex<TrajectoryRecorder>>>,
 }
 
-async fn run_with_log(
+/// Serve until `shutdown` is cancelled: step on the clock or in lockstep, and close the log.
+async fn run(
     sim: Simulator,
     reception: UdpSocket,
     config: ServerConfig,
@@ -445,157 +400,6 @@ impl Server {
         answered || self.awaited.is_empty() || !self.config.registrations_wait_for_answers
     }
 
-    /// Take every datagram waiting on any socket; ready when at least one was taken.
-    fn poll_inbound(&mut self, cx: &mut Context<'_>) -> Poll<()> {
-        let mut buf = std::mem::take(&mut self.inbuf);
-        let mut got = false;
-        for _ in 0..PER_SOCKET_BUDGET {
-            let mut read = ReadBuf::new(&mut buf);
-            match self.reception.poll_recv_from(cx, &mut read) {
-                Poll::Ready(Ok(from)) => {
-                    got = true;
-                    bump(&self.counters.datagrams_in);
-                    let len = read.filled().len();
-                    self.on_registration(buf.get(..len).unwrap_or(&[]), from);
-                }
-                // An ICMP error surfacing on the socket; keep reading.
-                Poll::Ready(Err(_)) => got = true,
-                Poll::Pending => break,
-            }
-        }
-        self.poll_order.clear();
-        self.poll_order.extend(self.clients.keys().copied());
-        for index in 0..self.poll_order.len() {
-            let Some(&token) = self.poll_order.get(index) else {
-                break;
-            };
-            for _ in 0..PER_SOCKET_BUDGET {
-                let Some(client) = self.clients.get(&token) else {
-                    break;
-                };
-                let mut read = ReadBuf::new(&mut buf);
-                match client.socket.poll_recv_from(cx, &mut read) {
-                    Poll::Ready(Ok(from)) => {
-                        got = true;
-                        bump(&self.counters.datagrams_in);
-                        if from != client.addr {
-                            bump(&self.counters.strangers_dropped);
-                            continue;
-                        }
-                        let role = client.role;
-                        let len = read.filled().len();
-                        self.on_client(role, token, buf.get(..len).unwrap_or(&[]));
-                    }
-                    Poll::Ready(Err(_)) => got = true,
-                    Poll::Pending => break,
-                }
-            }
-        }
-        self.inbuf = buf;
-        if got { Poll::Ready(()) } else { Poll::Pending }
-    }
-
-    fn on_registration(&mut self, bytes: &[u8], from: SocketAddr) {
-        if self.pending_registrations >= self.config.max_registrations_per_step {
-            bump(&self.counters.overflow_dropped);
-            return;
-        }
-        let bytes = truncated(bytes, MAX_CLIENT_DATAGRAM, &self.counters);
-        let registration = match decode_registration(bytes) {
-            Ok(r) => r,
-            Err(e) => {
-                bump(&self.counters.bad_datagrams);
-                tracing::warn!(%from, error = %e, "registration dropped");
-                return;
-            }
-        };
-        if self.repeat_reply(&registration, from) {
-            return;
-        }
-        if matches!(registration, Registration::View | Registration::Panel) {
-            let viewers = self
-                .clients
-                .values()
-                .filter(|c| matches!(c.role, Role::View | Role::Panel))
-                .count();
-            if viewers + self.pending_registrations >= self.config.max_viewers {
-                bump(&self.counters.viewers_dropped);
-                tracing::warn!(%from, viewers, "viewer registration dropped: too many viewers");
-                return;
-            }
-        }
-        let (socket, sender) = match self.client_socket() {
-            Ok(pair) => pair,
-            Err(e) => {
-                tracing::error!(error = %e, "cannot open a client socket");
-                return;
-            }
-        };
-        let token = self.next_token;
-        self.next_token += 1;
-        let name = match &registration {
-            Registration::Robot(r) => r.name.clone(),
-            Registration::RobotBeacon { name, .. } => name.clone(),
-            Registration::View => "Viewer".into(),
-            Registration::Panel => "Panel".into(),
-        };
-        self.clients.insert(
-            token,
-            Client {
-                socket,
-                sender,
-                addr: from,
-                name,
-                role: Role::Pending,
-                reply: None,
-            },
-        );
-        if self.config.announce {
-            match &registration {
-                Registration::View => println!("Viewer is requesting registration"),
-                Registration::Panel => println!("Panel is requesting registration"),
-                _ => println!("Robot is requesting registration"),
-            }
-        }
-        self.pending_registrations += 1;
-        self.sim.queue_registration(token, registration);
-    }
-
-    fn client_socket(&self) -> std::io::Result<(UdpSocket, std::net::UdpSocket)> {
-        let socket = std::net::UdpSocket::bind(SocketAddr::new(self.config.bind.ip(), 0))?;
-        socket.set_nonblocking(true)?;
-        let sender = socket.try_clone()?;
-        Ok((UdpSocket::from_std(socket)?, sender))
-    }
-
-    fn on_client(&mut self, role: Role, token: ClientToken, bytes: &[u8]) {
-        match role {
-            Role::Robot(id) => {
-                self.count_answer(id);
-                let bytes = truncated(bytes, MAX_CLIENT_DATAGRAM, &self.counters);
-                match decode_actions(bytes) {
-                    Ok(actions) => self.sim.queue_actions(id, actions),
-                    Err(e) => {
-                        bump(&self.counters.bad_datagrams);
-                        tracing::warn!(robot = id, error = %e, "actions dropped");
-                        self.sim.queue_bad_actions(id);
-                    }
-                }
-            }
-            Role::View => {
-                let bytes = truncated(bytes, MAX_VIEW_COMMAND, &self.counters);
-                match decode_view_command(bytes) {
-                    Ok(command) => self.sim.queue_view_command(token, command),
-                    Err(e) => {
-                        bump(&self.counters.bad_datagrams);
-                        tracing::warn!(viewer = token, error = %e, "view command dropped");
-                    }
-                }
-            }
-            Role::Panel | Role::Pending => {}
-        }
-    }
-
     fn send_out(&self, token: ClientToken) {
         send_bytes(&self.clients, &self.counters, token, &self.out);
     }
@@ -606,8 +410,35 @@ impl Server {
         self.send_out(token);
     }
 
+    /// One step of the simulator and everything it sends: replies, Measures, views, viewer
+    /// answers and restarts; then sockets of robots that are gone are closed, the run may
+    /// start by itself, and the snapshot is published.
     fn step(&mut self, snapshot: &watch::Sender<Snapshot>) {
         self.pending_registrations = 0;
+        self.log_step();
+        self.sim.step();
+        bump(&self.counters.steps);
+        self.answer_registrations();
+        self.write_map_file();
+        self.send_measures();
+        self.send_views();
+        self.restart_viewers();
+        self.forget_gone_robots();
+        if let Some(n) = self.config.autostart
+            && self.sim.state() == SimState::Stopped
+            && self.robot_tokens.len() >= n
+        {
+            self.sim.start();
+        }
+        if self.sim.state() == SimState::Finished {
+            // The reference closes its log when the run finishes.
+            self.close_log();
+        }
+        self.publish(snapshot);
+    }
+
+    /// The log's record of a running step, written before the step runs.
+    fn log_step(&mut self) {
         if self.sim.state() == SimState::Running
             && let Some(log) = &mut self.log
         {
@@ -617,9 +448,9 @@ impl Server {
                 self.log = None;
             }
         }
-        self.sim.step();
-        bump(&self.counters.steps);
+    }
 
+    fn answer_registrations(&mut self) {
         // Registrations are rare: take them out of the output before borrowing the rest.
         let mut replies = std::mem::take(&mut self.replies);
         replies.clear();
@@ -628,14 +459,20 @@ impl Server {
             self.answer_registration(token, outcome);
         }
         self.replies = replies;
+    }
 
-        let output = self.sim.last_output();
-        if let Some((name, text)) = &output.map_file {
+    fn write_map_file(&self) {
+        if let Some((name, text)) = &self.sim.last_output().map_file {
             let path = self.config.map_dir.join(name);
             if let Err(e) = std::fs::write(&path, text) {
                 tracing::error!(error = %e, path = %path.display(), "cannot write the map file");
             }
         }
+    }
+
+    /// Every robot's Measures from its socket; the robots sent one are awaited.
+    fn send_measures(&mut self) {
+        let output = self.sim.last_output();
         self.awaited.clear();
         for (robot_id, m) in &output.measures {
             let Some(&token) = self.robot_tokens.get(robot_id) else {
@@ -647,6 +484,11 @@ impl Server {
             encode_measures(m, &mut self.out);
             send_bytes(&self.clients, &self.counters, token, &self.out);
         }
+    }
+
+    /// Every robot's view to every viewer, then the Lab and Grid answers.
+    fn send_views(&mut self) {
+        let output = self.sim.last_output();
         self.viewers.clear();
         self.viewers.extend(
             self.clients
@@ -668,6 +510,11 @@ impl Server {
             encode_sim(answer, &mut self.out);
             send_bytes(&self.clients, &self.counters, *token, &self.out);
         }
+    }
+
+    /// Viewers of a Reset get `<Restart/>` and are forgotten.
+    fn restart_viewers(&mut self) {
+        let output = self.sim.last_output();
         if !output.restarted_viewers.is_empty() {
             let restarted = output.restarted_viewers.clone();
             for token in restarted {
@@ -675,8 +522,10 @@ impl Server {
                 self.clients.remove(&token);
             }
         }
+    }
 
-        // Robots the simulator no longer has (after a Reset) lose their sockets.
+    /// Robots the simulator no longer has (after a Reset) lose their sockets.
+    fn forget_gone_robots(&mut self) {
         if self.robot_tokens.len() != self.sim.robot_count() {
             let live: Vec<u32> = self.sim.robots().map(|r| r.id).collect();
             let gone: Vec<u32> = self
@@ -691,18 +540,10 @@ impl Server {
                 }
             }
         }
+    }
 
-        if let Some(n) = self.config.autostart
-            && self.sim.state() == SimState::Stopped
-            && self.robot_tokens.len() >= n
-        {
-            self.sim.start();
-        }
-        if self.sim.state() == SimState::Finished {
-            // The reference closes its log when the run finishes.
-            self.close_log();
-        }
-
+    /// The counters, the trajectories and the snapshot after the step.
+    fn publish(&self, snapshot: &watch::Sender<Snapshot>) {
         self.counters
             .clients
             .store(self.clients.len() as u64, Ordering::Relaxed);
@@ -719,29 +560,6 @@ impl Server {
             s.state = Some(state);
             sim.write_robots(&mut s.robots);
         });
-    }
-
-    /// A robot whose Reply was lost registers again from the same address with the same name
-    /// and position: it gets the same Reply again, from its socket (the reference refuses it as
-    /// a duplicate, which loses the robot). Returns whether the registration was such a repeat.
-    fn repeat_reply(&self, registration: &Registration, from: SocketAddr) -> bool {
-        let Registration::Robot(robot) = registration else {
-            return false;
-        };
-        let Some(client) = self.clients.values().find(|c| {
-            c.addr == from
-                && c.name == robot.name
-                && matches!(c.role, Role::Robot(id) if robot.id == 0 || robot.id == id)
-        }) else {
-            return false;
-        };
-        if let Some(reply) = &client.reply {
-            bump(&self.counters.repeated_registrations);
-            if client.sender.send_to(reply, client.addr).is_err() {
-                bump(&self.counters.send_errors);
-            }
-        }
-        true
     }
 
     fn answer_registration(&mut self, token: ClientToken, outcome: RegistrationOutcome) {
@@ -779,20 +597,6 @@ impl Server {
                 self.send_message(token, &SimMessage::Reply(Reply::Refused));
                 self.clients.remove(&token);
             }
-        }
-    }
-
-    fn count_answer(&mut self, id: u32) {
-        let count = self.answers.entry(id).or_default();
-        let outstanding = count.measures_sent.saturating_sub(count.actions_in);
-        count.actions_in += 1;
-        if outstanding >= 2 {
-            let mut late = self
-                .counters
-                .late_actions
-                .lock()
-                .unwrap_or_else(|e| e.into_inner());
-            *late.entry(id).or_default() += 1;
         }
     }
 
