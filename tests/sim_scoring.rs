@@ -109,6 +109,12 @@ fn mapping_lab() -> Lab {
     )
 }
 
+/// `mapping.out` of the mapping lab from cell (1,0): 11 × 7 characters centred on the start
+/// cell (`I`), the lab's border and the wall west of the start drawn where reachable cells
+/// touch them.
+const MAPPING_OUT: &str =
+    "   - - -   \n  |XXXXX|  \n   X X X   \n  |X|IXX|  \n   - - -   \n           \n           \n";
+
 #[test]
 fn mapping_writes_the_map_once_and_p_starts_at_zero() {
     let mut sim = started(config(mapping_lab(), &[(3.0, 1.0, 0.0)], 2), 1);
@@ -118,10 +124,7 @@ fn mapping_writes_the_map_once_and_p_starts_at_zero() {
         "not before the first running step"
     );
     let first = sim.step().map_file.clone();
-    assert_eq!(
-        first,
-        Some(("mapping.out", "XXXXX\nX X X\nX|XXX\n".to_string()))
-    );
+    assert_eq!(first, Some(("mapping.out", MAPPING_OUT.to_string())));
     assert_eq!(sim.step().map_file, None);
     // Mode 0 would start P at 100 + 100·2.
     assert_eq!(score(&sim, 1), 0);
@@ -164,7 +167,10 @@ fn planning_adds_target_digits_and_the_best_tour() {
     assert_eq!(name, "planning.out");
     // From target 0 in cell (0,1) to target 1 in cell (2,0): 3 cell steps round the wall,
     // 3 back: 6 steps of 2 units.
-    assert_eq!(text, "0XXXX\nX X X\nX|XX1\n0 1 0\n12\n");
+    assert_eq!(
+        text,
+        "   - - -   \n  |0XXXX|  \n   X X X   \n  |X|XX1|  \n   - - -   \n           \n           \n 0 1 0\n12.000000\n"
+    );
 }
 
 /// 6 × 6 open: the loop from cell (0,0) runs east along the bottom, up the east side, back
@@ -301,7 +307,7 @@ async fn the_server_writes_the_map_file_at_the_first_running_step() {
     .await
     .expect("the run starts");
     let text = std::fs::read_to_string(dir.join("mapping.out")).expect("map file");
-    assert_eq!(text, "XXXXX\nX X X\nX|XXX\n");
+    assert_eq!(text, MAPPING_OUT);
     handle.shutdown().await.expect("shutdown");
     let _ = std::fs::remove_dir_all(&dir);
 }

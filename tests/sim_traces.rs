@@ -23,12 +23,13 @@ fn check(name: &str) {
     let mut params = Parameters::default();
     load_parameters(&traces.join(header["param"].as_str().unwrap()), &mut params).unwrap();
     let sim_time = params.sim_time;
+    let scoring = header["script"]["scoring"].as_u64().unwrap_or(0) as u32;
     let mut sim = Simulator::new(SimConfig {
         lab,
         grid,
         params,
         seed: 1,
-        scoring: 0,
+        scoring,
     })
     .unwrap();
     let ours = replay_on_engine(&mut sim, &script, sim_time).unwrap();
@@ -71,4 +72,8 @@ fn trace_06_ciber2005_final() {
 #[test]
 fn trace_07_ciber2003_final() {
     check("07-ciber2003-final");
+}
+#[test]
+fn trace_08_c1_control() {
+    check("08-c1-control");
 }

@@ -11,15 +11,16 @@ mod udp_common;
 use std::collections::BTreeMap;
 
 use ciberrato::protocol::{Actions, SimMessage, ViewRobot};
-use ciberrato::sim::SimConfig;
 use ciberrato::sim::server::SimHandle;
+use ciberrato::sim::server::spawn;
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::sim::trace::{
     Script, ScriptRobot, Trace, first_mismatch, measures_to_json, view_to_json,
 };
+use ciberrato::sim::{SimConfig, Simulator};
 use serde_json::{Value, json};
 use std::sync::atomic::Ordering;
-use udp_common::{Peer, drain, lockstep, serve_seeded};
+use udp_common::{Peer, drain, lockstep};
 
 /// The recorder's text for an answer (traces README, "Script schema").
 fn actions_text(actions: &Actions) -> String {
@@ -69,14 +70,8 @@ async fn replay_udp(
     script: &Script,
     sim_time: u32,
 ) -> BTreeMap<(u32, u32), Value> {
-    let handle = serve_seeded(
-        config.lab,
-        config.grid,
-        config.params,
-        lockstep(60_000),
-        seed,
-    )
-    .await;
+    let simulator = Simulator::new(SimConfig { seed, ..config }).expect("simulator");
+    let handle = spawn(simulator, lockstep(60_000)).await.expect("spawn");
     let mut robots = Vec::new();
     for robot in &script.robots {
         robots.push(register(&handle, robot).await);
@@ -142,6 +137,7 @@ fn load(name: &str) -> (Trace, Script, SimConfig) {
         grid: path("grid"),
         param: path("param"),
         seed: 1,
+        scoring: trace.header["script"]["scoring"].as_u64().unwrap_or(0) as u32,
         ..WorldSpec::default()
     }
     .load()
@@ -195,6 +191,11 @@ async fn udp_trace_05_targets_score() {
 async fn udp_trace_06_ciber2005_final() {
     check("06-ciber2005-final").await;
 }
+#[tokio::test]
+async fn udp_trace_08_c1_control() {
+    check("08-c1-control").await;
+}
+
 #[tokio::test]
 async fn udp_trace_07_ciber2003_final() {
     check("07-ciber2003-final").await;

@@ -13,6 +13,7 @@
 use std::collections::VecDeque;
 
 use super::geometry::{Point, WorldGeometry};
+use super::scoring::best_tour;
 
 /// Side of a course cell.
 const CELL: f64 = 2.0;
@@ -139,7 +140,9 @@ pub fn course_map(
     }
     if planning
         && target_cells.len() > 1
-        && let Some((tour, steps)) = best_tour(&cells, &target_cells)
+        && let Some((tour, steps)) = best_tour(&target_cells, cells.cols, cells.rows, &|a, b| {
+            cells.open(a, b)
+        })
     {
         for k in &tour {
             text.push_str(&format!(" {k}"));
@@ -148,62 +151,4 @@ pub fn course_map(
         text.push_str(&format!("{:.6}\n", f64::from(steps) * CELL));
     }
     text
-}
-
-/// The shortest closed tour from target 0 through every target and back, trying every order of
-/// targets 1.. (nearest neighbour beyond 9 targets), in cell steps.
-fn best_tour(cells: &Cells<'_>, targets: &[Cell]) -> Option<(Vec<usize>, u32)> {
-    let fields: Vec<Vec<Option<u32>>> = targets.iter().map(|&t| cells.steps_from(t)).collect();
-    let d = |a: usize, b: usize| cells.steps_to(fields.get(a)?, *targets.get(b)?);
-    let length = |order: &[usize]| -> Option<u32> {
-        let mut total = 0;
-        let mut at = 0;
-        for &k in order.iter().chain(std::iter::once(&0)) {
-            total += d(at, k)?;
-            at = k;
-        }
-        Some(total)
-    };
-    let mut rest: Vec<usize> = (1..targets.len()).collect();
-    let mut best: Option<(Vec<usize>, u32)> = None;
-    if rest.len() <= 8 {
-        permutations(&mut rest, 0, &mut |order| {
-            if let Some(total) = length(order)
-                && best.as_ref().is_none_or(|(_, b)| total < *b)
-            {
-                best = Some((order.to_vec(), total));
-            }
-        });
-    } else {
-        let mut order = Vec::new();
-        let mut at = 0;
-        while !rest.is_empty() {
-            let (i, _) = rest
-                .iter()
-                .enumerate()
-                .filter_map(|(i, &k)| d(at, k).map(|dd| (i, dd)))
-                .min_by_key(|&(_, dd)| dd)?;
-            at = rest.remove(i);
-            order.push(at);
-        }
-        best = length(&order).map(|total| (order, total));
-    }
-    best.map(|(order, total)| {
-        let mut tour = vec![0];
-        tour.extend(order);
-        tour.push(0);
-        (tour, total)
-    })
-}
-
-fn permutations(items: &mut Vec<usize>, k: usize, visit: &mut dyn FnMut(&[usize])) {
-    if k >= items.len() {
-        visit(items);
-        return;
-    }
-    for i in k..items.len() {
-        items.swap(k, i);
-        permutations(items, k + 1, visit);
-        items.swap(k, i);
-    }
 }

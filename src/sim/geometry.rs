@@ -103,7 +103,8 @@ pub fn ray_segment_distance_dir(p: Point, d: Point, a: Point, b: Point) -> Optio
     let denom = d.cross(e);
     let ap = a.minus(p);
     if denom.abs() < 1e-12 {
-        if ap.cross(d).abs() > 1e-9 {
+        // Along the segment only when exactly on its line (the reference's angle test).
+        if ap.cross(d) != 0.0 || b.minus(p).cross(d) != 0.0 {
             return None;
         }
         let ta = ap.dot(d);

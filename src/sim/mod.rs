@@ -42,20 +42,11 @@
 //! Common: P starts at 0 in every mode but 0; EndLed → FINISHED as in mode 0; collisions are
 //! counted on rising edges as in mode 0.
 //! - **2 MAPPING, 3 PLANNING**: the competitive score function of mode 0, P from 0. At the first
-//!   running step [`StepOutput::map_file`] carries the ground-truth map, which the server writes
-//!   to `mapping.out` / `planning.out` in [`server::ServerConfig::map_dir`]. The map is the
-//!   13 × 27 character grid of §11 `ReadMap` generalised to any lab of 2 × 2 cells: for C × R
-//!   cells, 2R − 1 lines of 2C − 1 characters, the top line the highest cells (north up). Cell
-//!   (i, j) is at line 2(R − 1 − j), column 2i: `X` for a cell whose centre is not inside a
-//!   solid wall, else a space. Between two cells side by side (column 2i + 1) `X` if the
-//!   segment between their centres meets no solid wall, else `|`; between two cells one above
-//!   the other (the odd lines, column 2i) `X` if free, else `-`; the odd-odd places are spaces.
-//!   PLANNING writes target k's index digit (k mod 10) on the cell holding its centre, then one
-//!   line with the best closed tour from target 0 through every target and back (indices
-//!   separated by spaces, exhaustive up to 9 targets, nearest neighbour beyond) and one line with
-//!   its length in lab units (cell steps × 2, breadth-first over the free links); `no tour` when
-//!   a target is unreachable. (The spec names "the beacons" for the tour; in the labs of these
-//!   modes the targets sit on the beacons, and the digits are the targets'.)
+//!   running step [`StepOutput::map_file`] carries the ground-truth file, which the server writes
+//!   to `mapping.out` / `planning.out` in [`server::ServerConfig::map_dir`], byte for byte as
+//!   the reference writes it (the course's rules: [`course_map`]; centred on the start cell of
+//!   grid position 1). Where the course labs do not say (a target that cannot be reached), no
+//!   tour lines are written.
 //! - **1 CONTROL** (higher is better): the loop is traced for every grid position when the
 //!   simulator is built (the reference traces it when the robot first runs, and exits without
 //!   one; we refuse to build with [`SimError::NoControlLoop`]). From the start cell (⌊x/2⌋,
@@ -63,8 +54,8 @@
 //!   whose centre-to-centre segment meets no solid wall and stays in the lab, until it is back
 //!   at the start cell; a dead end or a first step east that is blocked means no loop. Each
 //!   running step: P −= the collision penalties of a rising edge; if the robot's cell is the
-//!   next loop cell in order, P += 10 (laps go on round the loop); score = P, so EndLed leaves
-//!   score = P.
+//!   next loop cell in order, P += 10 (laps go on round the loop); score = P. EndLed leaves the
+//!   penalties alone: the loop points are dropped (as the reference does, traces/08-c1-control).
 //! - **4 LINE CONTROL 2022 / 7 LINE CONTROL 2023**: the path is the cells of side 1 (mode 4) or
 //!   0.5 (mode 7) whose centre lies on a line (a wall of height ≤ 0). Each running step: off the
 //!   path, P −= 10; on a path cell not entered before, P += 10 ("per next cell": re-entering a

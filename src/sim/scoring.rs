@@ -5,6 +5,7 @@
 //! in the module docs of [`crate::sim`].
 
 use super::SimError;
+use super::course_map::course_map;
 use super::engine::Simulator;
 use super::geometry::{Point, WorldGeometry};
 use super::path::{PathField, PathGraph};
@@ -148,38 +149,24 @@ pub fn line_cells(geometry: &WorldGeometry, size: f64) -> HashSet<(i64, i64)> {
     cells
 }
 
-/// The ground-truth map of a MAPPING or PLANNING mode (see the module docs of [`crate::sim`]
-/// for the format).
+/// The ground-truth map of a LINE MAPPING or LINE PLANNING mode (5, 6; the course modes 2 and 3
+/// are [`super::course_map`]): 1 × 1 cells whose centre lies on a line, `X` on the line between
+/// neighbours (see the module docs of [`crate::sim`] for the format).
 pub fn ground_truth_map(
     geometry: &WorldGeometry,
     targets: &[Point],
     mode: ScoringMode,
 ) -> Option<String> {
-    let (size, lines, planning) = match mode {
-        ScoringMode::Mapping => (2.0, false, false),
-        ScoringMode::Planning => (2.0, false, true),
-        ScoringMode::LineMapping { planning } => (1.0, true, planning),
-        _ => return None,
+    let ScoringMode::LineMapping { planning } = mode else {
+        return None;
     };
+    let size = 1.0;
     let cols = ((geometry.width / size).floor() as i64).clamp(1, 1 << 12);
     let rows = ((geometry.height / size).floor() as i64).clamp(1, 1 << 12);
-    let open_cell = |cell: (i64, i64)| {
-        let c = centre(cell, size);
-        if lines {
-            on_line(geometry, c)
-        } else {
-            !geometry
-                .solid_walls()
-                .any(|w| !w.is_border && w.contains(c))
-        }
-    };
+    let open_cell = |cell: (i64, i64)| on_line(geometry, centre(cell, size));
     let open_link = |a: (i64, i64), b: (i64, i64)| {
         let (pa, pb) = (centre(a, size), centre(b, size));
-        if lines {
-            on_line(geometry, pa.plus(pb).scale(0.5)) && open_cell(a) && open_cell(b)
-        } else {
-            open_cell(a) && open_cell(b) && free_between(geometry, pa, pb)
-        }
+        on_line(geometry, pa.plus(pb).scale(0.5)) && open_cell(a) && open_cell(b)
     };
     let target_cells: Vec<(i64, i64)> = targets.iter().map(|&t| cell_of(t, size)).collect();
     let mut text = String::new();
@@ -193,20 +180,20 @@ pub fn ground_truth_map(
             };
             text.push(mark);
             if i + 1 < cols {
-                text.push(match (open_link(cell, (i + 1, j)), lines) {
-                    (true, _) => 'X',
-                    (false, false) => '|',
-                    (false, true) => ' ',
+                text.push(if open_link(cell, (i + 1, j)) {
+                    'X'
+                } else {
+                    ' '
                 });
             }
         }
         text.push('\n');
         if j > 0 {
             for i in 0..cols {
-                text.push(match (open_link((i, j), (i, j - 1)), lines) {
-                    (true, _) => 'X',
-                    (false, false) => '-',
-                    (false, true) => ' ',
+                text.push(if open_link((i, j), (i, j - 1)) {
+                    'X'
+                } else {
+                    ' '
                 });
                 if i + 1 < cols {
                     text.push(' ');
@@ -216,8 +203,7 @@ pub fn ground_truth_map(
         }
     }
     if planning {
-        let links = |a: (i64, i64), b: (i64, i64)| open_link(a, b);
-        match best_tour(&target_cells, cols, rows, &links) {
+        match best_tour(&target_cells, cols, rows, &open_link) {
             Some((tour, steps)) => {
                 let names: Vec<String> = tour.iter().map(|k| k.to_string()).collect();
                 text.push_str(&names.join(" "));
@@ -274,7 +260,7 @@ fn cell_distances(
 
 /// The shortest closed tour from target 0 through every target and back (exhaustive up to 9
 /// targets, nearest-neighbour beyond), in cell steps.
-fn best_tour(
+pub(super) fn best_tour(
     cells: &[(i64, i64)],
     cols: i64,
     rows: i64,
@@ -435,7 +421,18 @@ impl Simulator {
                 .iter()
                 .map(|t| Point::new(t.x, t.y))
                 .collect();
-            ground_truth_map(&self.world.geometry, &targets, self.scoring).map(|text| (name, text))
+            let start = self
+                .grid
+                .positions
+                .first()
+                .map_or(Point::new(0.0, 0.0), |p| Point::new(p.x, p.y));
+            let geometry = &self.world.geometry;
+            let text = match self.scoring {
+                ScoringMode::Mapping => Some(course_map(geometry, start, &targets, false)),
+                ScoringMode::Planning => Some(course_map(geometry, start, &targets, true)),
+                mode => ground_truth_map(geometry, &targets, mode),
+            };
+            text.map(|text| (name, text))
         });
     }
 
@@ -556,6 +553,11 @@ impl Simulator {
                 _ => {}
             }
             robot.score = robot.penalty;
+            if mode == ScoringMode::Control && robot.leds.end {
+                // EndLed leaves the penalties alone: the loop points are dropped
+                // (traces/08-c1-control).
+                robot.score = robot.penalty - 10 * i64::try_from(robot.loop_entered).unwrap_or(0);
+            }
         }
     }
 

@@ -97,7 +97,13 @@ impl Senses<'_> {
     fn beacon(&self, beacon: &Beacon, c: Point, theta: f64, rng: &mut SimRng) -> BeaconReading {
         let target = Point::new(beacon.x, beacon.y);
         let distance = c.dist(target);
-        let bearing = c.bearing_to(target);
+        // On the beacon itself the reference's angle of the zero vector is −90°
+        // (traces/08-c1-control, the robot starting on beacon 0).
+        let bearing = if c == target {
+            -std::f64::consts::FRAC_PI_2
+        } else {
+            c.bearing_to(target)
+        };
         let blocked = self.world.blocks(c, bearing, beacon.height, distance);
         let noisy = normalize(bearing - theta) + rng.gaussian(self.beacon_std);
         if !blocked && noisy.abs() <= self.params.beacon_aperture {

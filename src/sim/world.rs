@@ -114,12 +114,12 @@ impl RayHit {
             t_num = -t_num;
             s_num = -s_num;
         }
-        (t_num >= -EPS * denom && s_num >= -EPS * denom && s_num <= (1.0 + EPS) * denom).then(
-            || RayHit {
-                t: (t_num / denom).max(0.0),
-                fraction: Some((t_num, denom)),
-            },
-        )
+        // Exactly inclusive at the edge's ends, as the reference's angular test is: a ray that
+        // passes a wall's end by a rounding error misses it (traces/08-c1-control, Time 86).
+        (t_num >= -EPS * denom && s_num >= 0.0 && s_num <= denom).then(|| RayHit {
+            t: (t_num / denom).max(0.0),
+            fraction: Some((t_num, denom)),
+        })
     }
 
     /// The nearest hit so far after this one (the test on the undivided fraction first).
@@ -398,15 +398,9 @@ mod spatial_equivalence {
     use rand_chacha::ChaCha8Rng;
     use std::path::{Path, PathBuf};
 
-    fn shared_dir() -> PathBuf {
-        if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-            return PathBuf::from(dir);
-        }
-        let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared");
-        if beside.exists() {
-            return beside;
-        }
-        PathBuf::from("/work/shared")
+    /// The test fixtures (`tests/fixtures/`: the real labs among them).
+    fn fixtures_dir() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
     }
 
     fn lab_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -455,11 +449,7 @@ mod spatial_equivalence {
                     t_num = -t_num;
                     s_num = -s_num;
                 }
-                if t_num >= -EPS * denom
-                    && s_num >= -EPS * denom
-                    && s_num <= (1.0 + EPS) * denom
-                    && t_num < best * denom
-                {
+                if t_num >= -EPS * denom && s_num >= 0.0 && s_num <= denom && t_num < best * denom {
                     best = best.min((t_num / denom).max(0.0));
                 }
             }
@@ -556,7 +546,7 @@ mod spatial_equivalence {
     #[test]
     fn grid_queries_equal_full_scans_in_every_lab() {
         let mut files = Vec::new();
-        lab_files(&shared_dir().join("labs"), &mut files);
+        lab_files(&fixtures_dir().join("labs"), &mut files);
         lab_files(
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("maps"),
             &mut files,
