@@ -120,6 +120,176 @@ static NEXT_MAP_ID: AtomicU64 = AtomicU64::new(1);
 /// behind recomputes from scratch).
 const CHANGE_LOG_CAP: usize = 1 << 16;
 
+/// One IR reading's cone, in cell units from the grid's origin.
+struct Cone {
+    /// The reading is trusted: its arc marks an obstacle.
+    hit: bool,
+    /// The sensor's position (cells).
+    scx: f64,
+    scy: f64,
+    /// Distance of the arc (cells): the reading plus `hit_depth`.
+    dc: f64,
+    /// How far the cone reaches (cells).
+    reach_c: f64,
+    /// Whole steps along each ray that are free.
+    steps: i32,
+    /// Rays across the cone, less one (the directions hold `rays + 1`).
+    rays: usize,
+    /// Unit direction (cos, sin) of each ray.
+    directions: [(f64, f64); 25],
+}
+
+impl Cone {
+    fn new(t: &MapTuning, pose: Pose, angle: f64, distance: f64, max_range: f64) -> Cone {
+        let psi = pose.heading + angle;
+        let sx = pose.x + 0.5 * psi.cos();
+        let sy = pose.y + 0.5 * psi.sin();
+        let hit = distance < t.ir_trust_range;
+        let free_to = if hit {
+            distance - 0.5 * t.cell
+        } else if distance >= max_range {
+            t.free_range
+        } else {
+            // An untrusted obstacle: its distance is uncertain by about a quarter.
+            (0.75 * distance).min(t.free_range)
+        };
+        let cell = t.cell;
+        // Rays close enough that neighbouring ones pass through neighbouring cells at free_to;
+        // an even count so one ray runs along the axis.
+        let reach = free_to.max(distance.min(t.ir_trust_range));
+        let rays = 2 * ((CONE_HALF * reach / cell).ceil() as i32).clamp(1, 12);
+        // Ray directions by rotating the first one: one sin/cos per reading.
+        let first = (psi - CONE_HALF).sin_cos();
+        let turn = RAY_TURNS
+            .get(rays as usize)
+            .copied()
+            .flatten()
+            .unwrap_or_else(|| (2.0 * CONE_HALF / f64::from(rays)).sin_cos());
+        let mut directions = [(0.0, 0.0); 25];
+        let (mut s, mut c) = first;
+        for d in directions.iter_mut().take(rays as usize + 1) {
+            *d = (c, s);
+            (s, c) = (s * turn.1 + c * turn.0, c * turn.1 - s * turn.0);
+        }
+        // Work in cell units: no division per cell.
+        Cone {
+            hit,
+            scx: sx / cell,
+            scy: sy / cell,
+            dc: (distance + t.hit_depth) / cell,
+            reach_c: reach / cell,
+            steps: (free_to / cell).floor().max(0.0) as i32,
+            rays: rays as usize,
+            directions,
+        }
+    }
+
+    fn directions(&self) -> &[(f64, f64)] {
+        self.directions.get(..=self.rays).unwrap_or(&[])
+    }
+
+    /// The cells of the arc of a trusted reading, each once (none for an untrusted one).
+    fn arc_cells(&self) -> ([Cell; 25], usize) {
+        let mut hits = [(0, 0); 25];
+        let mut hit_count = 0;
+        if self.hit {
+            for &(dx, dy) in self.directions() {
+                let c = (
+                    floor_index(self.scx + self.dc * dx),
+                    floor_index(self.scy + self.dc * dy),
+                );
+                let seen = hits.get(..hit_count).is_some_and(|h| h.contains(&c));
+                if !seen && let Some(slot) = hits.get_mut(hit_count) {
+                    *slot = c;
+                    hit_count += 1;
+                }
+            }
+        }
+        (hits, hit_count)
+    }
+}
+
+/// Marks the free cells of one cone: each cell once per ray, not the arc's cells.
+struct FreeMarker<'a> {
+    evidence: &'a mut [i8],
+    /// `bump(_, -miss)` by stored byte (see `OccupancyMap::miss_step`).
+    miss: &'a [(i8, bool)],
+    arc: &'a [Cell],
+    /// Steps up to this one cannot land on the arc.
+    clear_steps: i32,
+    /// The cells whose class changed, to be logged.
+    changed: Vec<Cell>,
+}
+
+impl FreeMarker<'_> {
+    #[inline]
+    fn mark(&mut self, c: Cell, slot: usize, s: i32) {
+        if (s <= self.clear_steps || !self.arc.contains(&c))
+            && let Some(value) = self.evidence.get_mut(slot)
+        {
+            let (after, class_changed) = self
+                .miss
+                .get(*value as u8 as usize)
+                .copied()
+                .unwrap_or((*value, false));
+            *value = after;
+            if class_changed {
+                self.changed.push(c);
+            }
+        }
+    }
+
+    /// Every point is in range and on the grid: walk each ray in 32.32 fixed point (an add and
+    /// a shift per cell instead of a float-to-int conversion per axis).
+    fn walk_fixed_point(&mut self, cone: &Cone, side: i32, half: i32) {
+        const ONE: f64 = (1u64 << 32) as f64;
+        let origin = |v: f64| ((v + FLOOR_SHIFT) * ONE) as i64;
+        let (ox, oy) = (origin(cone.scx), origin(cone.scy));
+        let unshift = FLOOR_SHIFT as i64;
+        for &(dx, dy) in cone.directions() {
+            // Rounded, as the float sums round: a ray along an axis whose cosine came out
+            // as 1 − 2⁻⁵³ still steps whole cells.
+            let (step_x, step_y) = ((dx * ONE).round() as i64, (dy * ONE).round() as i64);
+            let (mut fx, mut fy) = (ox, oy);
+            let mut last_free = usize::MAX;
+            for s in 1..=cone.steps {
+                fx += step_x;
+                fy += step_y;
+                let c = (((fx >> 32) - unshift) as i32, ((fy >> 32) - unshift) as i32);
+                let slot = ((c.1 + half) * side + c.0 + half) as usize;
+                if slot != last_free {
+                    self.mark(c, slot, s);
+                }
+                last_free = slot;
+            }
+        }
+    }
+
+    /// Near the grid's edge or the shift limit: every cell in floating point, range-checked.
+    fn walk_checked(&mut self, cone: &Cone, side: i32, half: i32) {
+        for &(dx, dy) in cone.directions() {
+            let mut last_free = usize::MAX;
+            for s in 1..=cone.steps {
+                let r = f64::from(s);
+                let c = (
+                    floor_index(cone.scx + r * dx),
+                    floor_index(cone.scy + r * dy),
+                );
+                let (gx, gy) = (c.0.wrapping_add(half) as u32, c.1.wrapping_add(half) as u32);
+                if gx >= side as u32 || gy >= side as u32 {
+                    last_free = usize::MAX;
+                    continue;
+                }
+                let slot = gy as usize * side as usize + gx as usize;
+                if slot != last_free {
+                    self.mark(c, slot, s);
+                }
+                last_free = slot;
+            }
+        }
+    }
+}
+
 /// The occupancy grid.
 #[derive(Debug)]
 pub struct OccupancyMap {
@@ -355,59 +525,25 @@ impl OccupancyMap {
         if !(distance.is_finite() && pose.x.is_finite() && pose.y.is_finite()) {
             return;
         }
-        let t = &self.tuning;
-        let psi = pose.heading + angle;
-        let sx = pose.x + 0.5 * psi.cos();
-        let sy = pose.y + 0.5 * psi.sin();
-        let hit = distance < t.ir_trust_range;
-        let free_to = if hit {
-            distance - 0.5 * t.cell
-        } else if distance >= max_range {
-            t.free_range
-        } else {
-            // An untrusted obstacle: its distance is uncertain by about a quarter.
-            (0.75 * distance).min(t.free_range)
-        };
-        let (cell, hit_delta, t_spread) = (t.cell, t.hit, t.spread_hit);
-        // Rays close enough that neighbouring ones pass through neighbouring cells at free_to;
-        // an even count so one ray runs along the axis.
-        let reach = free_to.max(distance.min(t.ir_trust_range));
-        let rays = 2 * ((CONE_HALF * reach / cell).ceil() as i32).clamp(1, 12);
-        // Ray directions by rotating the first one: one sin/cos per reading.
-        let first = (psi - CONE_HALF).sin_cos();
-        let turn = RAY_TURNS
-            .get(rays as usize)
-            .copied()
-            .flatten()
-            .unwrap_or_else(|| (2.0 * CONE_HALF / f64::from(rays)).sin_cos());
-        // Work in cell units: no division per cell.
-        let (scx, scy) = (sx / cell, sy / cell);
-        let (dc, reach_c) = ((distance + t.hit_depth) / cell, reach / cell);
-        let mut directions = [(0.0, 0.0); 25];
-        let (mut s, mut c) = first;
-        for d in directions.iter_mut().take(rays as usize + 1) {
-            *d = (c, s);
-            (s, c) = (s * turn.1 + c * turn.0, c * turn.1 - s * turn.0);
-        }
-        let directions = directions.get(..=rays as usize).unwrap_or(&[]);
-        // Each cell once per reading; a cell on the arc is not also a free one.
-        let mut hits = [(0, 0); 25];
-        let mut hit_count = 0;
-        if hit {
-            for &(dx, dy) in directions {
-                let c = (floor_index(scx + dc * dx), floor_index(scy + dc * dy));
-                let seen = hits.get(..hit_count).is_some_and(|h| h.contains(&c));
-                if !seen && let Some(slot) = hits.get_mut(hit_count) {
-                    *slot = c;
-                    hit_count += 1;
-                }
-            }
-        }
+        let cone = Cone::new(&self.tuning, pose, angle, distance, max_range);
+        let (hits, hit_count) = cone.arc_cells();
         let arc = hits.get(..hit_count).unwrap_or(&[]);
-        // A reading explained by a known obstacle on its arc (a door jamb) reinforces it and
-        // leaves the rest of the arc (the doorway) alone. An unexplained one spreads weak
-        // evidence over the whole arc, except on cells some cone already showed free (the arc
-        // also sweeps free space, e.g. ahead in a corridor).
+        self.mark_arc(arc);
+        self.mark_free(&cone, arc);
+        let sensor = (floor_index(cone.scx), floor_index(cone.scy));
+        let span = cone.reach_c.max(cone.dc).ceil() as i32 + 1;
+        self.extend_bounds(
+            (sensor.0 - span, sensor.1 - span),
+            (sensor.0 + span, sensor.1 + span),
+        );
+    }
+
+    /// A reading explained by a known obstacle on its arc (a door jamb) reinforces it and
+    /// leaves the rest of the arc (the doorway) alone. An unexplained one spreads weak
+    /// evidence over the whole arc, except on cells some cone already showed free (the arc
+    /// also sweeps free space, e.g. ahead in a corridor).
+    fn mark_arc(&mut self, arc: &[Cell]) {
+        let (hit_delta, spread) = (self.tuning.hit, self.tuning.spread_hit);
         let explained = arc.iter().any(|&c| self.occupied(c));
         for &c in arc {
             if explained {
@@ -415,97 +551,49 @@ impl OccupancyMap {
                     self.add(c, hit_delta);
                 }
             } else if self.evidence(c) >= -2 {
-                self.add(c, t_spread);
+                self.add(c, spread);
             }
         }
-        let steps = (free_to / cell).floor().max(0.0) as i32;
+    }
+
+    /// `bump(c, -miss)` on every free cell of the cone that is not on the arc, through the
+    /// precomputed table (the hot loop of a decision); the class changes are logged after it.
+    fn mark_free(&mut self, cone: &Cone, arc: &[Cell]) {
+        let steps = cone.steps;
         // Every free-cell point is within `steps` of the sensor: when that square is far from
         // the shift limit, the floor needs no range check.
         let near = f64::from(steps) + 2.0;
-        let unchecked = scx.abs() + near < FLOOR_LIMIT && scy.abs() + near < FLOOR_LIMIT;
+        let unchecked = cone.scx.abs() + near < FLOOR_LIMIT && cone.scy.abs() + near < FLOOR_LIMIT;
         // A free cell can only be an arc cell when its point is within √2 cells of the arc.
-        let arc_from = dc - 2.0;
-        // `bump(c, -miss)` on every free cell, through the precomputed table (the hot loop of a
-        // decision); the class changes are logged after it.
+        let arc_from = cone.dc - 2.0;
         let mut changed = std::mem::take(&mut self.changed_scratch);
         changed.clear();
         let (side, half) = (self.side, self.side / 2);
         // The cells lie within `near` of the sensor's: all on the grid, or check each.
-        let sensor = (floor_index(scx), floor_index(scy));
+        let sensor = (floor_index(cone.scx), floor_index(cone.scy));
         let margin = steps.saturating_add(2);
         let on_grid =
             |v: i32| v.saturating_sub(margin) >= -half && v.saturating_add(margin) < side - half;
         let fast = unchecked && on_grid(sensor.0) && on_grid(sensor.1);
-        let miss = &self.miss_step;
-        let evidence = &mut self.evidence[..];
-        // Steps up to this one cannot land on the arc (integer compare, same as `r <= arc_from`).
-        let clear_steps = arc_from.floor().max(-1.0) as i32;
-        let mut miss_cell = |c: Cell, slot: usize, s: i32, changed: &mut Vec<Cell>| {
-            if (s <= clear_steps || !arc.contains(&c))
-                && let Some(value) = evidence.get_mut(slot)
-            {
-                let (after, class_changed) = miss
-                    .get(*value as u8 as usize)
-                    .copied()
-                    .unwrap_or((*value, false));
-                *value = after;
-                if class_changed {
-                    changed.push(c);
-                }
-            }
+        let mut marker = FreeMarker {
+            evidence: &mut self.evidence[..],
+            miss: &self.miss_step,
+            arc,
+            // Steps up to this one cannot land on the arc (integer compare, same as
+            // `r <= arc_from`).
+            clear_steps: arc_from.floor().max(-1.0) as i32,
+            changed,
         };
         if fast {
-            // Every point is in range and on the grid: walk each ray in 32.32 fixed point (an
-            // add and a shift per cell instead of a float-to-int conversion per axis).
-            const ONE: f64 = (1u64 << 32) as f64;
-            let origin = |v: f64| ((v + FLOOR_SHIFT) * ONE) as i64;
-            let (ox, oy) = (origin(scx), origin(scy));
-            let unshift = FLOOR_SHIFT as i64;
-            for &(dx, dy) in directions {
-                // Rounded, as the float sums round: a ray along an axis whose cosine came out
-                // as 1 − 2⁻⁵³ still steps whole cells.
-                let (step_x, step_y) = ((dx * ONE).round() as i64, (dy * ONE).round() as i64);
-                let (mut fx, mut fy) = (ox, oy);
-                let mut last_free = usize::MAX;
-                for s in 1..=steps {
-                    fx += step_x;
-                    fy += step_y;
-                    let c = (((fx >> 32) - unshift) as i32, ((fy >> 32) - unshift) as i32);
-                    let slot = ((c.1 + half) * side + c.0 + half) as usize;
-                    if slot != last_free {
-                        miss_cell(c, slot, s, &mut changed);
-                    }
-                    last_free = slot;
-                }
-            }
+            marker.walk_fixed_point(cone, side, half);
         } else {
-            for &(dx, dy) in directions {
-                let mut last_free = usize::MAX;
-                for s in 1..=steps {
-                    let r = f64::from(s);
-                    let c = (floor_index(scx + r * dx), floor_index(scy + r * dy));
-                    let (gx, gy) = (c.0.wrapping_add(half) as u32, c.1.wrapping_add(half) as u32);
-                    if gx >= side as u32 || gy >= side as u32 {
-                        last_free = usize::MAX;
-                        continue;
-                    }
-                    let slot = gy as usize * side as usize + gx as usize;
-                    if slot != last_free {
-                        miss_cell(c, slot, s, &mut changed);
-                    }
-                    last_free = slot;
-                }
-            }
+            marker.walk_checked(cone, side, half);
         }
+        let changed = marker.changed;
         for &c in &changed {
             self.log_change(c);
         }
         self.changed_scratch = changed;
-        let span = reach_c.max(dc).ceil() as i32 + 1;
-        self.extend_bounds(
-            (sensor.0 - span, sensor.1 - span),
-            (sensor.0 + span, sensor.1 + span),
-        );
     }
 
     /// The robot's own disc is free space.

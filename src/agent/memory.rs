@@ -150,14 +150,6 @@ pub enum FinishPhase {
         since: u32,
         target: usize,
     },
-    /// Creeping across the target to park at its far edge.
-    Creeping {
-        since: u32,
-    },
-    /// Backing into the target after leaving it.
-    Backing {
-        since: u32,
-    },
     /// ReturningLed sent (on the target, after the visit), waiting for its echo.
     Announcing {
         since: u32,

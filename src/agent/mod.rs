@@ -380,113 +380,29 @@ impl Agent {
         }
     }
 
+    /// What this cycle's percept tells the shared memory: pose, beacons, ground, what was heard,
+    /// the visited grid, the map and where a collision touched.
     fn update_memory(&mut self, p: &Percept) {
-        let m = &mut self.memory;
+        let (m, pose) = (&mut self.memory, &self.pose);
         m.cycle = p.cycle;
-        m.pose = self.pose.pose();
-        m.wheel_outputs = self.pose.outputs();
-        m.odometer = self.pose.odometer();
+        m.pose = pose.pose();
+        m.wheel_outputs = pose.outputs();
+        m.odometer = pose.odometer();
         // Without a compass the frame's axes are not the lab's, and a box in it says nothing.
-        if self.pose.heading_known() {
+        if pose.heading_known() {
             m.covered
                 .get_or_insert_with(|| Covered::at(0.0, 0.0))
                 .include(m.pose.x, m.pose.y);
         }
-        m.beacon_bearing = None;
-        m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);
-        if m.beacon_reporting
-            && let Some(b) = p.beacon
-            && let Some(bearing) = b.value
-        {
-            let then = self.pose.pose_at(b.measured_at);
-            let direction = then.heading + bearing;
-            m.beacon_bearing = Some(wrap_angle(direction - m.pose.heading));
-            if b.fresh {
-                m.beacon.add(BearingRay {
-                    x: then.x,
-                    y: then.y,
-                    direction,
-                });
-            }
-        }
-        // The beacons not sought now are triangulated too, to choose the nearest next.
-        let sought = m.goal_beacon();
-        for k in (0..p.beacon_count()).filter(|&k| k != sought) {
-            if let Some(b) = p.beacon_of(k)
-                && b.fresh
-                && let Some(bearing) = b.value
-            {
-                let then = self.pose.pose_at(b.measured_at);
-                m.add_beacon_ray(
-                    k,
-                    BearingRay {
-                        x: then.x,
-                        y: then.y,
-                        direction: then.heading + bearing,
-                    },
-                );
-            }
-        }
-        // An estimate reached without finding the target (or the beacon) was wrong.
-        if let Some((x, y)) = m.beacon_estimate()
-            && m.beacon_bearing.is_none()
-            && m.pose.distance_to(x, y) < m.tuning.approx_arrive_distance
-            && p.on_target() != i32::try_from(m.goal_beacon()).ok()
-        {
-            m.beacon.clear();
-        }
-        if let Some(g) = p.ground
-            && g.fresh
-            && g.value >= 0
-        {
-            let then = self.pose.pose_at(g.measured_at);
-            if m.finish == memory::FinishPhase::Idle {
-                m.target_entry = Some(then);
-            }
-            m.target_pose = Some(then);
-        }
-        if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
-            m.finished_heard_at = Some(p.cycle);
-        }
-        if p.colliding() || p.front() < m.tuning.avoid_front_distance {
-            m.close_call_at = Some(p.cycle);
-        }
-        let homing = m.homing();
-        if let Some(id) = m.id
-            && p.heard
-                .iter()
-                .any(|h| make_way::outranks(&h.text, h.from, id, homing))
-        {
-            m.jam_heard_at = Some(p.cycle);
-        }
+        note_beacons(m, pose, p);
+        note_ground_and_words(m, pose, p);
         if self.run_started {
             behaviours::escape_loop::note_visit(m);
         }
         // Before Start the other robots may still be arriving: what the IR sees then depends on
         // registration timing, so it does not go into the map.
         let mapping = p.started || self.run_started;
-        // With a stride, the sensors feed the map in turns (see `Tuning::map_sensor_stride`).
-        let every = m.tuning.map_sensor_stride.max(1) as usize;
-        for (i, (reading, &angle)) in p.obstacle.iter().zip(&p.ir_angles).enumerate() {
-            if mapping
-                && let Some(r) = reading
-                && r.fresh
-                && (i + p.cycle as usize).is_multiple_of(every)
-            {
-                let then = self.pose.pose_at(r.measured_at);
-                m.map.integrate_ir(then, angle, r.value, p.max_range);
-            }
-        }
-        m.map.integrate_footprint(m.pose);
-        let (left, right) = m.wheel_outputs;
-        m.contact_bearing = p.contact_bearing(
-            0.5 * (left + right),
-            m.tuning.avoid_min_speed,
-            m.tuning.contact_distance,
-        );
-        if let Some(bearing) = m.contact_bearing {
-            m.map.integrate_collision(m.pose, m.pose.heading + bearing);
-        }
+        update_map(m, pose, p, mapping);
     }
 
     /// What the ground, the LED echo, the Score sensor and team-mates tell of the mission; then
@@ -616,6 +532,107 @@ impl Agent {
     /// The shared memory (pose estimate, beacon estimate, ...), for reports and tests.
     pub fn memory(&self) -> &Memory {
         &self.memory
+    }
+}
+
+/// The sought beacon's bearing and rays, the other beacons' rays, and an estimate reached
+/// without finding the target dropped.
+fn note_beacons(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
+    m.beacon_bearing = None;
+    m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);
+    if m.beacon_reporting
+        && let Some(b) = p.beacon
+        && let Some(bearing) = b.value
+    {
+        let then = pose.pose_at(b.measured_at);
+        let direction = then.heading + bearing;
+        m.beacon_bearing = Some(wrap_angle(direction - m.pose.heading));
+        if b.fresh {
+            m.beacon.add(BearingRay {
+                x: then.x,
+                y: then.y,
+                direction,
+            });
+        }
+    }
+    // The beacons not sought now are triangulated too, to choose the nearest next.
+    let sought = m.goal_beacon();
+    for k in (0..p.beacon_count()).filter(|&k| k != sought) {
+        if let Some(b) = p.beacon_of(k)
+            && b.fresh
+            && let Some(bearing) = b.value
+        {
+            let then = pose.pose_at(b.measured_at);
+            m.add_beacon_ray(
+                k,
+                BearingRay {
+                    x: then.x,
+                    y: then.y,
+                    direction: then.heading + bearing,
+                },
+            );
+        }
+    }
+    // An estimate reached without finding the target (or the beacon) was wrong.
+    if let Some((x, y)) = m.beacon_estimate()
+        && m.beacon_bearing.is_none()
+        && m.pose.distance_to(x, y) < m.tuning.approx_arrive_distance
+        && p.on_target() != i32::try_from(m.goal_beacon()).ok()
+    {
+        m.beacon.clear();
+    }
+}
+
+/// Where the ground showed a target, a finished robot heard, a close call, a jam heard from a
+/// team-mate that outranks this robot.
+fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
+    if let Some(g) = p.ground
+        && g.fresh
+        && g.value >= 0
+    {
+        let then = pose.pose_at(g.measured_at);
+        if m.finish == memory::FinishPhase::Idle {
+            m.target_entry = Some(then);
+        }
+        m.target_pose = Some(then);
+    }
+    if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
+        m.finished_heard_at = Some(p.cycle);
+    }
+    if p.colliding() || p.front() < m.tuning.avoid_front_distance {
+        m.close_call_at = Some(p.cycle);
+    }
+    let homing = m.homing();
+    if let Some(id) = m.id
+        && p.heard
+            .iter()
+            .any(|h| make_way::outranks(&h.text, h.from, id, homing))
+    {
+        m.jam_heard_at = Some(p.cycle);
+    }
+}
+
+/// The fresh IR readings (when `mapping`), the robot's footprint and a collision's contact into
+/// the occupancy map.
+fn update_map(m: &mut Memory, pose: &PoseEstimator, p: &Percept, mapping: bool) {
+    for (reading, &angle) in p.obstacle.iter().zip(&p.ir_angles) {
+        if mapping
+            && let Some(r) = reading
+            && r.fresh
+        {
+            let then = pose.pose_at(r.measured_at);
+            m.map.integrate_ir(then, angle, r.value, p.max_range);
+        }
+    }
+    m.map.integrate_footprint(m.pose);
+    let (left, right) = m.wheel_outputs;
+    m.contact_bearing = p.contact_bearing(
+        0.5 * (left + right),
+        m.tuning.avoid_min_speed,
+        m.tuning.contact_distance,
+    );
+    if let Some(bearing) = m.contact_bearing {
+        m.map.integrate_collision(m.pose, m.pose.heading + bearing);
     }
 }
 

@@ -312,7 +312,6 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
         id: Some(1),
         ..AgentConfig::default()
     };
-    config.tuning.park_deep = false;
     // Backing out, not driving home (that is `closed_loop_team_of_three_shares_a_small_target`).
     config.tuning.return_home = false;
     let mut agent = Agent::new(config, &params);

@@ -132,12 +132,6 @@ pub struct Tuning {
     /// EscapeLoop: cycles the beacon seekers stand down after a loop was detected.
     pub loop_explore_cycles: u32,
 
-    /// Finish: creep across the target and park at its far edge (measured no better; off).
-    pub park_deep: bool,
-    /// Finish: creep speed while looking for the far edge of the target.
-    pub park_speed: f64,
-    /// Finish: largest number of creeping cycles.
-    pub park_max_cycles: u32,
     /// Finish: cycles to wait for the VisitingLed echo before sending EndLed anyway.
     pub visit_wait_cycles: u32,
     /// Finish: after the visit, switch ReturningLed on (a later step, still on the target), back
@@ -219,10 +213,6 @@ pub struct Tuning {
 
     /// The occupancy map: cell size, extent, how readings become evidence.
     pub map: MapTuning,
-    /// Each cycle only the IR sensors whose index plus the cycle is a multiple of this feed the
-    /// map (1 = all of them). 2 halves the map's cost (typical decision then 7.0 → 4.6 µs) but was
-    /// measured worse (labs 98.6 → 96.6 %, 414 runs; beacon off 67.6 → 59.9 %), so 1.
-    pub map_sensor_stride: u32,
     /// The planner's clearance costs and search window.
     pub plan: PlanTuning,
     /// FollowPlan: replan at least every this many cycles. 10 → 6 measured: generated sets
@@ -329,9 +319,6 @@ impl Default for Tuning {
             visited_cell: 2.0,
             loop_entries: 4,
             loop_explore_cycles: 150,
-            park_deep: false,
-            park_speed: 0.03,
-            park_max_cycles: 80,
             visit_wait_cycles: 3,
             vacate_target: true,
             vacate_cycles: 30,
@@ -352,7 +339,6 @@ impl Default for Tuning {
             make_way_cycles: 16,
             give_way_max_cycles: 300,
             map: MapTuning::default(),
-            map_sensor_stride: 1,
             plan: PlanTuning::default(),
             plan_period: 6,
             plan_scan_cells: 8,

@@ -8,9 +8,8 @@
 //! and sends EndLed once the wheels are still). With `return_home` off it instead backs out the
 //! way it came until `vacate_clear_cycles` after the ground sensor reads no target (at most
 //! `vacate_cycles`), and then sends EndLed. Without `vacate_target`, it parks where it entered
-//! (braking at once, so at the edge of the valid disc), or with `Tuning::park_deep` creeps on
-//! across the target until the ground sensor says it left, backs in again and parks at the far
-//! edge. Either way it then says `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
+//! (braking at once, so at the edge of the valid disc). Either way it then says
+//! `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
 //!
 //! A FINISHED robot never moves again and is an obstacle to the others, and a target of radius
 //! 1 holds one robot: leaving room is why the return drives home.
@@ -30,16 +29,6 @@ impl Finish {
     pub fn new() -> Finish {
         Finish
     }
-}
-
-fn creep(m: &Memory) -> Command {
-    // Towards the beacon (the target's centre) while it is ahead; straight on once past it, so
-    // the far edge is reached instead of circling the centre.
-    let turn = m
-        .beacon_bearing
-        .filter(|b| b.abs() < std::f64::consts::FRAC_PI_2)
-        .map_or(0.0, |b| 0.3 * b);
-    Command::arc(m.tuning.park_speed, turn.clamp(-0.05, 0.05)).with_visiting(false)
 }
 
 /// Wheel outputs below this count as standing still (the run's last step then moves nothing).
@@ -89,9 +78,6 @@ fn after_visit(m: &mut Memory, now: u32) -> Command {
     if m.mission.all_visited() && m.tuning.vacate_target {
         m.finish = FinishPhase::Announcing { since: now };
         Command::brake().with_visiting(false).with_returning(true)
-    } else if m.mission.all_visited() && m.tuning.park_deep && m.params.ground_latency == 0 {
-        m.finish = FinishPhase::Creeping { since: now };
-        creep(m)
     } else if m.mission.all_visited() {
         done(m)
     } else {
@@ -127,115 +113,13 @@ impl Behaviour for Finish {
     }
 
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
-        let t = m.tuning.clone();
         let now = m.cycle;
-        let left_target = p.ground.is_some_and(|g| g.fresh && g.value < 0);
         match m.finish {
-            FinishPhase::Idle => {
-                let here = p.on_target().and_then(|k| usize::try_from(k).ok());
-                if here.is_some_and(|k| m.mission.is_visited(k)) {
-                    // Every target visited, and on one: the return starts here.
-                    return after_visit(m, now);
-                }
-                // With ground latency the reading is L cycles old: go back to where it was taken.
-                if let Some((x, y)) = returning_target(m)
-                    && m.pose.distance_to(x, y) > RETURN_TOLERANCE
-                {
-                    m.finish = FinishPhase::Returning { since: now };
-                    return go_to(m, x, y);
-                }
-                m.finish = FinishPhase::Visiting {
-                    since: now,
-                    target: here.unwrap_or(0),
-                };
-                Command::brake().with_visiting(true)
-            }
-            FinishPhase::Returning { since } => match returning_target(m) {
-                Some((x, y))
-                    if m.pose.distance_to(x, y) > RETURN_TOLERANCE
-                        && now.saturating_sub(since) < RETURN_MAX_CYCLES =>
-                {
-                    go_to(m, x, y)
-                }
-                _ => {
-                    let target = m.last_target.unwrap_or(0);
-                    m.finish = FinishPhase::Visiting { since: now, target };
-                    Command::brake().with_visiting(true)
-                }
-            },
-            FinishPhase::Visiting { since, target } => {
-                if m.mission.is_visited(target) {
-                    return after_visit(m, now);
-                }
-                // Off the target in a step the LED was on: slid off before the visit scored;
-                // start over when back on it.
-                let slid_off = p.ground.is_some_and(|g| {
-                    g.fresh
-                        && g.value < 0
-                        && m.visiting_echo_since.is_some_and(|s| g.measured_at >= s)
-                });
-                if slid_off {
-                    m.finish = FinishPhase::Idle;
-                    return Command::brake().with_visiting(false);
-                }
-                if now.saturating_sub(since) < confirm_cycles(m) {
-                    return Command::brake().with_visiting(true);
-                }
-                // No echo in time (an old simulator, a lost datagram): take the visit as made.
-                m.mission.visited(target, now);
-                after_visit(m, now)
-            }
-            FinishPhase::Creeping { since } => {
-                if left_target {
-                    m.finish = FinishPhase::Backing { since: now };
-                    Command::forward(-t.park_speed)
-                } else if p.front() < t.follow_corner_distance
-                    || p.colliding()
-                    || now.saturating_sub(since) > t.park_max_cycles
-                {
-                    done(m)
-                } else {
-                    creep(m)
-                }
-            }
-            FinishPhase::Backing { since } => {
-                if p.on_target().is_some() {
-                    done(m)
-                } else if now.saturating_sub(since) > t.park_max_cycles {
-                    m.finish = FinishPhase::Idle;
-                    Command::brake()
-                } else {
-                    Command::forward(-t.park_speed)
-                }
-            }
-            FinishPhase::Announcing { since } => {
-                let echoed = p.leds.is_some_and(|l| l.returning);
-                if !(echoed || now.saturating_sub(since) >= t.visit_wait_cycles) {
-                    Command::brake()
-                } else if t.return_home {
-                    m.finish = FinishPhase::Homing { since: now };
-                    Command::brake()
-                } else {
-                    m.finish = FinishPhase::Vacating {
-                        since: now,
-                        off_at: None,
-                    };
-                    Command::forward(-t.careful_speed)
-                }
-            }
-            FinishPhase::Vacating { since, off_at } => {
-                let off_at = off_at.or(left_target.then_some(now));
-                if now.saturating_sub(since) >= t.vacate_cycles
-                    || off_at.is_some_and(|off| now.saturating_sub(off) >= t.vacate_clear_cycles)
-                    || p.back() < t.avoid_front_distance
-                    || p.colliding()
-                {
-                    done(m)
-                } else {
-                    m.finish = FinishPhase::Vacating { since, off_at };
-                    Command::forward(-t.careful_speed)
-                }
-            }
+            FinishPhase::Idle => on_arrival(p, m, now),
+            FinishPhase::Returning { since } => returning(m, now, since),
+            FinishPhase::Visiting { since, target } => visiting(p, m, now, since, target),
+            FinishPhase::Announcing { since } => announcing(p, m, now, since),
+            FinishPhase::Vacating { since, off_at } => vacating(p, m, now, since, off_at),
             FinishPhase::Homing { .. } => {
                 m.finish = FinishPhase::Arriving {
                     since: now,
@@ -243,31 +127,130 @@ impl Behaviour for Finish {
                 };
                 go_to(m, 0.0, 0.0)
             }
-            FinishPhase::Arriving { since, braking } => {
-                // Creep onto the start pose (the return term falls to 0 only there), then brake
-                // until the wheels are still and end.
-                if !braking
-                    && m.pose.distance_to(0.0, 0.0) > t.home_arrive_distance
-                    && now.saturating_sub(since) < t.home_arrive_cycles
-                {
-                    return go_to(m, 0.0, 0.0);
-                }
-                let since = if braking { since } else { now };
-                m.finish = FinishPhase::Arriving {
-                    since,
-                    braking: true,
-                };
-                let (left, right) = m.wheel_outputs;
-                if left.abs().max(right.abs()) < STILL_POWER
-                    || now.saturating_sub(since) >= t.visit_wait_cycles
-                {
-                    done(m)
-                } else {
-                    Command::brake()
-                }
-            }
+            FinishPhase::Arriving { since, braking } => arriving(m, now, since, braking),
             FinishPhase::Done => Command::idle().with_end(true).with_say(FINISHED_MESSAGE),
         }
+    }
+}
+
+/// On a target Finish is called for: the return starts here (every target visited), or it
+/// goes back to where a late ground reading was taken, or it visits.
+fn on_arrival(p: &Percept, m: &mut Memory, now: u32) -> Command {
+    let here = p.on_target().and_then(|k| usize::try_from(k).ok());
+    if here.is_some_and(|k| m.mission.is_visited(k)) {
+        // Every target visited, and on one: the return starts here.
+        return after_visit(m, now);
+    }
+    // With ground latency the reading is L cycles old: go back to where it was taken.
+    if let Some((x, y)) = returning_target(m)
+        && m.pose.distance_to(x, y) > RETURN_TOLERANCE
+    {
+        m.finish = FinishPhase::Returning { since: now };
+        return go_to(m, x, y);
+    }
+    m.finish = FinishPhase::Visiting {
+        since: now,
+        target: here.unwrap_or(0),
+    };
+    Command::brake().with_visiting(true)
+}
+
+/// Driving back to where the late ground reading saw the target, then visiting there.
+fn returning(m: &mut Memory, now: u32, since: u32) -> Command {
+    match returning_target(m) {
+        Some((x, y))
+            if m.pose.distance_to(x, y) > RETURN_TOLERANCE
+                && now.saturating_sub(since) < RETURN_MAX_CYCLES =>
+        {
+            go_to(m, x, y)
+        }
+        _ => {
+            let target = m.last_target.unwrap_or(0);
+            m.finish = FinishPhase::Visiting { since: now, target };
+            Command::brake().with_visiting(true)
+        }
+    }
+}
+
+/// VisitingLed on, braking, until the visit shows (or no echo came in time); starting over
+/// when the robot slid off before it scored.
+fn visiting(p: &Percept, m: &mut Memory, now: u32, since: u32, target: usize) -> Command {
+    if m.mission.is_visited(target) {
+        return after_visit(m, now);
+    }
+    // Off the target in a step the LED was on: slid off before the visit scored; start over
+    // when back on it.
+    let slid_off = p.ground.is_some_and(|g| {
+        g.fresh && g.value < 0 && m.visiting_echo_since.is_some_and(|s| g.measured_at >= s)
+    });
+    if slid_off {
+        m.finish = FinishPhase::Idle;
+        return Command::brake().with_visiting(false);
+    }
+    if now.saturating_sub(since) < confirm_cycles(m) {
+        return Command::brake().with_visiting(true);
+    }
+    // No echo in time (an old simulator, a lost datagram): take the visit as made.
+    m.mission.visited(target, now);
+    after_visit(m, now)
+}
+
+/// ReturningLed sent: braking until it is echoed, then home or backing out.
+fn announcing(p: &Percept, m: &mut Memory, now: u32, since: u32) -> Command {
+    let echoed = p.leds.is_some_and(|l| l.returning);
+    if !(echoed || now.saturating_sub(since) >= m.tuning.visit_wait_cycles) {
+        Command::brake()
+    } else if m.tuning.return_home {
+        m.finish = FinishPhase::Homing { since: now };
+        Command::brake()
+    } else {
+        m.finish = FinishPhase::Vacating {
+            since: now,
+            off_at: None,
+        };
+        Command::forward(-m.tuning.careful_speed)
+    }
+}
+
+/// Backing out of the target until just off it (or blocked, or out of time), then EndLed.
+fn vacating(p: &Percept, m: &mut Memory, now: u32, since: u32, off_at: Option<u32>) -> Command {
+    let t = &m.tuning;
+    let left_target = p.ground.is_some_and(|g| g.fresh && g.value < 0);
+    let off_at = off_at.or(left_target.then_some(now));
+    if now.saturating_sub(since) >= t.vacate_cycles
+        || off_at.is_some_and(|off| now.saturating_sub(off) >= t.vacate_clear_cycles)
+        || p.back() < t.avoid_front_distance
+        || p.colliding()
+    {
+        done(m)
+    } else {
+        let speed = t.careful_speed;
+        m.finish = FinishPhase::Vacating { since, off_at };
+        Command::forward(-speed)
+    }
+}
+
+/// Home: creep onto the start pose (the return term falls to 0 only there), then brake until
+/// the wheels are still and end.
+fn arriving(m: &mut Memory, now: u32, since: u32, braking: bool) -> Command {
+    let t = &m.tuning;
+    if !braking
+        && m.pose.distance_to(0.0, 0.0) > t.home_arrive_distance
+        && now.saturating_sub(since) < t.home_arrive_cycles
+    {
+        return go_to(m, 0.0, 0.0);
+    }
+    let wait = t.visit_wait_cycles;
+    let since = if braking { since } else { now };
+    m.finish = FinishPhase::Arriving {
+        since,
+        braking: true,
+    };
+    let (left, right) = m.wheel_outputs;
+    if left.abs().max(right.abs()) < STILL_POWER || now.saturating_sub(since) >= wait {
+        done(m)
+    } else {
+        Command::brake()
     }
 }
 
@@ -279,67 +262,10 @@ mod tests {
     use crate::protocol::Leds;
 
     #[test]
-    fn visit_first_then_creep_back_in_and_end() {
-        let mut finish = Finish::new();
-        let off = Scene::new(9).build();
-        let mut m = off.memory();
-        m.tuning.park_deep = true;
-        m.tuning.vacate_target = false;
-        assert!(!finish.wants_control(&off.percept(), &m));
-
-        let on = Scene::new(10).ground(0).build();
-        m.cycle = 10;
-        assert!(finish.wants_control(&on.percept(), &m));
-        let c = finish.command(&on.percept(), &mut m);
-        assert_eq!(c.drive, Drive::Brake);
-        assert_eq!((c.visiting_led, c.end_led), (Some(true), None));
-
-        // The echo and the ground show the visit (the agent tells the mission): VisitingLed
-        // off, creep on.
-        m.mission.visited(0, 11);
-        let echoed = Scene::new(11)
-            .ground(0)
-            .leds(Leds {
-                visiting: true,
-                ..Leds::default()
-            })
-            .build();
-        m.cycle = 11;
-        assert!(finish.wants_control(&echoed.percept(), &m));
-        let c = finish.command(&echoed.percept(), &mut m);
-        assert_eq!(c.visiting_led, Some(false));
-        assert_eq!(c.end_led, None, "never EndLed together with the visit");
-        assert_eq!(wheels(&c), (0.03, 0.03));
-        // Past the centre the beacon is behind: straight on, no circling back.
-        m.cycle = 12;
-        m.beacon_bearing = Some(3.0);
-        let inside = Scene::new(12).ground(0).build();
-        assert_eq!(
-            wheels(&finish.command(&inside.percept(), &mut m)),
-            (0.03, 0.03)
-        );
-
-        // Off the far edge: back up; back on: EndLed.
-        m.cycle = 20;
-        let off = Scene::new(20).build();
-        assert_eq!(
-            wheels(&finish.command(&off.percept(), &mut m)),
-            (-0.03, -0.03)
-        );
-        m.cycle = 21;
-        let back = Scene::new(21).ground(0).build();
-        let c = finish.command(&back.percept(), &mut m);
-        assert_eq!((c.drive, c.end_led), (Drive::Brake, Some(true)));
-        assert_eq!(c.say.as_deref(), Some(FINISHED_MESSAGE));
-        assert_eq!(m.finish, FinishPhase::Done);
-    }
-
-    #[test]
     fn without_vacating_or_parking_it_ends_after_the_echo() {
         let mut finish = Finish::new();
         let on = Scene::new(10).ground(0).build();
         let mut m = on.memory();
-        m.tuning.park_deep = false;
         m.tuning.vacate_target = false;
         finish.command(&on.percept(), &mut m);
         // No echo yet at 11: keep visiting and braking.
