@@ -12,8 +12,8 @@
 //! show; `MARGIN` cells beyond the lab's edges are drawn too (outside counts as wall).
 //!
 //! `LOG_FROM=n`: from cycle n on, one line per cycle with the watched robot's IR values, the
-//! collision flag, the acting behaviour, the wheel powers, FollowPlan's waypoint, the agent's
-//! pose estimate, the end of FollowPlan's path (`end`: its goal), whether the beacon is in sight
+//! collision flag, the acting behaviour, the wheel powers, Plan's waypoint, the agent's
+//! pose estimate, the end of Plan's path (`end`: its goal), whether the beacon is in sight
 //! and whether the agent holds an estimate of the beacon's position, and the true pose.
 //!
 //! Each printed cycle also says, per target, whether its centre is explored and, if not,
@@ -167,21 +167,21 @@ fn main() -> anyhow::Result<()> {
             let solid_at = map.tuning().solid_at;
             let memory = agent.memory();
             let mut planner = Planner::new();
-            // Roughly the goal FollowPlan picks: the estimate, else a point far along the beacon's
+            // Roughly the goal Plan picks: the estimate, else a point far along the beacon's
             // bearing, else the nearest frontier (without its estimate-agreement check and its
-            // memory of a bearing seen in the last `plan_bearing_memory` cycles).
+            // memory of a bearing seen in the last `plan.bearing_memory` cycles).
             let t = &memory.tuning;
             let goal = match (memory.beacon_estimate(), memory.beacon_bearing) {
                 (Some((x, y)), _) => PlanGoal::Point { x, y },
                 (None, Some(bearing)) => {
                     let direction = pose.heading + bearing;
                     PlanGoal::Point {
-                        x: pose.x + t.plan_bearing_distance * direction.cos(),
-                        y: pose.y + t.plan_bearing_distance * direction.sin(),
+                        x: pose.x + t.plan.bearing_distance * direction.cos(),
+                        y: pose.y + t.plan.bearing_distance * direction.sin(),
                     }
                 }
                 (None, None) => PlanGoal::Frontier {
-                    min_distance: t.plan_frontier_distance,
+                    min_distance: t.plan.frontier_distance,
                     heading: Some(pose.heading),
                     skip_pockets: memory.beacon_reporting,
                     covered: memory.covered,
@@ -189,7 +189,7 @@ fn main() -> anyhow::Result<()> {
             };
             println!("goal {goal:?}");
             let path_cells: Vec<(i32, i32)> = planner
-                .plan(map, (pose.x, pose.y), goal, &t.plan)
+                .plan(map, (pose.x, pose.y), goal, &t.planner)
                 .unwrap_or_default()
                 .into_iter()
                 .map(|(x, y)| map.cell_of(x, y))
@@ -197,7 +197,7 @@ fn main() -> anyhow::Result<()> {
             // A frontier goal that leads nowhere is a pocket (`PlanTuning::frontier_min_unknown`).
             let pocket = matches!(goal, PlanGoal::Frontier { .. })
                 && path_cells.last().is_some_and(|&c| {
-                    !planner.leads_somewhere(map, c, t.plan.frontier_min_unknown)
+                    !planner.leads_somewhere(map, c, t.planner.frontier_min_unknown)
                 });
             println!(
                 "estimate {:?} path {} cells{}",
@@ -205,13 +205,13 @@ fn main() -> anyhow::Result<()> {
                 path_cells.len(),
                 if pocket { " to a pocket" } else { "" }
             );
-            // Whether the target centre is still unexplored, and if so whether FollowPlan would
+            // Whether the target centre is still unexplored, and if so whether Plan would
             // treat its unknown region as a pocket (see `PlanTuning::frontier_min_unknown`).
             for (k, target) in lab.targets.iter().enumerate() {
                 let centre = map.cell_of(target.x - ox, target.y - oy);
                 let status = if map.observed(centre) {
                     "explored"
-                } else if planner.leads_somewhere(map, centre, t.plan.frontier_min_unknown) {
+                } else if planner.leads_somewhere(map, centre, t.planner.frontier_min_unknown) {
                     "unexplored, in an open region"
                 } else {
                     "unexplored, in a pocket"

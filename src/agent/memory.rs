@@ -160,13 +160,13 @@ pub enum FinishPhase {
         since: u32,
         off_at: Option<u32>,
     },
-    /// ReturningLed echoed at `since`: on the way back to the start pose (FollowPlan drives),
-    /// EndLed there (`Tuning::return_home`).
+    /// ReturningLed echoed at `since`: on the way back to the start pose (Plan drives),
+    /// EndLed there (`FinishTuning::return_home`).
     Homing {
         since: u32,
     },
     /// Home: creeping onto the start pose (from `since`), then `braking` until the wheels are
-    /// still (or `Tuning::visit_wait_cycles` passed since `since`), then EndLed, so the robot
+    /// still (or `FinishTuning::visit_wait_cycles` passed since `since`), then EndLed, so the robot
     /// ends where it stopped.
     Arriving {
         since: u32,
@@ -246,7 +246,7 @@ pub struct Memory {
     pub home_search: HomeSearch,
     /// Bearing of the beacon if seen recently, corrected for turning since it was measured.
     pub beacon_bearing: Option<f64>,
-    /// The beacon sensor reported this cycle or within `beacon_max_age` (visible or not): a
+    /// The beacon sensor reported this cycle or within `beacon.max_age` (visible or not): a
     /// beacon in sight would show, so frontier search lets walled-in pockets wait (see
     /// `PlanGoal::Frontier`).
     pub beacon_reporting: bool,
@@ -278,7 +278,7 @@ pub struct Memory {
     pub finished_heard_at: Option<u32>,
     /// This robot's id (its grid position) when known: team-mates' messages carry theirs.
     pub id: Option<u32>,
-    /// Last cycle of a close call: an obstacle within `avoid_front_distance` ahead, or a
+    /// Last cycle of a close call: an obstacle within `avoid.front_distance` ahead, or a
     /// collision.
     pub close_call_at: Option<u32>,
     /// Last cycle a team-mate that outranks this robot (`make_way::outranks`) said it was
@@ -289,9 +289,9 @@ pub struct Memory {
     pub holding_until: u32,
     /// Name of the behaviour that acted last cycle.
     pub last_behaviour: Option<&'static str>,
-    /// The waypoint FollowPlan steered to when it last acted (agent frame), for inspecting a run.
+    /// The waypoint Plan steered to when it last acted (agent frame), for inspecting a run.
     pub waypoint: Option<(f64, f64)>,
-    /// The end of FollowPlan's path when it last acted (agent frame), for inspecting a run.
+    /// The end of Plan's path when it last acted (agent frame), for inspecting a run.
     pub plan_end: Option<(f64, f64)>,
     /// Where this cycle's collision touched (radians, robot frame), when the sensors tell.
     pub contact_bearing: Option<f64>,
@@ -302,17 +302,17 @@ impl Memory {
         let beacons = usize::try_from(params.n_beacons).unwrap_or(1);
         Memory {
             beacon: Triangulator::new(
-                tuning.triangulation_window,
-                tuning.triangulation_baseline,
-                tuning.triangulation_min_angle,
+                tuning.triangulation.window,
+                tuning.triangulation.baseline,
+                tuning.triangulation.min_angle,
             ),
             goal_beacon: 0,
             other_beacons: Vec::new(),
             mission: Mission::new(beacons),
             errand: Errand::Beacon(0),
-            sweep: Sweep::new(tuning.home_search_radius),
+            sweep: Sweep::new(tuning.home_search.radius),
             home_search: HomeSearch::default(),
-            visited: VisitedGrid::new(tuning.visited_cell),
+            visited: VisitedGrid::new(tuning.escape_loop.visited_cell),
             map: OccupancyMap::new(tuning.map.clone()),
             tuning,
             params,
@@ -372,9 +372,9 @@ impl Memory {
 
     fn triangulator(&self) -> Triangulator {
         Triangulator::new(
-            self.tuning.triangulation_window,
-            self.tuning.triangulation_baseline,
-            self.tuning.triangulation_min_angle,
+            self.tuning.triangulation.window,
+            self.tuning.triangulation.baseline,
+            self.tuning.triangulation.min_angle,
         )
     }
 
@@ -478,7 +478,7 @@ impl Memory {
             return false;
         }
         let started = *self.home_search.started.get_or_insert(self.cycle);
-        let over_budget = self.cycle.saturating_sub(started) >= self.tuning.home_search_cycles;
+        let over_budget = self.cycle.saturating_sub(started) >= self.tuning.home_search.cycles;
         let exhausted = self.home_search.exhausted >= if unknown { 1 } else { 2 };
         if !(over_budget || exhausted) {
             return true;
@@ -542,7 +542,7 @@ impl Memory {
         }
     }
 
-    /// Driving home after the visit (FollowPlan drives, Finish ends the run there).
+    /// Driving home after the visit (Plan drives, Finish ends the run there).
     pub fn homing(&self) -> bool {
         matches!(self.finish, FinishPhase::Homing { .. })
     }
@@ -552,10 +552,10 @@ impl Memory {
         self.finish == FinishPhase::Idle || self.homing()
     }
 
-    /// A close call within `jam_memory` cycles.
+    /// A close call within `make_way.jam_memory` cycles.
     pub fn jammed(&self) -> bool {
         self.close_call_at
-            .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.jam_memory)
+            .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.make_way.jam_memory)
     }
 
     /// Jammed, and so is a team-mate within hearing (8 units) that outranks it: this robot is
@@ -564,13 +564,13 @@ impl Memory {
         self.jammed()
             && self
                 .jam_heard_at
-                .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.jam_memory)
+                .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.make_way.jam_memory)
     }
 
     /// A robot said it finished within the GiveWay memory.
     pub fn finished_robot_nearby(&self) -> bool {
         self.finished_heard_at
-            .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.give_way_memory)
+            .is_some_and(|t| self.cycle.saturating_sub(t) <= self.tuning.give_way.memory)
     }
 }
 

@@ -109,15 +109,15 @@ impl BehaviourKind {
         match self {
             BehaviourKind::Avoid => Box::new(avoid::Avoid::new()),
             BehaviourKind::Finish => Box::new(finish::Finish::new()),
-            BehaviourKind::Beacon => Box::new(beacon::GoToBeacon::new()),
-            BehaviourKind::ApproxBeacon => Box::new(approx_beacon::GoToApproxBeacon::new()),
+            BehaviourKind::Beacon => Box::new(beacon::Beacon::new()),
+            BehaviourKind::ApproxBeacon => Box::new(approx_beacon::ApproxBeacon::new()),
             BehaviourKind::FollowWall => Box::new(follow_wall::FollowWall::new()),
             BehaviourKind::Wander => Box::new(wander::Wander::new(seed)),
             BehaviourKind::WallBug => Box::new(wall_bug::WallBug::new()),
             BehaviourKind::EscapeLoop => Box::new(escape_loop::EscapeLoop::new()),
             BehaviourKind::GiveWay => Box::new(give_way::GiveWay::new()),
             BehaviourKind::Unstick => Box::new(unstick::Unstick::new()),
-            BehaviourKind::Plan => Box::new(plan::FollowPlan::new()),
+            BehaviourKind::Plan => Box::new(plan::Plan::new()),
             BehaviourKind::MakeWay => Box::new(make_way::MakeWay::new()),
         }
     }
@@ -153,13 +153,10 @@ pub fn parse_behaviours(list: &str) -> Result<Vec<BehaviourKind>, AgentError> {
     Ok(kinds)
 }
 
-/// The default priority list, highest first. GiveWay is not in it: the planner already routes
-/// round robots parked on the target (they are obstacles in its map), and measured on teams of
-/// five (`SET=team SEEDS=30 examples/measure_agent`, 150 robot-runs) GiveWay above it cost
-/// robots (90.0 % reached with it, 93.3 % without); single-robot runs never hear a finished
-/// robot, so they are unchanged. MakeWay sits high, under Finish: a robot giving way must not
-/// be pulled back into the jam by Unstick or the planner (it acts only in teams; measured in
-/// the README, "Team-mates jammed against each other").
+/// The default priority list, highest first. GiveWay is not in it: Plan already routes round
+/// robots parked on the target (they are obstacles in its map), and GiveWay above it cost teams
+/// robots. MakeWay sits high, under Finish: a robot giving way must not be pulled back into the
+/// jam by Unstick or the planner (it acts only in teams).
 pub fn default_behaviours() -> Vec<BehaviourKind> {
     vec![
         BehaviourKind::Finish,
@@ -197,7 +194,8 @@ impl AgentConfig {
             id: pos,
             ir_sensors: self
                 .tuning
-                .ir_angles_deg
+                .ir
+                .angles_deg
                 .iter()
                 .enumerate()
                 .map(|(id, &angle_deg)| IrPlacement {
@@ -244,17 +242,17 @@ pub struct Agent {
 impl Agent {
     /// `params` are the Parameters of the simulator's Reply.
     pub fn new(mut config: AgentConfig, params: &Parameters) -> Agent {
-        // Only FollowPlan drives home: without it, a robot would roam after its visit and never
+        // Only Plan drives home: without it, a robot would roam after its visit and never
         // end, so it backs out of the target instead.
         if !config.behaviours.contains(&BehaviourKind::Plan) {
-            config.tuning.return_home = false;
+            config.tuning.finish.return_home = false;
         }
         let behaviours = config
             .behaviours
             .iter()
             .map(|k| k.build(config.seed))
             .collect();
-        let ir_angles = config.tuning.ir_angles_deg;
+        let ir_angles = config.tuning.ir.angles_deg;
         let mut memory = Memory::new(config.tuning, params.clone());
         memory.id = config.id;
         Agent {
@@ -366,7 +364,7 @@ impl Agent {
             && (self.params.compass_latency == 0 || p.cycle > self.params.compass_latency)
         {
             self.pose
-                .correct_heading(c.value, c.measured_at, tuning.compass_gain);
+                .correct_heading(c.value, c.measured_at, tuning.pose.compass_gain);
         }
         if let Some(g) = p.gps
             && g.fresh
@@ -374,7 +372,7 @@ impl Agent {
             let gain = if self.params.gps_lin_noise <= 0.0 {
                 1.0
             } else {
-                tuning.gps_gain
+                tuning.pose.gps_gain
             };
             self.pose.correct_gps(g.value, gain);
         }
@@ -443,7 +441,7 @@ impl Agent {
             }
         }
         m.sweep
-            .cover(m.pose.x, m.pose.y, m.tuning.home_detect_radius);
+            .cover(m.pose.x, m.pose.y, m.tuning.home_search.detect_radius);
         let errand = if m.finish == memory::FinishPhase::Idle || m.homing() {
             m.decide_errand()
         } else {
@@ -455,10 +453,10 @@ impl Agent {
                 m.finish = memory::FinishPhase::Homing { since: p.cycle };
             }
             memory::Errand::SearchHome
-                if p.cycle.is_multiple_of(m.tuning.plan_period.max(1))
+                if p.cycle.is_multiple_of(m.tuning.plan.period.max(1))
                     || m.home_search.started == Some(p.cycle) =>
             {
-                m.sweep.refresh(&m.map, m.tuning.home_clearance);
+                m.sweep.refresh(&m.map, m.tuning.home_search.clearance);
             }
             _ => {}
         }
@@ -539,7 +537,7 @@ impl Agent {
 /// without finding the target dropped.
 fn note_beacons(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
     m.beacon_bearing = None;
-    m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);
+    m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon.max_age);
     if m.beacon_reporting
         && let Some(b) = p.beacon
         && let Some(bearing) = b.value
@@ -576,7 +574,7 @@ fn note_beacons(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
     // An estimate reached without finding the target (or the beacon) was wrong.
     if let Some((x, y)) = m.beacon_estimate()
         && m.beacon_bearing.is_none()
-        && m.pose.distance_to(x, y) < m.tuning.approx_arrive_distance
+        && m.pose.distance_to(x, y) < m.tuning.approx_beacon.arrive_distance
         && p.on_target() != i32::try_from(m.goal_beacon()).ok()
     {
         m.beacon.clear();
@@ -599,7 +597,7 @@ fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
     if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
         m.finished_heard_at = Some(p.cycle);
     }
-    if p.colliding() || p.front() < m.tuning.avoid_front_distance {
+    if p.colliding() || p.front() < m.tuning.avoid.front_distance {
         m.close_call_at = Some(p.cycle);
     }
     let homing = m.homing();
@@ -628,8 +626,8 @@ fn update_map(m: &mut Memory, pose: &PoseEstimator, p: &Percept, mapping: bool) 
     let (left, right) = m.wheel_outputs;
     m.contact_bearing = p.contact_bearing(
         0.5 * (left + right),
-        m.tuning.avoid_min_speed,
-        m.tuning.contact_distance,
+        m.tuning.avoid.min_speed,
+        m.tuning.avoid.contact_distance,
     );
     if let Some(bearing) = m.contact_bearing {
         m.map.integrate_collision(m.pose, m.pose.heading + bearing);

@@ -1,4 +1,4 @@
-//! BasicMovements: intent-level commands (forward, arc, rotate, brake) mapped to wheel powers
+//! Motion: intent-level commands (forward, arc, rotate, brake) mapped to wheel powers
 //! clamped to ±0.15, plus the three LEDs and an optional Say.
 
 /// Largest wheel power the simulator accepts.

@@ -1,4 +1,4 @@
-//! BasicSensors: the sensor cache turned into normalised, robot-centred readings, each with the
+//! The percept: the sensor cache turned into normalised, robot-centred readings, each with the
 //! cycle it describes and whether it arrived this cycle.
 //!
 //! With latency L a reading that arrives at Time t describes the world at t − L; `measured_at`
@@ -11,7 +11,7 @@ use crate::sensors::{SensorCache, Stamped};
 
 use super::tuning::Tuning;
 
-/// Which IR sensor is which in the agent's placement (see `Tuning::ir_angles_deg`).
+/// Which IR sensor is which in the agent's placement (see `IrTuning::angles_deg`).
 pub const IR_FRONT: usize = 0;
 pub const IR_LEFT: usize = 1;
 pub const IR_RIGHT: usize = 2;
@@ -126,9 +126,9 @@ impl<'a> Percept<'a> {
         beacon: usize,
     ) -> Percept<'a> {
         let now = cache.time.unwrap_or(0);
-        let max_range = tuning.ir_max_range;
-        let min_range = tuning.ir_min_range;
-        let far = tuning.ir_far_value.max(1.0 / max_range);
+        let max_range = tuning.ir.max_range;
+        let min_range = tuning.ir.min_range;
+        let far = tuning.ir.far_value.max(1.0 / max_range);
         let obstacle_distance = |value: f64| {
             if !value.is_finite() || value <= far {
                 max_range

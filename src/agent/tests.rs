@@ -1,5 +1,6 @@
 //! Tests of the whole agent on synthetic Measures.
 use super::*;
+use crate::agent::tuning::{FinishTuning, WanderTuning};
 use crate::protocol::{BeaconMeasure, BeaconReading, Buttons, Measures};
 
 /// A running cycle in free space with the beacon straight ahead.
@@ -95,8 +96,8 @@ fn a_close_call_is_said_and_only_jams_that_outrank_it_make_it_give_way() {
     let a = step(&mut agent, 4, 0.1, &[(1, JAM_MESSAGE), (3, JAM_MESSAGE)]);
     assert_eq!(agent.active_behaviour(), Some("make-way"));
     assert!(a.left_motor.is_some_and(|l| l < 0.0) && a.right_motor.is_some_and(|r| r < 0.0));
-    // The close call is remembered for `jam_memory` cycles, then the robot says nothing.
-    let quiet_from = 4 + agent.memory().tuning.jam_memory + 1;
+    // The close call is remembered for `make_way.jam_memory` cycles, then the robot says nothing.
+    let quiet_from = 4 + agent.memory().tuning.make_way.jam_memory + 1;
     assert_eq!(step(&mut agent, quiet_from, 3.0, &[]).say, None);
     // Long after: a higher id that explores does not make it give way, one driving home does.
     step(&mut agent, 100, 0.1, &[(4, JAM_MESSAGE)]);
@@ -313,7 +314,7 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
         ..AgentConfig::default()
     };
     // Backing out, not driving home (that is `closed_loop_team_of_three_shares_a_small_target`).
-    config.tuning.return_home = false;
+    config.tuning.finish.return_home = false;
     let mut agent = Agent::new(config, &params);
     let mut cache = SensorCache::new();
     let mut m = running(1);
@@ -363,8 +364,8 @@ fn sees_the_beacon_goes_for_it_and_finishes_on_the_target() {
     let mut bytes = Vec::new();
     crate::protocol::encode::encode_actions(&a, &mut bytes);
     assert!(!String::from_utf8_lossy(&bytes).contains("ReturningLed"));
-    // Off the target from cycle 5: EndLed `vacate_clear_cycles` later, not before.
-    let clear = AgentConfig::default().tuning.vacate_clear_cycles;
+    // Off the target from cycle 5: EndLed `finish.vacate_clear_cycles` later, not before.
+    let clear = AgentConfig::default().tuning.finish.vacate_clear_cycles;
     let mut off = returning.clone();
     off.ground = Some(-1);
     for time in 5..5 + clear {
@@ -725,22 +726,22 @@ fn closed_loop_team_of_five_on_a_target() {
 }
 
 #[test]
-fn without_follow_plan_nobody_drives_home_so_it_backs_out_instead() {
+fn without_plan_nobody_drives_home_so_it_backs_out_instead() {
     let params = Parameters::default();
     let with_plan = Agent::new(AgentConfig::default(), &params);
-    assert!(with_plan.memory().tuning.return_home);
+    assert!(with_plan.memory().tuning.finish.return_home);
     let config = AgentConfig {
         behaviours: vec![BehaviourKind::Finish, BehaviourKind::Wander],
         ..AgentConfig::default()
     };
     let without = Agent::new(config, &params);
-    assert!(!without.memory().tuning.return_home);
-    assert!(without.memory().tuning.vacate_target);
+    assert!(!without.memory().tuning.finish.return_home);
+    assert!(without.memory().tuning.finish.vacate_target);
 }
 
 /// A target of radius 1 holds one robot, and a FINISHED robot never moves again: the team gets
-/// in only because each robot leaves before it ends (`Tuning::vacate_target`,
-/// `Tuning::return_home`).
+/// in only because each robot leaves before it ends (`FinishTuning::vacate_target`,
+/// `FinishTuning::return_home`).
 #[test]
 fn closed_loop_team_of_three_shares_a_small_target() {
     let mut arena = Arena::new((20.0, 20.0), (3.0, 6.0, 0.0), (15.0, 10.0));
@@ -762,10 +763,8 @@ fn closed_loop_team_of_three_shares_a_small_target() {
     let (home, home_scores) = run(&Tuning::default());
     assert_eq!(home, 3);
     // Backing out and ending by the target leaves room too...
-    let backing = Tuning {
-        return_home: false,
-        ..Tuning::default()
-    };
+    let mut backing = Tuning::default();
+    backing.finish.return_home = false;
     let (backed, backed_scores) = run(&backing);
     assert_eq!(backed, 3);
     // ...but the competitive score's return term (100 at the target, 0 at the start, spec
@@ -774,10 +773,8 @@ fn closed_loop_team_of_three_shares_a_small_target() {
         assert!(home + 50 < *backed, "{home_scores:?} {backed_scores:?}");
     }
     // Parked on the target, the first robot keeps the others out.
-    let parking = Tuning {
-        vacate_target: false,
-        ..Tuning::default()
-    };
+    let mut parking = Tuning::default();
+    parking.finish.vacate_target = false;
     assert_eq!(run(&parking).0, 1);
 }
 
@@ -797,8 +794,14 @@ fn closed_loop_ground_latency_backs_onto_the_target() {
             seed: 0,
             // Parked where it visited, so the end pose shows where the visit happened.
             tuning: Tuning {
-                wander_straight_fraction: 1.0,
-                vacate_target: false,
+                wander: WanderTuning {
+                    straight_fraction: 1.0,
+                    ..WanderTuning::default()
+                },
+                finish: FinishTuning {
+                    vacate_target: false,
+                    ..FinishTuning::default()
+                },
                 ..Tuning::default()
             },
             id: None,

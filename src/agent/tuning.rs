@@ -1,360 +1,555 @@
-//! Every tunable number of the agent in one struct: speeds, distances, thresholds and gains.
+//! Every tunable number of the agent, grouped by the part that reads it: the shared ones (IR
+//! sensors, speeds, pose corrections, steering, triangulation), one group per behaviour, the
+//! occupancy map's and the planner's.
 //!
 //! Units: lengths in robot diameters (the simulator's unit), speeds and wheel powers in units per
 //! cycle, turn rates in radians per cycle, angles in radians unless a field name says `_deg`,
-//! durations in cycles.
+//! durations in cycles. What was measured to choose a default is in
+//! `docs/experiments-agent-knobs.md`.
 
 use super::map::MapTuning;
 use super::planner::PlanTuning;
 
-/// All parameters of the agent and its behaviours. `Tuning::default()` is the hand-set baseline.
-#[derive(Debug, Clone, PartialEq)]
+/// All parameters of the agent and its behaviours. `Tuning::default()` is the baseline.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Tuning {
-    /// IR sensor placement sent at registration, degrees, in the order front, left, right, back.
-    pub ir_angles_deg: [f64; 4],
-    /// IR values at or below this (≈ 1/distance) are taken as "nothing seen": the distance is
-    /// reported as `ir_max_range`. Absorbs ObstacleNoise (0.1) around 0.
-    pub ir_far_value: f64,
-    /// Largest obstacle distance the percept reports (units from the sensor).
-    pub ir_max_range: f64,
-    /// Smallest obstacle distance the percept reports (units from the sensor).
-    pub ir_min_range: f64,
+    /// The IR sensors: placement and the range the percept reports.
+    pub ir: IrTuning,
+    /// Wheel powers the behaviours drive at.
+    pub speed: SpeedTuning,
+    /// How compass and GPS correct the dead-reckoned pose.
+    pub pose: PoseTuning,
+    /// `behaviours::steer_towards`, shared by the beacon seekers, EscapeLoop and Plan.
+    pub steer: SteerTuning,
+    /// The beacon sensor's readings and the clear way to the beacon.
+    pub beacon: BeaconTuning,
+    /// The beacon position estimate from bearings.
+    pub triangulation: TriangulationTuning,
+    pub avoid: AvoidTuning,
+    pub approx_beacon: ApproxBeaconTuning,
+    pub follow_wall: FollowWallTuning,
+    pub wander: WanderTuning,
+    pub wall_bug: WallBugTuning,
+    pub unstick: UnstickTuning,
+    pub escape_loop: EscapeLoopTuning,
+    pub finish: FinishTuning,
+    /// The search for a home area round the start (driven by Plan, see `agent::sweep`).
+    pub home_search: HomeSearchTuning,
+    pub give_way: GiveWayTuning,
+    pub make_way: MakeWayTuning,
+    /// The occupancy map: cell size, extent, how readings become evidence.
+    pub map: MapTuning,
+    /// The planner's clearance costs, goals and search window.
+    pub planner: PlanTuning,
+    /// The Plan behaviour: when to replan, how to follow a path, where a beacon goal lies.
+    pub plan: PlanBehaviourTuning,
+}
 
+/// The IR sensors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IrTuning {
+    /// Placement sent at registration, degrees, in the order front, left, right, back: the
+    /// sides at ±60° so the four 60° cones leave gaps only to the rear sides.
+    pub angles_deg: [f64; 4],
+    /// Values at or below this (≈ 1/distance) are taken as "nothing seen": the distance is
+    /// reported as `max_range`. Absorbs ObstacleNoise (0.1) around 0.
+    pub far_value: f64,
+    /// Largest obstacle distance the percept reports (units from the sensor).
+    pub max_range: f64,
+    /// Smallest obstacle distance the percept reports (units from the sensor).
+    pub min_range: f64,
+}
+
+impl Default for IrTuning {
+    fn default() -> Self {
+        IrTuning {
+            angles_deg: [0.0, 60.0, -60.0, 180.0],
+            far_value: 0.25,
+            max_range: 4.0,
+            min_range: 0.01,
+        }
+    }
+}
+
+/// Wheel powers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedTuning {
+    /// Cruise speed on a free way (the simulator's largest power is 0.15).
+    pub cruise: f64,
+    /// Speed near obstacles and when following walls.
+    pub careful: f64,
+}
+
+impl Default for SpeedTuning {
+    fn default() -> Self {
+        SpeedTuning {
+            cruise: 0.15,
+            careful: 0.08,
+        }
+    }
+}
+
+/// Pose corrections.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseTuning {
     /// Weight of a compass reading against the dead-reckoned heading (0 = ignore, 1 = replace).
     pub compass_gain: f64,
-    /// Weight of a GPS position against the dead-reckoned position when GPS is noisy.
+    /// Weight of a GPS position against the dead-reckoned position when GPS is noisy (a
+    /// noiseless GPS replaces it).
     pub gps_gain: f64,
+}
 
-    /// Cruise speed (wheel power) on a free way.
-    pub cruise_speed: f64,
-    /// Speed near obstacles and when following walls.
-    pub careful_speed: f64,
+impl Default for PoseTuning {
+    fn default() -> Self {
+        PoseTuning {
+            compass_gain: 0.3,
+            gps_gain: 0.05,
+        }
+    }
+}
 
-    /// Avoid: front obstacle closer than this (units from the sensor) takes control.
-    pub avoid_front_distance: f64,
-    /// Avoid: side obstacle closer than this takes control.
-    pub avoid_side_distance: f64,
-    /// Avoid: rotation rate in place (rad/cycle).
-    pub avoid_turn_rate: f64,
-    /// Avoid: only a robot moving forward faster than this (units per cycle, from the wheel
-    /// outputs) is stopped; one turning in place is left to turn (measured: labs 98.8 → 99.3 %,
-    /// median 595 → 572 cycles, 1380 runs; beacon off 68.6 → 71.3 %).
-    pub avoid_min_speed: f64,
-    /// Avoid: cycles it keeps control after a collision, backing away from the contact (or
-    /// rotating, when the contact's side is unknown: the IR cones can miss a wall corner).
-    pub avoid_collision_cycles: u32,
+/// Heading for a direction (`behaviours::steer_towards`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteerTuning {
+    /// Steering gain: turn (rad/cycle) per radian of bearing (the best of the gains tried).
+    pub turn_gain: f64,
+    /// Above this |bearing| the robot rotates in place instead of arcing.
+    pub rotate_bearing: f64,
+}
+
+impl Default for SteerTuning {
+    fn default() -> Self {
+        SteerTuning {
+            turn_gain: 0.25,
+            rotate_bearing: 1.2,
+        }
+    }
+}
+
+/// The beacon sensor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeaconTuning {
+    /// The sensor looking towards the beacon must read farther than this for the way to count
+    /// as clear (also the room MakeWay needs behind to back away).
+    pub clear_distance: f64,
+    /// A bearing reading older than this many cycles is no longer used.
+    pub max_age: u32,
+}
+
+impl Default for BeaconTuning {
+    fn default() -> Self {
+        BeaconTuning {
+            clear_distance: 0.7,
+            max_age: 3,
+        }
+    }
+}
+
+/// The beacon position estimate (see `agent::triangulation`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriangulationTuning {
+    /// Minimum distance between two poses whose bearings are combined.
+    pub baseline: f64,
+    /// Minimum angle between two rays for an estimate (radians).
+    pub min_angle: f64,
+    /// Number of most recent bearings kept.
+    pub window: usize,
+}
+
+impl Default for TriangulationTuning {
+    fn default() -> Self {
+        TriangulationTuning {
+            baseline: 0.5,
+            min_angle: 0.2,
+            window: 24,
+        }
+    }
+}
+
+/// Avoid, and the close calls and contacts others read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AvoidTuning {
+    /// A front obstacle closer than this (units from the sensor) takes control; also what
+    /// counts as a close call (MakeWay) and a blocked front or back elsewhere.
+    pub front_distance: f64,
+    /// A side obstacle closer than this takes control.
+    pub side_distance: f64,
+    /// Rotation rate in place (rad/cycle); the other behaviours rotate in place at it too.
+    pub turn_rate: f64,
+    /// Only a robot moving forward faster than this (units per cycle, from the wheel outputs)
+    /// is stopped: one turning in place runs into nothing and is left to turn.
+    pub min_speed: f64,
+    /// Cycles it keeps control after a collision, backing away from the contact (or rotating,
+    /// when the contact's side is unknown: the IR cones can miss a wall corner).
+    pub collision_cycles: u32,
     /// A collision is where the nearest IR reading is, when it is nearer than this (units from
     /// the sensor); farther, the contact lies between the cones.
     pub contact_distance: f64,
-
-    /// Beacon: the sensor looking towards the beacon must read farther than this for the way to
-    /// count as clear.
-    pub clear_distance: f64,
-    /// Beacon and FollowPlan: steering gain, turn (rad/cycle) per radian of bearing. 0.35 →
-    /// 0.25 measured (with `PlanTuning::gap_reach`): generated sets gen1–gen5, mean over the
-    /// five, 98.42 → 98.70 % (`measure_agent SEEDS=8`, 20000 runs) and 98.46 → 98.68 %
-    /// (`eval --seeds 4`, other seeds), medians 2 % faster; 0.18 / 0.22 / 0.3 were no better
-    /// than 0.35. Competition labs 100 % of 1380 either way (median 515 → 503).
-    pub beacon_turn_gain: f64,
-    /// Beacon: above this |bearing| the robot rotates in place instead of arcing.
-    pub beacon_rotate_bearing: f64,
-    /// Beacon: a bearing reading older than this many cycles is no longer used.
-    pub beacon_max_age: u32,
-
-    /// Triangulation: minimum distance between two poses whose bearings are combined.
-    pub triangulation_baseline: f64,
-    /// Triangulation: minimum angle between two rays for an estimate (radians).
-    pub triangulation_min_angle: f64,
-    /// Triangulation: number of most recent bearings kept.
-    pub triangulation_window: usize,
-    /// ApproxBeacon: within this distance of the estimate it stops trusting it.
-    pub approx_arrive_distance: f64,
-
-    /// FollowWall: a wall closer than this to a side or front sensor engages wall following.
-    pub follow_engage_distance: f64,
-    /// FollowWall: the distance (from the side sensor) to keep.
-    pub follow_set_distance: f64,
-    /// FollowWall: proportional gain (rad/cycle per unit of distance error).
-    pub follow_kp: f64,
-    /// FollowWall: derivative gain (rad/cycle per unit of error change per cycle).
-    pub follow_kd: f64,
-    /// FollowWall: largest steering turn (rad/cycle).
-    pub follow_max_turn: f64,
-    /// FollowWall: front obstacle closer than this is a corner: rotate away from the wall.
-    pub follow_corner_distance: f64,
-    /// FollowWall: turn rate towards the wall side after the wall was lost (an opening).
-    pub follow_opening_turn: f64,
-    /// FollowWall: cycles it keeps looking for a lost wall before letting go.
-    pub follow_lost_cycles: u32,
-    /// FollowWall: longest stretch of following one wall; then it lets go (to explore the open).
-    pub follow_max_cycles: u32,
-    /// FollowWall: after letting go it does not engage again for this many cycles.
-    pub follow_cooldown_cycles: u32,
-
-    /// Wander: fraction of cycles driving straight.
-    pub wander_straight_fraction: f64,
-    /// Wander: probability per cycle that the turn side flips.
-    pub wander_flip_probability: f64,
-    /// Wander: turn rate while turning (rad/cycle).
-    pub wander_turn_rate: f64,
-
-    /// WallBug: a beacon-side obstacle closer than this means a wall blocks the way.
-    pub bug_blocked_distance: f64,
-    /// WallBug: it leaves the wall only this much closer to the beacon than where it met it.
-    pub bug_leave_margin: f64,
-    /// WallBug, no distance estimate: minimum cycles along the wall before it may leave.
-    pub bug_min_cycles: u32,
-    /// WallBug, no distance estimate: leave only when the accumulated turning since the hit is
-    /// below this (radians; Pledge-style).
-    pub bug_leave_turn: f64,
-    /// WallBug: gives up after this many cycles (and flips its side for the next wall).
-    pub bug_max_cycles: u32,
-
-    /// Unstick: the robot counts as stuck when its pose stayed within this radius (units)...
-    pub stuck_radius: f64,
-    /// Unstick: ...for this many cycles.
-    pub stuck_cycles: u32,
-    /// Unstick: it rotates at least this many cycles before looking for a free front.
-    pub unstick_min_turn_cycles: u32,
-    /// Unstick: it stops rotating once the front reads farther than this.
-    pub unstick_clear_distance: f64,
-    /// Unstick: longest rotation before driving out anyway.
-    pub unstick_max_turn_cycles: u32,
-    /// Unstick: cycles of driving out at `careful_speed`.
-    pub unstick_drive_cycles: u32,
-    /// Unstick: cycles the beacon seekers stand down after an escape.
-    pub unstick_explore_cycles: u32,
-
-    /// Visited grid: cell size (units).
-    pub visited_cell: f64,
-    /// EscapeLoop: a cell entered this many times (and every multiple) reveals a loop.
-    pub loop_entries: u16,
-    /// EscapeLoop: cycles the beacon seekers stand down after a loop was detected.
-    pub loop_explore_cycles: u32,
-
-    /// Finish: cycles to wait for the VisitingLed echo before sending EndLed anyway.
-    pub visit_wait_cycles: u32,
-    /// Finish: after the visit, switch ReturningLed on (a later step, still on the target), back
-    /// out of the target (`vacate_cycles`, `vacate_clear_cycles`) and only then send EndLed,
-    /// leaving the target free for the team: a FINISHED robot never moves again, and a target
-    /// of radius 1 holds one robot. In competitive scoring the return start also takes 100 off
-    /// the robot's penalty (spec §7.1). Measured with full teams on the 23 real labs
-    /// (`ciberrato eval --labs ../shared/labs/INDEX.tsv --seeds 12 --robots 5`; the labs have
-    /// 3 starts, so 828 robots register): off, 633 reach the beacon (76.4 %; in the 8 labs
-    /// with a radius-1 target only the first robot of each run gets in) and 5.22 collisions
-    /// per run; on, 814 (98.3 %) and 1.90. When an early session measured it, the agent
-    /// reached the beacon in 65 of 138 robot-runs and the robots that failed were stuck
-    /// elsewhere, so it stayed off until then.
-    pub vacate_target: bool,
-    /// Finish, with `vacate_target`: once ReturningLed is echoed, drive back to the start pose
-    /// (FollowPlan plans the way; without FollowPlan in the behaviour list this is off) and send
-    /// EndLed there, instead of backing out and ending by the target. The target and the ways
-    /// to it stay free, and in competitive scoring the return term falls from 100 to 0 at the
-    /// start (spec §7.1). Measured with full teams (`eval --robots 5`; backing out → home):
-    /// the 23 real labs (`--seeds 12`) 814 → 822 of 828 registered robots reach the beacon,
-    /// collisions per run 1.90 → 2.48; generated mazes (`--seeds 2`, 1000 robot-runs each)
-    /// gen3 71.8 → 92.9 %, gen7 66.8 → 92.5 %; the competition variants (`--count 8 --seed 2`,
-    /// `--seeds 2`) 1088 → 1095 of 1104; teams on maps/default (`SET=team SEEDS=40
-    /// measure_agent`) 100 % either way, median 344 → 379 cycles (robots on their way home meet
-    /// the ones still coming). Single robots reach the beacon as before. At home it brakes
-    /// and sends EndLed once the wheels are still, so the run's last step moves nothing (a
-    /// robot ending on the move made two runs with one seed record different last positions).
-    pub return_home: bool,
-    /// Home-area search: candidate centres lie within this distance of the start (the other
-    /// starts of the 2011–2014 labs lie up to 5.5 from the home area's centre, spec §7.1).
-    pub home_search_radius: f64,
-    /// Home-area search: a candidate is ruled out once the robot's centre passed this close
-    /// (a home area of radius 2 shows on the ground within 1.5 of its centre; the rest is
-    /// margin for the pose estimate).
-    pub home_detect_radius: f64,
-    /// Home-area search: a candidate has no obstacle of the map this close (the home areas are
-    /// open floor of radius 2 or more).
-    pub home_clearance: f64,
-    /// Home-area search: cycles it may take before the robot concludes there is none (only when
-    /// no team-mate said).
-    pub home_search_cycles: u32,
-    /// Home-area search: a candidate headed for this many cycles without reaching it is ruled
-    /// out (it lies beyond a wall the map has not shown, or outside the lab).
-    pub sweep_give_up_cycles: u32,
-    /// Finish, driving home: closer than this to the start pose it brakes and ends.
-    pub home_arrive_distance: f64,
-    /// Finish, driving home: the creep onto the start pose ends after this many cycles.
-    pub home_arrive_cycles: u32,
-    /// Finish: within this distance of the start pose Finish takes over from FollowPlan and
-    /// creeps onto it.
-    pub home_tolerance: f64,
-    /// Finish: cycles of backing out at `careful_speed` before EndLed, at most.
-    pub vacate_cycles: u32,
-    /// Finish: backing out stops this many cycles after the ground sensor first reads no target
-    /// (the disc is then just out of the valid area, still over the target's edge). Measured as
-    /// above, robots of 828 that reach the beacon (±1, from the table's rounded percentage):
-    /// 0 / 3 / 6 / 8 / 10 cycles → 684 / 735 / 813 / 814 / 814; without this rule, backing a
-    /// fixed 15 / 20 / 30 cycles → 817 / 810 / 804 (30 cycles blocked the way in for team-mates
-    /// in three labs with larger targets, where parking had not been in the way).
-    pub vacate_clear_cycles: u32,
-
-    /// GiveWay: a "finished" message heard within this many cycles makes robots near the beacon
-    /// obstacles to go around.
-    pub give_way_memory: u32,
-    /// GiveWay: an obstacle towards the beacon closer than this is a parked robot to go around.
-    pub give_way_distance: f64,
-    /// GiveWay: after this many cycles of going round it waits in place.
-    pub give_way_max_cycles: u32,
-
-    /// MakeWay: a close call (an obstacle nearer than `avoid_front_distance` ahead, or a
-    /// collision) within this many cycles makes the robot jammed: it says so (`make_way::
-    /// jam_message`), and a jam heard within this many cycles from a team-mate that outranks it
-    /// (`make_way::outranks`) makes it give way.
-    pub jam_memory: u32,
-    /// MakeWay: cycles of backing away (at `careful_speed`, while the back is clear).
-    pub make_way_back_cycles: u32,
-    /// MakeWay: cycles it holds still in all, backing included.
-    pub make_way_cycles: u32,
-
-    /// The occupancy map: cell size, extent, how readings become evidence.
-    pub map: MapTuning,
-    /// The planner's clearance costs and search window.
-    pub plan: PlanTuning,
-    /// FollowPlan: replan at least every this many cycles. 10 → 6 measured: generated sets
-    /// 98.1 / 97.0 → 98.4 / 97.3 % (gen1 / gen3, 4000 runs each), medians 7 % faster,
-    /// competition labs 99.9 → 100 % (1380 runs), beacon off 73.9 → 75.8 %; 4 was better on
-    /// generated sets (98.6 / 97.3) but lost competition labs (99.7 %, 2760 runs).
-    pub plan_period: u32,
-    /// FollowPlan: a leg heads for the farthest of this many path cells ahead that the robot can
-    /// reach in a straight line...
-    pub plan_scan_cells: usize,
-    /// FollowPlan: ...and ends at most this far (units).
-    pub plan_max_leg: f64,
-    /// FollowPlan: a waypoint this close counts as reached.
-    pub plan_reach: f64,
-    /// FollowPlan, bearing only: the goal is this far along the beacon bearing (once the beacon
-    /// has been seen over a wall; before, see the next four and `FollowPlan::bearing_point`).
-    pub plan_bearing_distance: f64,
-    /// FollowPlan, bearing only: the goal is this much short of the first solid cell along the
-    /// bearing. Measured with the three below (`LABS=/tmp/genN SEEDS=8 measure_agent`, five
-    /// generated sets, 20000 runs): mean 99.04 → 99.22 % (`eval --seeds 4`: 99.04 → 99.30);
-    /// on the prototype, 0.4 / 0.6 / 0.9: 99.18 / 99.24 / 99.24.
-    pub plan_short_backoff: f64,
-    /// FollowPlan: the beacon seen over a wall that lies across the bearing nearer than this
-    /// (units) shows that walls are lower than the beacon (prototype, 1.2 / 2.0: 99.24 / 99.20 %).
-    pub plan_short_proof: f64,
-    /// FollowPlan: a bearing goal this close counts as reached: a short one with the beacon
-    /// still in sight shows that it lies beyond, a remembered one without it that it was not
-    /// there (the frontiers take over).
-    pub plan_short_arrival: f64,
-    /// FollowPlan: the short goal stands while the bearing is within this of it (radians;
-    /// prototype, 0.1 / 0.35: 99.18 / 99.24 %).
-    pub plan_short_agreement: f64,
-    /// FollowPlan: a beacon out of sight for fewer cycles than this still gives the bearing goal
-    /// it last gave (near a wall's corner the beacon blinks in and out of sight, and a robot
-    /// switching between that goal and the nearest frontier went nowhere; measured 0 → 100:
-    /// labs 99.3 → 99.9 %, 1380 runs, Ciber2003_Manga2 87 → 100 %).
-    pub plan_bearing_memory: u32,
-    /// FollowPlan: the beacon estimate is the goal only while its bearing is within this of the
-    /// beacon sensor's (radians).
-    pub plan_estimate_agreement: f64,
-    /// FollowPlan, no beacon: frontiers nearer than this are not goals (the robot sees them as
-    /// it goes). It must stay below the reach of the free evidence, 0.5 + `map.free_range`
-    /// (2.1), or the frontiers at the edge of what the sensors show are never goals: measured
-    /// on generated sets, 1.5 → 2.0 gave +0.4 %, 2.5 lost 4–15 %.
-    pub plan_frontier_distance: f64,
-    /// FollowPlan: a new obstacle on one of this many legs ahead forces a replan at once.
-    pub plan_checked_legs: usize,
-    /// FollowPlan: it slows to `careful_speed` only when the front reads nearer than this.
-    pub plan_slow_distance: f64,
-    /// FollowPlan: farther than this from the path, it replans.
-    pub plan_off_path: f64,
 }
 
-impl Default for Tuning {
+impl Default for AvoidTuning {
     fn default() -> Self {
-        Tuning {
-            ir_angles_deg: [0.0, 60.0, -60.0, 180.0],
-            ir_far_value: 0.25,
-            ir_max_range: 4.0,
-            ir_min_range: 0.01,
-            compass_gain: 0.3,
-            gps_gain: 0.05,
-            cruise_speed: 0.15,
-            careful_speed: 0.08,
-            avoid_front_distance: 0.25,
-            avoid_side_distance: 0.12,
-            avoid_turn_rate: 0.25,
-            avoid_min_speed: 0.01,
-            avoid_collision_cycles: 6,
+        AvoidTuning {
+            front_distance: 0.25,
+            side_distance: 0.12,
+            turn_rate: 0.25,
+            min_speed: 0.01,
+            collision_cycles: 6,
             contact_distance: 0.3,
-            clear_distance: 0.7,
-            beacon_turn_gain: 0.25,
-            beacon_rotate_bearing: 1.2,
-            beacon_max_age: 3,
-            triangulation_baseline: 0.5,
-            triangulation_min_angle: 0.2,
-            triangulation_window: 24,
-            approx_arrive_distance: 0.5,
-            follow_engage_distance: 0.8,
-            follow_set_distance: 0.45,
-            follow_kp: 0.25,
-            follow_kd: 0.6,
-            follow_max_turn: 0.2,
-            follow_corner_distance: 0.5,
-            follow_opening_turn: 0.12,
-            follow_lost_cycles: 25,
-            follow_max_cycles: 120,
-            follow_cooldown_cycles: 60,
-            wander_straight_fraction: 0.25,
-            wander_flip_probability: 0.05,
-            wander_turn_rate: 0.06,
-            bug_blocked_distance: 0.6,
-            bug_leave_margin: 0.5,
-            bug_min_cycles: 30,
-            bug_leave_turn: 0.8,
-            bug_max_cycles: 600,
+        }
+    }
+}
+
+/// ApproxBeacon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApproxBeaconTuning {
+    /// Within this distance of the estimate it stops trusting it (the agent drops an estimate
+    /// reached without finding the beacon).
+    pub arrive_distance: f64,
+}
+
+impl Default for ApproxBeaconTuning {
+    fn default() -> Self {
+        ApproxBeaconTuning {
+            arrive_distance: 0.5,
+        }
+    }
+}
+
+/// FollowWall, and the wall-following step WallBug and GiveWay share.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FollowWallTuning {
+    /// A wall closer than this to a side or front sensor engages wall following.
+    pub engage_distance: f64,
+    /// The distance (from the side sensor) to keep.
+    pub set_distance: f64,
+    /// Proportional gain (rad/cycle per unit of distance error).
+    pub kp: f64,
+    /// Derivative gain (rad/cycle per unit of error change per cycle).
+    pub kd: f64,
+    /// Largest steering turn (rad/cycle).
+    pub max_turn: f64,
+    /// A front obstacle closer than this is a corner: rotate away from the wall.
+    pub corner_distance: f64,
+    /// Turn rate towards the wall side after the wall was lost (an opening).
+    pub opening_turn: f64,
+    /// Cycles it keeps looking for a lost wall before letting go.
+    pub lost_cycles: u32,
+    /// Longest stretch of following one wall; then it lets go (to explore the open).
+    pub max_cycles: u32,
+    /// After letting go it does not engage again for this many cycles.
+    pub cooldown_cycles: u32,
+}
+
+impl Default for FollowWallTuning {
+    fn default() -> Self {
+        FollowWallTuning {
+            engage_distance: 0.8,
+            set_distance: 0.45,
+            kp: 0.25,
+            kd: 0.6,
+            max_turn: 0.2,
+            corner_distance: 0.5,
+            opening_turn: 0.12,
+            lost_cycles: 25,
+            max_cycles: 120,
+            cooldown_cycles: 60,
+        }
+    }
+}
+
+/// Wander.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WanderTuning {
+    /// Fraction of cycles driving straight.
+    pub straight_fraction: f64,
+    /// Probability per cycle that the turn side flips.
+    pub flip_probability: f64,
+    /// Turn rate while turning (rad/cycle).
+    pub turn_rate: f64,
+}
+
+impl Default for WanderTuning {
+    fn default() -> Self {
+        WanderTuning {
+            straight_fraction: 0.25,
+            flip_probability: 0.05,
+            turn_rate: 0.06,
+        }
+    }
+}
+
+/// WallBug.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WallBugTuning {
+    /// A beacon-side obstacle closer than this means a wall blocks the way.
+    pub blocked_distance: f64,
+    /// It leaves the wall only this much closer to the beacon than where it met it.
+    pub leave_margin: f64,
+    /// No distance estimate: minimum cycles along the wall before it may leave.
+    pub min_cycles: u32,
+    /// No distance estimate: leave only when the accumulated turning since the hit is below
+    /// this (radians; Pledge-style).
+    pub leave_turn: f64,
+    /// It gives up after this many cycles (and flips its side for the next wall).
+    pub max_cycles: u32,
+}
+
+impl Default for WallBugTuning {
+    fn default() -> Self {
+        WallBugTuning {
+            blocked_distance: 0.6,
+            leave_margin: 0.5,
+            min_cycles: 30,
+            leave_turn: 0.8,
+            max_cycles: 600,
+        }
+    }
+}
+
+/// Unstick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnstickTuning {
+    /// The robot counts as stuck when its pose stayed within this radius (units)...
+    pub stuck_radius: f64,
+    /// ...for this many cycles.
+    pub stuck_cycles: u32,
+    /// It rotates at least this many cycles before looking for a free front.
+    pub min_turn_cycles: u32,
+    /// It stops rotating once the front reads farther than this.
+    pub clear_distance: f64,
+    /// Longest rotation before driving out anyway.
+    pub max_turn_cycles: u32,
+    /// Cycles of driving out at the careful speed.
+    pub drive_cycles: u32,
+    /// Cycles the beacon seekers stand down after an escape.
+    pub explore_cycles: u32,
+}
+
+impl Default for UnstickTuning {
+    fn default() -> Self {
+        UnstickTuning {
             stuck_radius: 0.4,
             stuck_cycles: 40,
-            unstick_min_turn_cycles: 4,
-            unstick_clear_distance: 1.0,
-            unstick_max_turn_cycles: 25,
-            unstick_drive_cycles: 25,
-            unstick_explore_cycles: 120,
+            min_turn_cycles: 4,
+            clear_distance: 1.0,
+            max_turn_cycles: 25,
+            drive_cycles: 25,
+            explore_cycles: 120,
+        }
+    }
+}
+
+/// EscapeLoop and the visited grid it reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EscapeLoopTuning {
+    /// Visited grid: cell size (units).
+    pub visited_cell: f64,
+    /// A cell entered this many times (and every multiple) reveals a loop.
+    pub entries: u16,
+    /// Cycles the beacon seekers stand down after a loop was detected.
+    pub explore_cycles: u32,
+}
+
+impl Default for EscapeLoopTuning {
+    fn default() -> Self {
+        EscapeLoopTuning {
             visited_cell: 2.0,
-            loop_entries: 4,
-            loop_explore_cycles: 150,
+            entries: 4,
+            explore_cycles: 150,
+        }
+    }
+}
+
+/// Finish: the visit, the return and the end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FinishTuning {
+    /// Cycles to wait for an LED echo before going on anyway (an old simulator, a lost
+    /// datagram); also the longest braking before EndLed at home.
+    pub visit_wait_cycles: u32,
+    /// After the last visit: ReturningLed on (a later step, still on the target), then leave
+    /// the target before EndLed, so it stays free for the team (a FINISHED robot never moves
+    /// again, and a target of radius 1 holds one robot). Off: end where it visited.
+    pub vacate_target: bool,
+    /// With `vacate_target`: once ReturningLed is echoed, drive back to the start pose (Plan
+    /// plans the way; off without Plan in the behaviour list) and end there, instead of backing
+    /// out and ending by the target: the ways to the target stay free, and in competitive
+    /// scoring the return term falls to 0 at the start (spec §7.1). At home it brakes and ends
+    /// once the wheels are still, so the run's last step moves nothing and repeat runs end alike.
+    pub return_home: bool,
+    /// Cycles of backing out at the careful speed before EndLed, at most.
+    pub vacate_cycles: u32,
+    /// Backing out stops this many cycles after the ground sensor first reads no target (the
+    /// disc is then just out of the valid area, still over the target's edge): far enough to
+    /// free the target, not so far as to block the way in.
+    pub vacate_clear_cycles: u32,
+    /// Driving home: closer than this to the start pose it brakes and ends.
+    pub home_arrive_distance: f64,
+    /// Driving home: the creep onto the start pose ends after this many cycles.
+    pub home_arrive_cycles: u32,
+    /// Within this distance of the start pose Finish takes over from Plan and creeps onto it.
+    pub home_tolerance: f64,
+}
+
+impl Default for FinishTuning {
+    fn default() -> Self {
+        FinishTuning {
             visit_wait_cycles: 3,
             vacate_target: true,
-            vacate_cycles: 30,
             return_home: true,
-            home_tolerance: 0.5,
+            vacate_cycles: 30,
+            vacate_clear_cycles: 8,
             home_arrive_distance: 0.05,
             home_arrive_cycles: 60,
-            home_search_radius: 5.8,
-            home_detect_radius: 1.2,
-            home_clearance: 1.7,
-            home_search_cycles: 300,
-            sweep_give_up_cycles: 25,
-            vacate_clear_cycles: 8,
-            give_way_memory: 40,
-            give_way_distance: 0.8,
+            home_tolerance: 0.5,
+        }
+    }
+}
+
+/// The home-area search round the start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HomeSearchTuning {
+    /// Candidate centres lie within this distance of the start (the other starts of the
+    /// 2011–2014 labs lie up to 5.5 from the home area's centre, spec §7.1).
+    pub radius: f64,
+    /// A candidate is ruled out once the robot's centre passed this close (a home area of
+    /// radius 2 shows on the ground within 1.5 of its centre; the rest is margin for the pose
+    /// estimate).
+    pub detect_radius: f64,
+    /// A candidate has no obstacle of the map this close (the home areas are open floor of
+    /// radius 2 or more).
+    pub clearance: f64,
+    /// Cycles it may take before the robot concludes there is none (only when no team-mate
+    /// said).
+    pub cycles: u32,
+    /// A candidate headed for this many cycles without reaching it is ruled out (it lies
+    /// beyond a wall the map has not shown, or outside the lab).
+    pub give_up_cycles: u32,
+}
+
+impl Default for HomeSearchTuning {
+    fn default() -> Self {
+        HomeSearchTuning {
+            radius: 5.8,
+            detect_radius: 1.2,
+            clearance: 1.7,
+            cycles: 300,
+            give_up_cycles: 25,
+        }
+    }
+}
+
+/// GiveWay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GiveWayTuning {
+    /// A "finished" message heard within this many cycles makes robots near the beacon
+    /// obstacles to go around.
+    pub memory: u32,
+    /// An obstacle towards the beacon closer than this is a parked robot to go around.
+    pub distance: f64,
+    /// After this many cycles of going round it waits in place.
+    pub max_cycles: u32,
+}
+
+impl Default for GiveWayTuning {
+    fn default() -> Self {
+        GiveWayTuning {
+            memory: 40,
+            distance: 0.8,
+            max_cycles: 300,
+        }
+    }
+}
+
+/// MakeWay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MakeWayTuning {
+    /// A close call (an obstacle nearer than `avoid.front_distance` ahead, or a collision)
+    /// within this many cycles makes the robot jammed: it says so (`make_way::jam_message`),
+    /// and a jam heard within this many cycles from a team-mate that outranks it
+    /// (`make_way::outranks`) makes it give way.
+    pub jam_memory: u32,
+    /// Cycles of backing away (at the careful speed, while the back is clear).
+    pub back_cycles: u32,
+    /// Cycles it holds still in all, backing included.
+    pub cycles: u32,
+}
+
+impl Default for MakeWayTuning {
+    fn default() -> Self {
+        MakeWayTuning {
             jam_memory: 10,
-            make_way_back_cycles: 12,
-            make_way_cycles: 16,
-            give_way_max_cycles: 300,
-            map: MapTuning::default(),
-            plan: PlanTuning::default(),
-            plan_period: 6,
-            plan_scan_cells: 8,
-            plan_max_leg: 3.0,
-            plan_reach: 0.4,
-            plan_bearing_distance: 20.0,
-            plan_short_backoff: 0.6,
-            plan_short_proof: 1.5,
-            plan_short_arrival: 1.0,
-            plan_short_agreement: 0.2,
-            plan_bearing_memory: 100,
-            plan_estimate_agreement: 0.35,
-            plan_frontier_distance: 2.0,
-            plan_off_path: 1.0,
-            plan_slow_distance: 0.6,
-            plan_checked_legs: 3,
+            back_cycles: 12,
+            cycles: 16,
+        }
+    }
+}
+
+/// The Plan behaviour (`behaviours::plan`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanBehaviourTuning {
+    /// Replan at least every this many cycles (the map changes every cycle; the best trade
+    /// measured between generated and competition labs).
+    pub period: u32,
+    /// A leg heads for the farthest of this many path cells ahead that the robot can reach in
+    /// a straight line...
+    pub scan_cells: usize,
+    /// ...and ends at most this far (units).
+    pub max_leg: f64,
+    /// A waypoint this close counts as reached.
+    pub reach: f64,
+    /// Bearing only: the goal is this far along the beacon bearing (once the beacon has been
+    /// seen over a wall; before, see the next four and `Plan::bearing_point`).
+    pub bearing_distance: f64,
+    /// Bearing only: the goal is this much short of the first solid cell along the bearing
+    /// (the beacon lies short of a wall that hides it).
+    pub short_backoff: f64,
+    /// The beacon seen over a wall that lies across the bearing nearer than this (units) shows
+    /// that walls are lower than the beacon.
+    pub short_proof: f64,
+    /// A bearing goal this close counts as reached: a short one with the beacon still in sight
+    /// shows that it lies beyond, a remembered one without it that it was not there (the
+    /// frontiers take over).
+    pub short_arrival: f64,
+    /// The short goal stands while the bearing is within this of it (radians).
+    pub short_agreement: f64,
+    /// A beacon out of sight for fewer cycles than this still gives the bearing goal it last
+    /// gave: near a wall's corner the beacon blinks in and out of sight, and a robot switching
+    /// between that goal and the nearest frontier goes nowhere.
+    pub bearing_memory: u32,
+    /// The beacon estimate is the goal only while its bearing is within this of the beacon
+    /// sensor's (radians).
+    pub estimate_agreement: f64,
+    /// No beacon: frontiers nearer than this are not goals (the robot sees them as it goes).
+    /// It must stay below the reach of the free evidence, 0.5 + `map.free_range` (2.1), or
+    /// the frontiers at the edge of what the sensors show are never goals.
+    pub frontier_distance: f64,
+    /// A new obstacle on one of this many legs ahead forces a replan at once.
+    pub checked_legs: usize,
+    /// It slows to the careful speed only when the front reads nearer than this.
+    pub slow_distance: f64,
+    /// Farther than this from the path, it replans.
+    pub off_path: f64,
+}
+
+impl Default for PlanBehaviourTuning {
+    fn default() -> Self {
+        PlanBehaviourTuning {
+            period: 6,
+            scan_cells: 8,
+            max_leg: 3.0,
+            reach: 0.4,
+            bearing_distance: 20.0,
+            short_backoff: 0.6,
+            short_proof: 1.5,
+            short_arrival: 1.0,
+            short_agreement: 0.2,
+            bearing_memory: 100,
+            estimate_agreement: 0.35,
+            frontier_distance: 2.0,
+            checked_legs: 3,
+            slow_distance: 0.6,
+            off_path: 1.0,
         }
     }
 }

@@ -1,4 +1,4 @@
-//! GoToApproxBeacon: when the beacon is not visible, head for its triangulated estimate (see
+//! ApproxBeacon: when the beacon is not visible, head for its triangulated estimate (see
 //! `triangulation`), while the way there is clear and the estimate is not reached.
 
 use crate::agent::arbiter::Behaviour;
@@ -8,15 +8,15 @@ use crate::agent::motion::Command;
 use crate::agent::percept::Percept;
 
 #[derive(Debug, Default)]
-pub struct GoToApproxBeacon;
+pub struct ApproxBeacon;
 
-impl GoToApproxBeacon {
-    pub fn new() -> GoToApproxBeacon {
-        GoToApproxBeacon
+impl ApproxBeacon {
+    pub fn new() -> ApproxBeacon {
+        ApproxBeacon
     }
 }
 
-impl Behaviour for GoToApproxBeacon {
+impl Behaviour for ApproxBeacon {
     fn name(&self) -> &'static str {
         "approx-beacon"
     }
@@ -27,9 +27,10 @@ impl Behaviour for GoToApproxBeacon {
         }
         let t = &m.tuning;
         m.goal().is_some_and(|g| {
-            g.distance.is_some_and(|d| d > t.approx_arrive_distance)
-                && (g.bearing.abs() > t.beacon_rotate_bearing
-                    || p.clear_towards(g.bearing, t.clear_distance))
+            g.distance
+                .is_some_and(|d| d > t.approx_beacon.arrive_distance)
+                && (g.bearing.abs() > t.steer.rotate_bearing
+                    || p.clear_towards(g.bearing, t.beacon.clear_distance))
         })
     }
 
@@ -60,11 +61,11 @@ mod tests {
         let scene = Scene::new(5).build();
         let mut m = scene.memory();
         with_estimate_at(&mut m, 5.0, 5.0);
-        let mut b = GoToApproxBeacon::new();
+        let mut b = ApproxBeacon::new();
         assert!(b.wants_control(&scene.percept(), &m));
         // Estimate at 45° to the left: arc left.
         let (l, r) = wheels(&b.command(&scene.percept(), &mut m));
-        assert!((r - l - m.tuning.beacon_turn_gain * std::f64::consts::FRAC_PI_4).abs() < 1e-9);
+        assert!((r - l - m.tuning.steer.turn_gain * std::f64::consts::FRAC_PI_4).abs() < 1e-9);
     }
 
     #[test]
@@ -72,16 +73,16 @@ mod tests {
         let seen = Scene::new(5).beacon_deg(10.0).build();
         let mut m = seen.memory();
         with_estimate_at(&mut m, 5.0, 0.0);
-        assert!(!GoToApproxBeacon::new().wants_control(&seen.percept(), &m));
+        assert!(!ApproxBeacon::new().wants_control(&seen.percept(), &m));
 
         let hidden = Scene::new(5).build();
         let mut m = hidden.memory();
         with_estimate_at(&mut m, 0.3, 0.0);
-        assert!(!GoToApproxBeacon::new().wants_control(&hidden.percept(), &m));
+        assert!(!ApproxBeacon::new().wants_control(&hidden.percept(), &m));
 
         let blocked = Scene::new(5).distances([0.5, 3.0, 3.0, 3.0]).build();
         let mut m = blocked.memory();
         with_estimate_at(&mut m, 6.0, 0.0);
-        assert!(!GoToApproxBeacon::new().wants_control(&blocked.percept(), &m));
+        assert!(!ApproxBeacon::new().wants_control(&blocked.percept(), &m));
     }
 }

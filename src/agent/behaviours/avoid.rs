@@ -1,7 +1,7 @@
-//! AvoidCollision: moving forward with an obstacle very close → stop and rotate towards the freer
+//! Avoid: moving forward with an obstacle very close → stop and rotate towards the freer
 //! side, keeping the chosen side until the way ahead is clear.
 //!
-//! A collision keeps it in control for `avoid_collision_cycles`, backing straight away from the
+//! A collision keeps it in control for `avoid.collision_cycles`, backing straight away from the
 //! contact: the simulator refuses any move that ends within the robot's radius of a wall, so a
 //! robot touching a corner stays pinned while it rotates (motor noise gives every rotation a
 //! little translation, often towards the corner) and only a translation away frees it. When the
@@ -36,18 +36,18 @@ impl Behaviour for Avoid {
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         let t = &m.tuning;
         if p.colliding() {
-            self.hold_until = m.cycle.saturating_add(t.avoid_collision_cycles);
+            self.hold_until = m.cycle.saturating_add(t.avoid.collision_cycles);
             self.escape = m
                 .contact_bearing
                 .map(|b| if b.cos() > 0.0 { -1.0 } else { 1.0 });
         }
         // A disc turning in place does not run into anything: only a robot moving forward
         // needs stopping (and letting it turn avoids undoing the turn of the behaviour below).
-        let moving = 0.5 * (m.wheel_outputs.0 + m.wheel_outputs.1) > t.avoid_min_speed;
+        let moving = 0.5 * (m.wheel_outputs.0 + m.wheel_outputs.1) > t.avoid.min_speed;
         let close = (moving
-            && (p.front() < t.avoid_front_distance
-                || p.left() < t.avoid_side_distance
-                || p.right() < t.avoid_side_distance))
+            && (p.front() < t.avoid.front_distance
+                || p.left() < t.avoid.side_distance
+                || p.right() < t.avoid.side_distance))
             || m.cycle < self.hold_until;
         if !close {
             self.turning = None;
@@ -62,9 +62,9 @@ impl Behaviour for Avoid {
             && let Some(direction) = self.escape
         {
             let room = if direction > 0.0 { p.front() } else { p.back() };
-            if room > t.avoid_front_distance {
+            if room > t.avoid.front_distance {
                 m.wall_error = None;
-                return Command::forward(direction * t.careful_speed);
+                return Command::forward(direction * t.speed.careful);
             }
         }
         let side = *self.turning.get_or_insert_with(|| {
@@ -75,7 +75,7 @@ impl Behaviour for Avoid {
             }
         });
         m.wall_error = None;
-        Command::rotate(side.sign() * m.tuning.avoid_turn_rate)
+        Command::rotate(side.sign() * m.tuning.avoid.turn_rate)
     }
 }
 
@@ -147,7 +147,7 @@ mod tests {
             wheels(&avoid.command(&scene.percept(), &mut m)),
             (-0.08, -0.08)
         );
-        // Free again: it keeps backing for `avoid_collision_cycles`, then lets go.
+        // Free again: it keeps backing for `avoid.collision_cycles`, then lets go.
         let free = Scene::new(8).distances([0.8, 2.0, 0.4, 2.0]).build();
         m.cycle = 8;
         m.contact_bearing = None;
@@ -156,7 +156,7 @@ mod tests {
             wheels(&avoid.command(&free.percept(), &mut m)),
             (-0.08, -0.08)
         );
-        m.cycle = 7 + m.tuning.avoid_collision_cycles;
+        m.cycle = 7 + m.tuning.avoid.collision_cycles;
         assert!(!avoid.wants_control(&free.percept(), &m));
 
         // A contact behind: forward.

@@ -1,4 +1,4 @@
-//! GoToBeacon: the beacon is visible and the IR sensors say the way towards it is clear → head
+//! Beacon: the beacon is visible and the IR sensors say the way towards it is clear → head
 //! for it.
 
 use crate::agent::arbiter::Behaviour;
@@ -8,15 +8,15 @@ use crate::agent::motion::Command;
 use crate::agent::percept::Percept;
 
 #[derive(Debug, Default)]
-pub struct GoToBeacon;
+pub struct Beacon;
 
-impl GoToBeacon {
-    pub fn new() -> GoToBeacon {
-        GoToBeacon
+impl Beacon {
+    pub fn new() -> Beacon {
+        Beacon
     }
 }
 
-impl Behaviour for GoToBeacon {
+impl Behaviour for Beacon {
     fn name(&self) -> &'static str {
         "beacon"
     }
@@ -28,7 +28,7 @@ impl Behaviour for GoToBeacon {
         let t = &m.tuning;
         m.beacon_bearing.is_some_and(|b| {
             // Turning on the spot towards a beacon behind is always possible.
-            b.abs() > t.beacon_rotate_bearing || p.clear_towards(b, t.clear_distance)
+            b.abs() > t.steer.rotate_bearing || p.clear_towards(b, t.beacon.clear_distance)
         })
     }
 
@@ -46,13 +46,13 @@ mod tests {
     #[test]
     fn heads_for_a_visible_beacon_on_a_clear_way() {
         let scene = Scene::new(5).beacon_deg(20.0).build();
-        let mut b = GoToBeacon::new();
+        let mut b = Beacon::new();
         let mut m = scene.memory();
         assert!(b.wants_control(&scene.percept(), &m));
         let (l, r) = wheels(&b.command(&scene.percept(), &mut m));
         let bearing = 20f64.to_radians();
         assert!(
-            (r - l - m.tuning.beacon_turn_gain * bearing).abs() < 1e-12,
+            (r - l - m.tuning.steer.turn_gain * bearing).abs() < 1e-12,
             "turns left by gain·bearing"
         );
         assert!((l + r) / 2.0 > 0.08, "drives on");
@@ -64,13 +64,13 @@ mod tests {
             .beacon_deg(50.0)
             .distances([3.0, 0.4, 3.0, 3.0])
             .build();
-        assert!(!GoToBeacon::new().wants_control(&blocked.percept(), &blocked.memory()));
+        assert!(!Beacon::new().wants_control(&blocked.percept(), &blocked.memory()));
         let unseen = Scene::new(5).build();
-        assert!(!GoToBeacon::new().wants_control(&unseen.percept(), &unseen.memory()));
+        assert!(!Beacon::new().wants_control(&unseen.percept(), &unseen.memory()));
         let seen = Scene::new(5).beacon_deg(0.0).build();
         let mut m = seen.memory();
         m.explore_until = 10;
-        assert!(!GoToBeacon::new().wants_control(&seen.percept(), &m));
+        assert!(!Beacon::new().wants_control(&seen.percept(), &m));
     }
 
     #[test]
@@ -79,7 +79,7 @@ mod tests {
             .beacon_deg(-150.0)
             .distances([0.5, 3.0, 3.0, 0.3])
             .build();
-        let mut b = GoToBeacon::new();
+        let mut b = Beacon::new();
         let mut m = scene.memory();
         assert!(b.wants_control(&scene.percept(), &m));
         assert_eq!(

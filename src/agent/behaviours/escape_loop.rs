@@ -1,5 +1,5 @@
 //! EscapeLoop: a coarse memory of visited places breaks loops. The agent counts entries into
-//! cells of a coarse grid; when a cell has been entered `loop_entries` times (and every multiple),
+//! cells of a coarse grid; when a cell has been entered `escape_loop.entries` times (and every multiple),
 //! a loop is declared: the wall followers flip side, the beacon seekers stand down for a while,
 //! and this behaviour heads for the least-entered neighbouring cell whenever the way is open.
 
@@ -24,11 +24,11 @@ pub fn note_visit(m: &mut Memory) {
     let Some(entries) = m.visited.visit(m.pose.x, m.pose.y) else {
         return;
     };
-    let every = m.tuning.loop_entries.max(1);
+    let every = m.tuning.escape_loop.entries.max(1);
     if entries >= every && entries % every == 0 {
         m.loops_detected += 1;
         m.side_bias = m.side_bias.flipped();
-        m.explore_until = m.cycle.saturating_add(m.tuning.loop_explore_cycles);
+        m.explore_until = m.cycle.saturating_add(m.tuning.escape_loop.explore_cycles);
         m.explore_point = Some(m.visited.least_visited_neighbour(m.pose.x, m.pose.y));
     }
 }
@@ -43,12 +43,12 @@ impl Behaviour for EscapeLoop {
         let Some((x, y)) = m.explore_point else {
             return false;
         };
-        m.exploring() && p.clear_towards(m.pose.bearing_to(x, y), t.follow_engage_distance)
+        m.exploring() && p.clear_towards(m.pose.bearing_to(x, y), t.follow_wall.engage_distance)
     }
 
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
         if let Some((x, y)) = m.explore_point
-            && m.pose.distance_to(x, y) < 0.5 * m.tuning.visited_cell
+            && m.pose.distance_to(x, y) < 0.5 * m.tuning.escape_loop.visited_cell
         {
             // Reached: on to the next least-visited place.
             m.explore_point = Some(m.visited.least_visited_neighbour(m.pose.x, m.pose.y));

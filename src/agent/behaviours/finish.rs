@@ -4,10 +4,10 @@
 //! targets), and the robot goes on with its mission. Once every target is visited as far as it
 //! can tell (`Mission::all_visited`) and it stands on one, ReturningLed goes on in a later step
 //! (in competitive scoring that starts the return and takes 100 off the penalty), then it drives
-//! home (`Tuning::return_home`: FollowPlan plans the way to the start pose, Finish brakes there
-//! and sends EndLed once the wheels are still). With `return_home` off it instead backs out the
-//! way it came until `vacate_clear_cycles` after the ground sensor reads no target (at most
-//! `vacate_cycles`), and then sends EndLed. Without `vacate_target`, it parks where it entered
+//! home (`FinishTuning::return_home`: Plan plans the way to the start pose, Finish brakes there
+//! and sends EndLed once the wheels are still). With `finish.return_home` off it instead backs out the
+//! way it came until `finish.vacate_clear_cycles` after the ground sensor reads no target (at most
+//! `finish.vacate_cycles`), and then sends EndLed. Without `finish.vacate_target`, it parks where it entered
 //! (braking at once, so at the edge of the valid disc). Either way it then says
 //! `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
 //!
@@ -70,12 +70,12 @@ pub fn calls_for_finish(p: &Percept, m: &Memory) -> bool {
 
 /// Cycles past the LED echo that a visit may take to show in the ground reading: its latency.
 fn confirm_cycles(m: &Memory) -> u32 {
-    m.tuning.visit_wait_cycles + m.params.ground_latency
+    m.tuning.finish.visit_wait_cycles + m.params.ground_latency
 }
 
 /// ReturningLed on (and VisitingLed off), or the visit over and the mission going on.
 fn after_visit(m: &mut Memory, now: u32) -> Command {
-    if m.mission.all_visited() && m.tuning.vacate_target {
+    if m.mission.all_visited() && m.tuning.finish.vacate_target {
         m.finish = FinishPhase::Announcing { since: now };
         Command::brake().with_visiting(false).with_returning(true)
     } else if m.mission.all_visited() {
@@ -106,8 +106,10 @@ impl Behaviour for Finish {
     fn wants_control(&mut self, p: &Percept, m: &Memory) -> bool {
         match m.finish {
             FinishPhase::Idle => calls_for_finish(p, m),
-            // The way home is FollowPlan's; Finish only ends the run there.
-            FinishPhase::Homing { .. } => m.pose.distance_to(0.0, 0.0) < m.tuning.home_tolerance,
+            // The way home is Plan's; Finish only ends the run there.
+            FinishPhase::Homing { .. } => {
+                m.pose.distance_to(0.0, 0.0) < m.tuning.finish.home_tolerance
+            }
             _ => true,
         }
     }
@@ -198,9 +200,9 @@ fn visiting(p: &Percept, m: &mut Memory, now: u32, since: u32, target: usize) ->
 /// ReturningLed sent: braking until it is echoed, then home or backing out.
 fn announcing(p: &Percept, m: &mut Memory, now: u32, since: u32) -> Command {
     let echoed = p.leds.is_some_and(|l| l.returning);
-    if !(echoed || now.saturating_sub(since) >= m.tuning.visit_wait_cycles) {
+    if !(echoed || now.saturating_sub(since) >= m.tuning.finish.visit_wait_cycles) {
         Command::brake()
-    } else if m.tuning.return_home {
+    } else if m.tuning.finish.return_home {
         m.finish = FinishPhase::Homing { since: now };
         Command::brake()
     } else {
@@ -208,7 +210,7 @@ fn announcing(p: &Percept, m: &mut Memory, now: u32, since: u32) -> Command {
             since: now,
             off_at: None,
         };
-        Command::forward(-m.tuning.careful_speed)
+        Command::forward(-m.tuning.speed.careful)
     }
 }
 
@@ -217,14 +219,14 @@ fn vacating(p: &Percept, m: &mut Memory, now: u32, since: u32, off_at: Option<u3
     let t = &m.tuning;
     let left_target = p.ground.is_some_and(|g| g.fresh && g.value < 0);
     let off_at = off_at.or(left_target.then_some(now));
-    if now.saturating_sub(since) >= t.vacate_cycles
-        || off_at.is_some_and(|off| now.saturating_sub(off) >= t.vacate_clear_cycles)
-        || p.back() < t.avoid_front_distance
+    if now.saturating_sub(since) >= t.finish.vacate_cycles
+        || off_at.is_some_and(|off| now.saturating_sub(off) >= t.finish.vacate_clear_cycles)
+        || p.back() < t.avoid.front_distance
         || p.colliding()
     {
         done(m)
     } else {
-        let speed = t.careful_speed;
+        let speed = t.speed.careful;
         m.finish = FinishPhase::Vacating { since, off_at };
         Command::forward(-speed)
     }
@@ -235,12 +237,12 @@ fn vacating(p: &Percept, m: &mut Memory, now: u32, since: u32, off_at: Option<u3
 fn arriving(m: &mut Memory, now: u32, since: u32, braking: bool) -> Command {
     let t = &m.tuning;
     if !braking
-        && m.pose.distance_to(0.0, 0.0) > t.home_arrive_distance
-        && now.saturating_sub(since) < t.home_arrive_cycles
+        && m.pose.distance_to(0.0, 0.0) > t.finish.home_arrive_distance
+        && now.saturating_sub(since) < t.finish.home_arrive_cycles
     {
         return go_to(m, 0.0, 0.0);
     }
-    let wait = t.visit_wait_cycles;
+    let wait = t.finish.visit_wait_cycles;
     let since = if braking { since } else { now };
     m.finish = FinishPhase::Arriving {
         since,
@@ -266,7 +268,7 @@ mod tests {
         let mut finish = Finish::new();
         let on = Scene::new(10).ground(0).build();
         let mut m = on.memory();
-        m.tuning.vacate_target = false;
+        m.tuning.finish.vacate_target = false;
         finish.command(&on.percept(), &mut m);
         // No echo yet at 11: keep visiting and braking.
         m.cycle = 11;
@@ -357,8 +359,8 @@ mod tests {
         let mut finish = Finish::new();
         let on = Scene::new(10).ground(0).build();
         let mut m = on.memory();
-        assert!(m.tuning.vacate_target, "on by default");
-        m.tuning.return_home = false;
+        assert!(m.tuning.finish.vacate_target, "on by default");
+        m.tuning.finish.return_home = false;
         let c = finish.command(&on.percept(), &mut m);
         assert_eq!((c.visiting_led, c.returning_led), (Some(true), None));
         let visited = Leds {
@@ -387,8 +389,8 @@ mod tests {
         );
         assert_eq!(wheels(&c), (-0.08, -0.08));
         // Still on the target at 13; the ground sensor first reads no target at 20: it backs on
-        // for `vacate_clear_cycles` more, then ends.
-        let clear = m.tuning.vacate_clear_cycles;
+        // for `finish.vacate_clear_cycles` more, then ends.
+        let clear = m.tuning.finish.vacate_clear_cycles;
         let mut after_max = m.clone();
         m.cycle = 13;
         let c = finish.command(&Scene::new(13).ground(0).build().percept(), &mut m);
@@ -402,8 +404,8 @@ mod tests {
         let c = finish.command(&Scene::new(20 + clear).build().percept(), &mut m);
         assert_eq!((c.drive, c.end_led), (Drive::Brake, Some(true)));
         assert_eq!(m.finish, FinishPhase::Done);
-        // A ground sensor that never reads off the target: it ends after `vacate_cycles`.
-        let end = 12 + after_max.tuning.vacate_cycles;
+        // A ground sensor that never reads off the target: it ends after `finish.vacate_cycles`.
+        let end = 12 + after_max.tuning.finish.vacate_cycles;
         after_max.cycle = end - 1;
         let c = finish.command(
             &Scene::new(end - 1).ground(0).build().percept(),
@@ -420,7 +422,7 @@ mod tests {
         let mut finish = Finish::new();
         let on = Scene::new(10).ground(0).build();
         let mut m = on.memory();
-        assert!(m.tuning.return_home, "on by default");
+        assert!(m.tuning.finish.return_home, "on by default");
         m.pose.x = 6.0;
         m.finish = FinishPhase::Announcing { since: 10 };
         let returning = Leds {

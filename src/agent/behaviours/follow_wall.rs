@@ -16,30 +16,30 @@ pub fn follow_step(p: &Percept, m: &mut Memory, side: Side) -> Command {
         Side::Left => p.left(),
         Side::Right => p.right(),
     };
-    if p.front() < t.follow_corner_distance {
+    if p.front() < t.follow_wall.corner_distance {
         m.wall_error = None;
-        return Command::rotate(-s * t.avoid_turn_rate);
+        return Command::rotate(-s * t.avoid.turn_rate);
     }
-    if side_distance > 2.0 * t.follow_engage_distance {
+    if side_distance > 2.0 * t.follow_wall.engage_distance {
         m.wall_error = None;
         // No wall on the side: an obstacle ahead is met by turning away (it becomes the wall),
         // otherwise it is an opening to turn into.
-        let away = if p.front() < t.follow_engage_distance {
+        let away = if p.front() < t.follow_wall.engage_distance {
             -1.0
         } else {
             1.0
         };
-        return Command::arc(t.careful_speed, away * s * t.follow_opening_turn);
+        return Command::arc(t.speed.careful, away * s * t.follow_wall.opening_turn);
     }
-    let error = side_distance - t.follow_set_distance;
+    let error = side_distance - t.follow_wall.set_distance;
     let change = m.wall_error.map_or(0.0, |previous| error - previous);
     m.wall_error = Some(error);
-    let turn = (s * (t.follow_kp * error + t.follow_kd * change))
-        .clamp(-t.follow_max_turn, t.follow_max_turn);
-    let speed = if p.front() < 2.0 * t.follow_engage_distance {
-        t.careful_speed
+    let turn = (s * (t.follow_wall.kp * error + t.follow_wall.kd * change))
+        .clamp(-t.follow_wall.max_turn, t.follow_wall.max_turn);
+    let speed = if p.front() < 2.0 * t.follow_wall.engage_distance {
+        t.speed.careful
     } else {
-        t.cruise_speed
+        t.speed.cruise
     };
     Command::arc(speed, turn)
 }
@@ -76,11 +76,11 @@ impl Behaviour for FollowWall {
             self.loops_seen = m.loops_detected;
             self.side = self.side.map(Side::flipped);
         }
-        let engage = t.follow_engage_distance;
+        let engage = t.follow_wall.engage_distance;
         let (left, right, front) = (p.left(), p.right(), p.front());
-        if self.side.is_some() && m.cycle.saturating_sub(self.since) > t.follow_max_cycles {
+        if self.side.is_some() && m.cycle.saturating_sub(self.since) > t.follow_wall.max_cycles {
             self.side = None;
-            self.cooldown_until = m.cycle.saturating_add(t.follow_cooldown_cycles);
+            self.cooldown_until = m.cycle.saturating_add(t.follow_wall.cooldown_cycles);
         }
         match self.side {
             Some(side) => {
@@ -93,7 +93,7 @@ impl Behaviour for FollowWall {
                 } else {
                     self.lost_for += 1;
                 }
-                if self.lost_for > t.follow_lost_cycles {
+                if self.lost_for > t.follow_wall.lost_cycles {
                     self.side = None;
                     return false;
                 }
@@ -171,7 +171,7 @@ mod tests {
         let kept = (0..30)
             .filter(|_| f.wants_control(&open.percept(), &m))
             .count();
-        assert_eq!(kept, 24, "keeps looking for follow_lost_cycles");
+        assert_eq!(kept, 24, "keeps looking for follow_wall.lost_cycles");
     }
 
     #[test]

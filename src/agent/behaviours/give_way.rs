@@ -37,17 +37,17 @@ impl Behaviour for GiveWay {
             self.going_round = None;
             return false;
         };
-        let towards_goal = goal.bearing.abs() < t.beacon_rotate_bearing;
+        let towards_goal = goal.bearing.abs() < t.steer.rotate_bearing;
         let obstacle = p.distance_towards(goal.bearing);
         if self.going_round.is_some() {
-            if towards_goal && obstacle > t.clear_distance {
+            if towards_goal && obstacle > t.beacon.clear_distance {
                 self.going_round = None;
                 return false;
             }
             return true;
         }
         let near = goal.distance.is_none_or(|d| d < NEAR_TARGET);
-        if near && towards_goal && obstacle < t.give_way_distance {
+        if near && towards_goal && obstacle < t.give_way.distance {
             self.going_round = Some((m.side_bias, m.cycle));
             return true;
         }
@@ -58,7 +58,7 @@ impl Behaviour for GiveWay {
         let Some((side, since)) = self.going_round else {
             return Command::idle();
         };
-        if m.cycle.saturating_sub(since) > m.tuning.give_way_max_cycles {
+        if m.cycle.saturating_sub(since) > m.tuning.give_way.max_cycles {
             return Command::brake();
         }
         follow_step(p, m, side)
@@ -86,7 +86,7 @@ mod tests {
         // Going round with the parked robot on the left, turning out right at first.
         let (l, r) = wheels(&g.command(&scene.percept(), &mut m));
         assert!(l > r);
-        // The way opens: it lets GoToBeacon drive in.
+        // The way opens: it lets Beacon drive in.
         let open = Scene::new(51).beacon_deg(5.0).build();
         m.cycle = 51;
         assert!(!g.wants_control(&open.percept(), &m));

@@ -1,10 +1,10 @@
 //! MakeWay: two team-mates jammed against each other (in a doorway, head on in a corridor)
 //! each see an obstacle where their map is free, back off, replan the same way and meet again,
-//! over and over. Every robot with a close call (an obstacle within `avoid_front_distance` ahead,
-//! or a collision) says so for `jam_memory` cycles (`JAM_MESSAGE`, or `HOMING_JAM_MESSAGE`
+//! over and over. Every robot with a close call (an obstacle within `avoid.front_distance` ahead,
+//! or a collision) says so for `make_way.jam_memory` cycles (`JAM_MESSAGE`, or `HOMING_JAM_MESSAGE`
 //! while it drives home after its visit); one that is jammed itself and hears it from a
 //! team-mate that outranks it (within the simulator's 8 units, see `outranks`) gives way: it
-//! backs away while its back is clear and holds still, `make_way_cycles` in all. Ids are
+//! backs away while its back is clear and holds still, `make_way.cycles` in all. Ids are
 //! distinct, so of two jammed robots exactly one gives way.
 //!
 //! A robot driving home outranks every explorer: near a small target the robots that want in
@@ -65,7 +65,7 @@ impl Behaviour for MakeWay {
             return false;
         }
         if let Some(since) = self.since {
-            if m.cycle.saturating_sub(since) < m.tuning.make_way_cycles {
+            if m.cycle.saturating_sub(since) < m.tuning.make_way.cycles {
                 return true;
             }
             self.since = None;
@@ -80,10 +80,12 @@ impl Behaviour for MakeWay {
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
         let t = &m.tuning;
         let since = self.since.unwrap_or(m.cycle);
-        m.holding_until = since.saturating_add(t.make_way_cycles);
+        m.holding_until = since.saturating_add(t.make_way.cycles);
         m.wall_error = None;
-        if m.cycle.saturating_sub(since) < t.make_way_back_cycles && p.back() > t.clear_distance {
-            Command::forward(-t.careful_speed)
+        if m.cycle.saturating_sub(since) < t.make_way.back_cycles
+            && p.back() > t.beacon.clear_distance
+        {
+            Command::forward(-t.speed.careful)
         } else {
             Command::brake()
         }
@@ -133,20 +135,20 @@ mod tests {
         let mut w = MakeWay::new();
         jammed_against_a_lower_id(&mut m, 100);
         assert!(w.wants_control(&p, &m));
-        let back = m.tuning.careful_speed;
+        let back = m.tuning.speed.careful;
         assert_eq!(wheels(&w.command(&p, &mut m)), (-back, -back));
-        assert_eq!(m.holding_until, 100 + m.tuning.make_way_cycles);
+        assert_eq!(m.holding_until, 100 + m.tuning.make_way.cycles);
         // The jam is over (nothing heard, no close call) but the hold runs its course.
         m.close_call_at = None;
         m.jam_heard_at = None;
-        m.cycle = 100 + m.tuning.make_way_back_cycles;
+        m.cycle = 100 + m.tuning.make_way.back_cycles;
         assert!(w.wants_control(&p, &m));
         assert_eq!(
             w.command(&p, &mut m).wheel_inputs(0.1, 0.1),
             (-0.1, -0.1),
             "brakes"
         );
-        m.cycle = 100 + m.tuning.make_way_cycles;
+        m.cycle = 100 + m.tuning.make_way.cycles;
         assert!(!w.wants_control(&p, &m), "released");
     }
 
@@ -173,7 +175,7 @@ mod tests {
         assert!(!w.wants_control(&p, &m));
         // A lower id heard, but this robot had no close call: not its jam.
         m.jam_heard_at = Some(100);
-        m.close_call_at = Some(100 - m.tuning.jam_memory - 1);
+        m.close_call_at = Some(100 - m.tuning.make_way.jam_memory - 1);
         assert!(!w.wants_control(&p, &m));
         // Visiting the target: never.
         m.close_call_at = Some(100);

@@ -19,15 +19,15 @@ use super::tuning::Tuning;
 /// Head for a direction (radians, robot frame): rotate in place when it is far off the heading,
 /// otherwise arc towards it, slower when the front is close or the turn is sharp.
 pub fn steer_towards(bearing: f64, front: f64, t: &Tuning) -> Command {
-    if bearing.abs() > t.beacon_rotate_bearing {
-        return Command::rotate((0.5 * bearing).clamp(-t.avoid_turn_rate, t.avoid_turn_rate));
+    if bearing.abs() > t.steer.rotate_bearing {
+        return Command::rotate((0.5 * bearing).clamp(-t.avoid.turn_rate, t.avoid.turn_rate));
     }
-    let sharpness = (1.0 - bearing.abs() / t.beacon_rotate_bearing).max(0.2);
-    let mut speed = t.cruise_speed * sharpness;
-    if front < 2.0 * t.clear_distance {
-        speed = speed.min(t.careful_speed);
+    let sharpness = (1.0 - bearing.abs() / t.steer.rotate_bearing).max(0.2);
+    let mut speed = t.speed.cruise * sharpness;
+    if front < 2.0 * t.beacon.clear_distance {
+        speed = speed.min(t.speed.careful);
     }
-    Command::arc(speed, t.beacon_turn_gain * bearing)
+    Command::arc(speed, t.steer.turn_gain * bearing)
 }
 
 #[cfg(test)]
@@ -119,7 +119,7 @@ pub(crate) mod testkit {
                 &self.cache,
                 &self.params,
                 &self.tuning,
-                self.tuning.ir_angles_deg,
+                self.tuning.ir.angles_deg,
                 0,
             )
         }

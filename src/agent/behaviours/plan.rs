@@ -1,4 +1,4 @@
-//! FollowPlan: plan a path on the occupancy map (`map`, `planner`) to where the mission's
+//! Plan: plan a path on the occupancy map (`map`, `planner`) to where the mission's
 //! errand leads (`Memory::errand`): a point (the start, a target seen, the nearest target to
 //! switch ReturningLed on), the nearest place a home area could hide round the start
 //! (`PlanGoal::Sweep`), or, seeking a beacon, to the beacon — its
@@ -8,7 +8,7 @@
 //! follow it through a lookahead waypoint. It wants control whenever it has a path, so the
 //! reactive wall followers below it only act when planning fails.
 //!
-//! Replanning is amortised: every `plan_period` cycles, or at once when the goal moved, a new
+//! Replanning is amortised: every `plan.period` cycles, or at once when the goal moved, a new
 //! obstacle lies on the remaining path, or the robot left the path.
 
 use crate::agent::arbiter::Behaviour;
@@ -21,7 +21,7 @@ use crate::agent::percept::{Percept, wrap_angle};
 use crate::agent::planner::{PlanGoal, Planner};
 
 #[derive(Debug, Default)]
-pub struct FollowPlan {
+pub struct Plan {
     planner: Planner,
     /// Waypoints from the robot to the goal (straightened path, agent frame).
     path: Vec<(f64, f64)>,
@@ -66,9 +66,9 @@ fn distance_to_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
     (p.0 - a.0 - f * dx).hypot(p.1 - a.1 - f * dy)
 }
 
-impl FollowPlan {
-    pub fn new() -> FollowPlan {
-        FollowPlan::default()
+impl Plan {
+    pub fn new() -> Plan {
+        Plan::default()
     }
 
     /// The waypoints still ahead (agent frame).
@@ -91,7 +91,7 @@ impl FollowPlan {
     }
 
     /// The estimate when it agrees with what the beacon sensor shows (or nothing is shown), else
-    /// a point along the bearing (seen now, or within `plan_bearing_memory` cycles; see
+    /// a point along the bearing (seen now, or within `plan.bearing_memory` cycles; see
     /// `bearing_point`), else a frontier.
     fn beacon_goal(&mut self, m: &Memory) -> PlanGoal {
         if self.beacon != m.goal_beacon() {
@@ -104,7 +104,7 @@ impl FollowPlan {
         let t = &m.tuning;
         if let Some((x, y)) = m.beacon_estimate()
             && m.beacon_bearing.is_none_or(|b| {
-                wrap_angle(m.pose.bearing_to(x, y) - b).abs() < t.plan_estimate_agreement
+                wrap_angle(m.pose.bearing_to(x, y) - b).abs() < t.plan.estimate_agreement
             })
         {
             return PlanGoal::Point { x, y };
@@ -116,16 +116,16 @@ impl FollowPlan {
             return PlanGoal::Point { x, y };
         }
         if let Some((x, y, seen)) = self.bearing_goal
-            && m.cycle.saturating_sub(seen) < t.plan_bearing_memory
+            && m.cycle.saturating_sub(seen) < t.plan.bearing_memory
         {
-            if m.pose.distance_to(x, y) >= t.plan_short_arrival {
+            if m.pose.distance_to(x, y) >= t.plan.short_arrival {
                 return PlanGoal::Point { x, y };
             }
             // Reached without the beacon in sight: it was not there.
             self.bearing_goal = None;
         }
         PlanGoal::Frontier {
-            min_distance: t.plan_frontier_distance,
+            min_distance: t.plan.frontier_distance,
             heading: Some(m.pose.heading),
             skip_pockets: m.beacon_reporting,
             covered: m.covered,
@@ -135,42 +135,40 @@ impl FollowPlan {
     /// The goal for a beacon seen at `bearing` (robot frame; `direction` in the agent frame).
     ///
     /// Walls at least as high as the beacon hide it, so a beacon in sight lies short of the first
-    /// such wall along its bearing: the goal is `plan_short_backoff` short of the first solid
+    /// such wall along its bearing: the goal is `plan.short_backoff` short of the first solid
     /// cell on the bearing. Without this, a beacon glimpsed through a door gave a goal far
     /// beyond the wall behind it, the way there led round, and the robot lost sight and came
     /// back, over and over. A wall lower than the beacon does not hide it, though, and the
     /// robot cannot tell the heights apart from afar, so once it sees the beacon over a wall
-    /// close ahead (`plan_short_proof` or nearer, the rays of `wall_across_within`), or reaches the
+    /// close ahead (`plan.short_proof` or nearer, the rays of `wall_across_within`), or reaches the
     /// short goal with the beacon still in sight beyond, the goal is
-    /// `plan_bearing_distance` along the bearing for the rest of the run. While the bearing
-    /// stays within `plan_short_agreement` of the short goal, the short goal stands when the
+    /// `plan.bearing_distance` along the bearing for the rest of the run. While the bearing
+    /// stays within `plan.short_agreement` of the short goal, the short goal stands when the
     /// ray no longer meets a solid cell (the map's walls have gaps; a goal flickering between
     /// short and far made the robot turn back and forth).
     fn bearing_point(&mut self, m: &Memory, bearing: f64, direction: f64) -> (f64, f64) {
         let t = &m.tuning;
-        let far = t.plan_bearing_distance;
+        let far = t.plan.bearing_distance;
         let along = |d: f64| {
             (
                 m.pose.x + d * direction.cos(),
                 m.pose.y + d * direction.sin(),
             )
         };
-        if !self.beacon_over_walls
-            && FollowPlan::wall_across_within(m, direction, t.plan_short_proof)
-        {
+        if !self.beacon_over_walls && Plan::wall_across_within(m, direction, t.plan.short_proof) {
             self.beacon_over_walls = true;
         }
         if self.beacon_over_walls {
             self.short_goal = None;
             return along(far);
         }
-        if let Some(d) = FollowPlan::first_solid(m, direction, far) {
-            self.short_goal = Some(along((d - t.plan_short_backoff).max(0.0)));
+        if let Some(d) = Plan::first_solid(m, direction, far) {
+            self.short_goal = Some(along((d - t.plan.short_backoff).max(0.0)));
         } else if let Some((x, y)) = self.short_goal {
-            if m.pose.distance_to(x, y) < t.plan_short_arrival {
+            if m.pose.distance_to(x, y) < t.plan.short_arrival {
                 self.beacon_over_walls = true;
                 self.short_goal = None;
-            } else if wrap_angle(m.pose.bearing_to(x, y) - bearing).abs() >= t.plan_short_agreement
+            } else if wrap_angle(m.pose.bearing_to(x, y) - bearing).abs() >= t.plan.short_agreement
             {
                 self.short_goal = None;
             }
@@ -200,7 +198,7 @@ impl FollowPlan {
 
     /// The distance of the first solid cell along `direction` within `limit`.
     fn first_solid(m: &Memory, direction: f64, limit: f64) -> Option<f64> {
-        FollowPlan::ray(m, (m.pose.x, m.pose.y), direction, limit)
+        Plan::ray(m, (m.pose.x, m.pose.y), direction, limit)
             .find(|&(_, solid)| solid)
             .map(|(d, _)| d)
     }
@@ -214,7 +212,7 @@ impl FollowPlan {
         let (ux, uy) = (direction.cos(), direction.sin());
         let hits = OFFSETS.map(|offset| {
             let origin = (m.pose.x - uy * offset, m.pose.y + ux * offset);
-            FollowPlan::ray(m, origin, direction, limit + SPAN)
+            Plan::ray(m, origin, direction, limit + SPAN)
                 .filter(|&(_, solid)| solid)
                 .map(|(d, _)| d)
                 .collect::<Vec<f64>>()
@@ -247,10 +245,10 @@ impl FollowPlan {
             .iter()
             .enumerate()
             .skip(self.progress)
-            .take(m.tuning.plan_checked_legs)
+            .take(m.tuning.plan.checked_legs)
         {
             let clean = self.clean_legs.get(i).copied().unwrap_or(true);
-            if FollowPlan::leg_crosses(m, from, to, !clean) {
+            if Plan::leg_crosses(m, from, to, !clean) {
                 return true;
             }
             from = to;
@@ -266,7 +264,7 @@ impl FollowPlan {
         let Some(&next) = self.path().first() else {
             return true;
         };
-        if m.cycle.saturating_sub(at) >= t.plan_period {
+        if m.cycle.saturating_sub(at) >= t.plan.period {
             return true;
         }
         let goal_moved = match (self.planned_goal, goal) {
@@ -285,7 +283,7 @@ impl FollowPlan {
         if goal_moved {
             return true;
         }
-        if distance_to_segment((m.pose.x, m.pose.y), self.leg_start, next) > t.plan_off_path {
+        if distance_to_segment((m.pose.x, m.pose.y), self.leg_start, next) > t.plan.off_path {
             return true;
         }
         m.map.version() != self.planned_version && self.blocked(m)
@@ -302,9 +300,9 @@ impl FollowPlan {
         let planned = match goal {
             PlanGoal::Sweep { .. } => {
                 self.planner
-                    .plan_sweep(&m.map, start, goal, &m.tuning.plan, &m.sweep)
+                    .plan_sweep(&m.map, start, goal, &m.tuning.planner, &m.sweep)
             }
-            _ => self.planner.plan(&m.map, start, goal, &m.tuning.plan),
+            _ => self.planner.plan(&m.map, start, goal, &m.tuning.planner),
         };
         self.sweep_exhausted = matches!(goal, PlanGoal::Sweep { .. }) && planned.is_none();
         match planned {
@@ -313,25 +311,24 @@ impl FollowPlan {
                     &m.map,
                     start,
                     &cells,
-                    m.tuning.plan_scan_cells,
-                    m.tuning.plan_max_leg,
+                    m.tuning.plan.scan_cells,
+                    m.tuning.plan.max_leg,
                 );
                 let mut from = start;
                 self.clean_legs.clear();
                 for &to in &self.path {
-                    self.clean_legs
-                        .push(!FollowPlan::leg_crosses(m, from, to, false));
+                    self.clean_legs.push(!Plan::leg_crosses(m, from, to, false));
                     from = to;
                 }
             }
             _ => {
                 self.path.clear();
-                self.retry_at = m.cycle.saturating_add(m.tuning.plan_period);
+                self.retry_at = m.cycle.saturating_add(m.tuning.plan.period);
             }
         }
     }
 
-    /// A sweep candidate headed for `sweep_give_up_cycles` without being reached lies beyond a
+    /// A sweep candidate headed for `home_search.give_up_cycles` without being reached lies beyond a
     /// wall the map has not shown yet (or outside the lab): it is ruled out.
     fn give_up_unreachable_candidate(&mut self, m: &mut Memory) {
         let Some(&goal) = self.path.last() else {
@@ -342,7 +339,7 @@ impl FollowPlan {
             _ => m.cycle,
         };
         self.sweep_goal = Some((goal, since));
-        if m.cycle.saturating_sub(since) >= m.tuning.sweep_give_up_cycles {
+        if m.cycle.saturating_sub(since) >= m.tuning.home_search.give_up_cycles {
             m.sweep.cover(goal.0, goal.1, 1.0);
             self.sweep_goal = None;
         }
@@ -351,7 +348,7 @@ impl FollowPlan {
     /// Waypoints within reach count as reached.
     fn track(&mut self, m: &Memory) {
         while let Some(&(x, y)) = self.path.get(self.progress)
-            && m.pose.distance_to(x, y) < m.tuning.plan_reach
+            && m.pose.distance_to(x, y) < m.tuning.plan.reach
         {
             self.leg_start = (x, y);
             self.progress += 1;
@@ -359,7 +356,7 @@ impl FollowPlan {
     }
 }
 
-impl Behaviour for FollowPlan {
+impl Behaviour for Plan {
     fn name(&self) -> &'static str {
         "plan"
     }
@@ -403,7 +400,7 @@ impl Behaviour for FollowPlan {
         let t = &m.tuning;
         let bearing = m.pose.bearing_to(x, y);
         // The path keeps clear of the walls it knows: full speed unless something is close ahead.
-        let front = if p.front() < t.plan_slow_distance {
+        let front = if p.front() < t.plan.slow_distance {
             0.0
         } else {
             f64::INFINITY
@@ -428,11 +425,11 @@ mod tests {
         }
     }
 
-    /// A FollowPlan that has seen the beacon over a wall: its bearing goals are far.
-    fn over_low_walls() -> FollowPlan {
-        FollowPlan {
+    /// A Plan that has seen the beacon over a wall: its bearing goals are far.
+    fn over_low_walls() -> Plan {
+        Plan {
             beacon_over_walls: true,
-            ..FollowPlan::new()
+            ..Plan::new()
         }
     }
 
@@ -453,8 +450,8 @@ mod tests {
         m.beacon_bearing = Some(0.0);
         // The wall behind the beacon's room, 6 ahead (its cells span x 6.0–6.25).
         solid_wall_at(&mut m, 6.1);
-        let mut b = FollowPlan::new();
-        let backoff = m.tuning.plan_short_backoff;
+        let mut b = Plan::new();
+        let backoff = m.tuning.plan.short_backoff;
         let PlanGoal::Point { x, y } = b.goal(&m) else {
             panic!("a point goal")
         };
@@ -476,7 +473,7 @@ mod tests {
         let PlanGoal::Point { x: fx, y: fy } = b.goal(&m) else {
             panic!("a point goal")
         };
-        let far = m.tuning.plan_bearing_distance;
+        let far = m.tuning.plan.bearing_distance;
         assert!((fx - (2.0 + far * 1f64.cos())).abs() < 1e-9);
         assert!((fy - far * 1f64.sin()).abs() < 1e-9);
         assert!(!b.beacon_over_walls);
@@ -487,11 +484,11 @@ mod tests {
         let scene = Scene::new(5).beacon_deg(0.0).build();
         let mut m = scene.memory();
         m.beacon_bearing = Some(0.0);
-        let far = m.tuning.plan_bearing_distance;
+        let far = m.tuning.plan.bearing_distance;
         // A wall across the bearing 1.0 ahead, and the beacon in sight: it is lower than the
         // beacon.
         solid_wall_at(&mut m, 1.1);
-        let mut b = FollowPlan::new();
+        let mut b = Plan::new();
         assert_eq!(b.goal(&m), PlanGoal::Point { x: far, y: 0.0 });
         assert!(b.beacon_over_walls);
         // Later, 5 back from the same wall (too far to prove anything, near enough to cut a
@@ -510,7 +507,7 @@ mod tests {
         m.beacon_bearing = Some(0.0);
         let stray = m.map.cell_of(1.0, 0.0);
         m.map.add(stray, m.map.tuning().clamp);
-        let mut b = FollowPlan::new();
+        let mut b = Plan::new();
         let PlanGoal::Point { x, .. } = b.goal(&m) else {
             panic!("a point goal")
         };
@@ -538,13 +535,13 @@ mod tests {
         let mut m = scene.memory();
         m.beacon_bearing = Some(0.0);
         solid_wall_at(&mut m, 4.1);
-        let mut b = FollowPlan::new();
+        let mut b = Plan::new();
         let PlanGoal::Point { x, y } = b.goal(&m) else {
             panic!("a point goal")
         };
         // Out of sight, the robot went there: nothing.
         m.beacon_bearing = None;
-        let arrival = m.tuning.plan_short_arrival;
+        let arrival = m.tuning.plan.short_arrival;
         m.pose.x = x - arrival - 0.1;
         m.cycle += 10;
         assert_eq!(b.goal(&m), PlanGoal::Point { x, y }, "not yet");
@@ -617,7 +614,7 @@ mod tests {
         let mut m = scene.memory();
         let doorway = m.map.cell_of(1.5, 0.0);
         m.map.add(doorway, m.map.tuning().occupied_at + 1);
-        let mut b = FollowPlan::new();
+        let mut b = Plan::new();
         b.path = vec![(3.0, 0.0)];
         b.leg_start = (0.0, 0.0);
         // Planned through the weak cell (a half-painted doorway): not blocked by it.
@@ -638,7 +635,7 @@ mod tests {
         let scene = Scene::new(5).beacon_deg(0.0).build();
         let mut m = scene.memory();
         m.beacon_bearing = Some(0.0);
-        let mut b = FollowPlan::new();
+        let mut b = Plan::new();
         let seen = b.goal(&m);
         assert_eq!(seen, PlanGoal::Point { x: 20.0, y: 0.0 });
         // Out of sight (behind a corner), the robot turned and moved: same goal.
@@ -648,7 +645,7 @@ mod tests {
             y: 0.5,
             heading: 2.0,
         };
-        m.cycle = 5 + m.tuning.plan_bearing_memory - 1;
+        m.cycle = 5 + m.tuning.plan.bearing_memory - 1;
         assert_eq!(b.goal(&m), seen);
         m.cycle += 1;
         assert!(matches!(b.goal(&m), PlanGoal::Frontier { .. }));
@@ -658,7 +655,7 @@ mod tests {
     fn stands_down_on_the_target_and_explores_frontiers_without_a_beacon() {
         let on_target = Scene::new(5).ground(0).beacon_deg(0.0).build();
         let m = on_target.memory();
-        assert!(!FollowPlan::new().wants_control(&on_target.percept(), &m));
+        assert!(!Plan::new().wants_control(&on_target.percept(), &m));
 
         // No beacon: the nearest frontier of the observed free disc around the robot.
         let blind = Scene::new(5).build();
@@ -668,11 +665,11 @@ mod tests {
         for angle in [0.0, 1.0, -1.0, std::f64::consts::PI] {
             m.map.integrate_ir(m.pose, angle, 4.0, 4.0);
         }
-        let mut b = FollowPlan::new();
+        let mut b = Plan::new();
         assert!(b.wants_control(&blind.percept(), &m));
         let &(x, y) = b.path().last().expect("a frontier");
         let goal = m.map.cell_of(x, y);
         assert!(!m.map.observed(goal));
-        assert!(m.pose.distance_to(x, y) >= m.tuning.plan_frontier_distance);
+        assert!(m.pose.distance_to(x, y) >= m.tuning.plan.frontier_distance);
     }
 }

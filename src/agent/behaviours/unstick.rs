@@ -62,11 +62,11 @@ impl Behaviour for Unstick {
         match self.phase {
             Phase::Watching => {
                 let (ax, ay, since) = self.anchor;
-                if m.pose.distance_to(ax, ay) > t.stuck_radius {
+                if m.pose.distance_to(ax, ay) > t.unstick.stuck_radius {
                     self.rearm(m);
                     return false;
                 }
-                if m.cycle.saturating_sub(since) < t.stuck_cycles {
+                if m.cycle.saturating_sub(since) < t.unstick.stuck_cycles {
                     return false;
                 }
                 self.escapes += 1;
@@ -89,8 +89,8 @@ impl Behaviour for Unstick {
             }
             Phase::Turning { .. } => true,
             Phase::Driving { since } => {
-                if m.cycle.saturating_sub(since) >= t.unstick_drive_cycles
-                    || p.front() < t.avoid_front_distance
+                if m.cycle.saturating_sub(since) >= t.unstick.drive_cycles
+                    || p.front() < t.avoid.front_distance
                     || p.colliding()
                 {
                     self.rearm(m);
@@ -104,21 +104,21 @@ impl Behaviour for Unstick {
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
         let t = m.tuning.clone();
         if let Phase::Turning { side, since } = self.phase {
-            let turned_enough = m.cycle.saturating_sub(since) >= t.unstick_min_turn_cycles;
-            if (turned_enough && p.front() > t.unstick_clear_distance)
-                || m.cycle.saturating_sub(since) >= t.unstick_max_turn_cycles
+            let turned_enough = m.cycle.saturating_sub(since) >= t.unstick.min_turn_cycles;
+            if (turned_enough && p.front() > t.unstick.clear_distance)
+                || m.cycle.saturating_sub(since) >= t.unstick.max_turn_cycles
             {
                 self.phase = Phase::Driving { since: m.cycle };
                 m.side_bias = m.side_bias.flipped();
-                m.explore_until = m.cycle.saturating_add(t.unstick_explore_cycles);
+                m.explore_until = m.cycle.saturating_add(t.unstick.explore_cycles);
                 m.explore_point = None;
             } else {
                 m.wall_error = None;
-                return Command::rotate(side.sign() * t.avoid_turn_rate);
+                return Command::rotate(side.sign() * t.avoid.turn_rate);
             }
         }
         m.wall_error = None;
-        Command::forward(t.careful_speed)
+        Command::forward(t.speed.careful)
     }
 }
 
@@ -134,7 +134,7 @@ mod tests {
         let mut u = Unstick::new();
         let mut m = scene.memory();
         let p = scene.percept();
-        let stuck = m.tuning.stuck_cycles;
+        let stuck = m.tuning.unstick.stuck_cycles;
         assert!(!u.wants_control(&p, &m));
         m.cycle = stuck - 1;
         assert!(!u.wants_control(&p, &m), "not yet");
@@ -147,11 +147,11 @@ mod tests {
         );
         // Front opens after the minimum turn: drive out, beacon seekers stand down.
         let open = Scene::new(0).distances([2.0, 0.4, 2.0, 3.0]).build();
-        m.cycle = stuck + m.tuning.unstick_min_turn_cycles;
+        m.cycle = stuck + m.tuning.unstick.min_turn_cycles;
         assert!(u.wants_control(&open.percept(), &m));
         assert_eq!(wheels(&u.command(&open.percept(), &mut m)), (0.08, 0.08));
         assert!(m.exploring());
-        m.cycle += m.tuning.unstick_drive_cycles;
+        m.cycle += m.tuning.unstick.drive_cycles;
         assert!(!u.wants_control(&open.percept(), &m), "done driving");
     }
 
@@ -162,11 +162,11 @@ mod tests {
         let boxed = Scene::new(0).distances([0.3, 0.4, 2.0, 3.0]).build();
         let mut u = Unstick::new();
         let mut m = boxed.memory();
-        m.cycle = m.tuning.stuck_cycles;
+        m.cycle = m.tuning.unstick.stuck_cycles;
         assert!(u.wants_control(&boxed.percept(), &m));
         u.command(&boxed.percept(), &mut m);
         let open = Scene::new(0).distances([2.0, 0.4, 2.0, 3.0]).build();
-        m.cycle += m.tuning.unstick_min_turn_cycles;
+        m.cycle += m.tuning.unstick.min_turn_cycles;
         assert!(u.wants_control(&open.percept(), &m));
         assert_eq!(wheels(&u.command(&open.percept(), &mut m)), (0.08, 0.08));
         m.cycle += 1;
@@ -187,7 +187,7 @@ mod tests {
         let scene = Scene::new(0).distances([0.3, 0.4, 2.0, 3.0]).build();
         let mut u = Unstick::new();
         let mut m = scene.memory();
-        let stuck = m.tuning.stuck_cycles;
+        let stuck = m.tuning.unstick.stuck_cycles;
         // MakeWay holds the robot still until cycle `stuck + 10`.
         m.holding_until = stuck + 10;
         for cycle in 0..=stuck + 10 {
@@ -229,7 +229,7 @@ mod tests {
         let mut m = scene.memory();
         m.finished_heard_at = Some(0);
         assert!(!u.wants_control(&scene.percept(), &m));
-        m.cycle = m.tuning.stuck_cycles;
+        m.cycle = m.tuning.unstick.stuck_cycles;
         assert!(u.wants_control(&scene.percept(), &m));
     }
 }

@@ -2,7 +2,7 @@
 //! following it until the robot is closer to the beacon than where it met the wall and the way is
 //! clear. Without a distance estimate it leaves Pledge-style: after a minimum time along the wall,
 //! when its accumulated turning since the hit is small again and the way is clear. This stops
-//! GoToBeacon pulling the robot back against the wall each time wall following lets go.
+//! Beacon pulling the robot back against the wall each time wall following lets go.
 
 use crate::agent::arbiter::Behaviour;
 use crate::agent::behaviours::follow_wall::follow_step;
@@ -37,17 +37,17 @@ impl WallBug {
         let t = &m.tuning;
         let along = m.cycle.saturating_sub(e.since);
         // The goal must be clear and not behind the wall side.
-        let clear =
-            p.clear_towards(goal.bearing, t.clear_distance) && e.side.sign() * goal.bearing < 0.5;
+        let clear = p.clear_towards(goal.bearing, t.beacon.clear_distance)
+            && e.side.sign() * goal.bearing < 0.5;
         if !clear || along < 5 {
             return false;
         }
         match (m.beacon_estimate(), goal.distance) {
             (Some((bx, by)), Some(now)) => {
                 let hit = (bx - e.hit_point.0).hypot(by - e.hit_point.1);
-                now < hit - t.bug_leave_margin
+                now < hit - t.wall_bug.leave_margin
             }
-            _ => along >= t.bug_min_cycles && e.turned.abs() < t.bug_leave_turn,
+            _ => along >= t.wall_bug.min_cycles && e.turned.abs() < t.wall_bug.leave_turn,
         }
     }
 }
@@ -70,12 +70,12 @@ impl Behaviour for WallBug {
         if m.last_behaviour != Some(self.name())
             && self
                 .episode
-                .is_some_and(|e| m.cycle.saturating_sub(e.since) > 2 * t.bug_max_cycles)
+                .is_some_and(|e| m.cycle.saturating_sub(e.since) > 2 * t.wall_bug.max_cycles)
         {
             self.episode = None;
         }
         if let Some(e) = self.episode {
-            if m.cycle.saturating_sub(e.since) > t.bug_max_cycles {
+            if m.cycle.saturating_sub(e.since) > t.wall_bug.max_cycles {
                 self.episode = None;
                 self.flip_next = !self.flip_next;
                 return false;
@@ -86,8 +86,8 @@ impl Behaviour for WallBug {
             }
             return true;
         }
-        let blocked =
-            goal.bearing.abs() < 1.6 && p.distance_towards(goal.bearing) < t.bug_blocked_distance;
+        let blocked = goal.bearing.abs() < 1.6
+            && p.distance_towards(goal.bearing) < t.wall_bug.blocked_distance;
         if !blocked {
             return false;
         }
@@ -123,8 +123,12 @@ impl Behaviour for WallBug {
             Side::Left => (p.left(), p.right()),
             Side::Right => (p.right(), p.left()),
         };
-        let settled = m.cycle.saturating_sub(e.since) >= 10 && p.front() > t.follow_engage_distance;
-        if settled && own > 2.0 * t.follow_engage_distance && other < t.follow_engage_distance {
+        let settled =
+            m.cycle.saturating_sub(e.since) >= 10 && p.front() > t.follow_wall.engage_distance;
+        if settled
+            && own > 2.0 * t.follow_wall.engage_distance
+            && other < t.follow_wall.engage_distance
+        {
             e.side = e.side.flipped();
         }
         let side = e.side;

@@ -43,19 +43,19 @@ impl Behaviour for Wander {
 
     fn command(&mut self, p: &Percept, m: &mut Memory) -> Command {
         let t = &m.tuning;
-        let straight = self.rng.random::<f64>() < t.wander_straight_fraction;
-        if self.rng.random::<f64>() < t.wander_flip_probability {
+        let straight = self.rng.random::<f64>() < t.wander.straight_fraction;
+        if self.rng.random::<f64>() < t.wander.flip_probability {
             self.side = self.side.flipped();
         }
-        let speed = if p.front() < 2.0 * t.follow_engage_distance {
-            t.careful_speed
+        let speed = if p.front() < 2.0 * t.follow_wall.engage_distance {
+            t.speed.careful
         } else {
-            t.cruise_speed
+            t.speed.cruise
         };
         if straight {
             Command::forward(speed)
         } else {
-            Command::arc(speed, self.side.sign() * t.wander_turn_rate)
+            Command::arc(speed, self.side.sign() * t.wander.turn_rate)
         }
     }
 }
@@ -90,7 +90,7 @@ mod tests {
             "straight fraction {fraction}"
         );
         assert!((150..250).contains(&flips), "flips {flips}");
-        let rate = crate::agent::Tuning::default().wander_turn_rate;
+        let rate = crate::agent::Tuning::default().wander.turn_rate;
         assert!(
             out.iter()
                 .all(|(l, r)| l == r || ((r - l).abs() - rate).abs() < 1e-12)

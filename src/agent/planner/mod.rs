@@ -43,9 +43,8 @@ pub enum PlanGoal {
     /// costs `PlanTuning::frontier_pocket_cost` more: for a robot whose beacon sensor reports,
     /// on the bet that a beacon in a small walled-in pocket would have shown from its mouth.
     /// The bet loses when walls above the beacon hide the pocket from everywhere the robot has
-    /// been (a small room entered through a side gap); on balance it wins about a point
-    /// (generated sets gen1 / gen3: 97.7 / 96.2 % without it). Without the beacon, the target
-    /// can be anywhere, pockets included.
+    /// been (a small room entered through a side gap); on balance it wins. Without the beacon,
+    /// the target can be anywhere, pockets included.
     ///
     /// With `covered` (the ground the robot's centre has covered), a frontier cell that no lab
     /// of `PlanTuning::lab_sizes` can hold together with that ground lies outside the lab and
@@ -76,14 +75,14 @@ pub struct PlanTuning {
     pub soft_weight: f64,
     /// Cost factor of a cell inside `hard_clearance`.
     pub hard_weight: f64,
-    /// Cost factor of a weak (not solid, see `MapTuning::solid_at`) obstacle cell (half of it within `hard_clearance` of one).
+    /// Cost factor of a weak (not solid, see `MapTuning::solid_at`) obstacle cell (half of it
+    /// within `hard_clearance` of one).
     pub weak_weight: f64,
     /// A cell that is not solid but has solid cells within this distance (units) on both sides,
     /// along a row, a column or a diagonal, is a gap narrower than the robot (diameter 1): it
-    /// is crossed only when no other way leads to the goal (0 = off). Measured: variants of the
-    /// competition labs (`ciberrato variants --count 8 --seed 2`, `SEEDS=8`) 99.9 → 100 %,
-    /// a robot no longer probing a long wall spot by spot towards a beacon seen over it;
-    /// generated sets unchanged (98.40 → 98.42 % over five sets).
+    /// is crossed only when no other way leads to the goal (0 = off): the map paints phantom
+    /// obstacles into real doorways, and without the rule a robot probes a long wall spot by
+    /// spot towards a beacon seen over it.
     pub gap_reach: f64,
     /// A point goal counts as reached within this distance.
     pub goal_tolerance: f64,
@@ -102,10 +101,7 @@ pub struct PlanTuning {
     /// frame (the robot's start pose) than the robot does: the search spreads outwards and
     /// leaves the corners left behind near the start for later, on the bet that the beacon
     /// lies far from the start, as lab designers put it. 0 = nearest frontier; at most 1, so
-    /// that no step costs less than nothing. Measured, 0 → 1: generated sets gen1–gen5, mean
-    /// over the five, 98.70 → 99.04 % (`measure_agent SEEDS=8`, 20000 runs) and 98.68 →
-    /// 99.04 % (`eval --seeds 4`), medians 8 % faster; 0.3 / 0.6 / 0.8 gave 98.90 / 98.98 /
-    /// 99.04 %.
+    /// that no step costs less than nothing (1, the full pull, measured best).
     pub frontier_away_weight: f64,
     /// A sweep candidate costs this much more per cell it lies farther from the origin of the
     /// agent's frame (the start) than the robot does: the search spirals out from the start
@@ -113,19 +109,16 @@ pub struct PlanTuning {
     pub sweep_inward_weight: f64,
     /// A frontier cell is a goal only if its cost factor is at most this: far enough from
     /// obstacles for the robot's centre (not just behind a gap in a half-painted wall). The
-    /// default, `soft_weight`, admits any cell outside the hard clearance: 1.5 (only roomy
-    /// cells) left no goal in narrow corridors, and robots turned back from them.
+    /// default, `soft_weight`, admits any cell outside the hard clearance: a stricter one
+    /// leaves no goal in narrow corridors.
     pub frontier_max_factor: f64,
     /// The sizes the lab may have (width along x, height along y), for telling frontier cells
     /// outside the lab (`Covered::admits`): the border wall is seen from afar mostly, the IR
     /// noise leaves gaps in its painting, and the unknown beyond it looks like a way on. The
     /// outward pull (`frontier_away_weight`) makes those cells the cheapest of all, and a robot
-    /// toured the border, turning away at `plan_frontier_distance` from each such cell before
+    /// toured the border, turning away at `plan.frontier_distance` from each such cell before
     /// it could see the wall there. Default: the classic sizes 28 × 14 and 17.5 × 17.5 (spec
-    /// §0); empty: off. Measured on generated sets gen21–gen35 (28 × 14, 30000 runs): misses
-    /// 263 → 243 (`measure_agent SEEDS=4`) and 278 → 246 (`eval --seeds 4`); 229 with 28 × 14
-    /// alone, 217 with the true border known. On fresh sets gen36–gen50 (`SEEDS=8`, 60000 runs)
-    /// 99.11 → 99.12 %: no gain measurable on labs never used for tuning.
+    /// §0); empty: off.
     pub lab_sizes: Vec<(f64, f64)>,
     /// Added to each of `lab_sizes` (units), for dead reckoning's drift.
     pub lab_size_slack: f64,
