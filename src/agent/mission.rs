@@ -107,11 +107,6 @@ impl Mission {
         }
     }
 
-    /// Targets known to exist (a lower bound, exact with the Score sensor).
-    pub fn known(&self) -> usize {
-        self.known
-    }
-
     pub fn beacons(&self) -> usize {
         self.beacons
     }
@@ -215,11 +210,6 @@ impl Mission {
         settled && (0..count).all(|k| self.is_visited(k))
     }
 
-    /// The beacon to head for: the lowest-index unvisited target with a beacon.
-    pub fn next_beacon(&self) -> Option<usize> {
-        (0..self.beacons).find(|&k| !self.is_visited(k))
-    }
-
     /// Where an unvisited target without a beacon was seen (the nearest to `from`).
     pub fn unvisited_place(&self, from: (f64, f64)) -> Option<(f64, f64)> {
         self.places_where(from, |k| !self.is_visited(k) && k >= self.beacons)
@@ -279,7 +269,7 @@ mod tests {
         m.saw(1, at(0.2, 0.0));
         m.saw(1, at(0.4, 0.2));
         assert_eq!(m.home(), Home::Present(1));
-        assert_eq!(m.known(), 2);
+        assert_eq!(m.known, 2);
         m.visited(0, 500);
         assert!(!m.all_visited());
         let (x, y) = m.unvisited_place((9.0, 9.0)).expect("seen");
@@ -318,7 +308,7 @@ mod tests {
     fn the_score_mask_gives_the_exact_count() {
         let mut m = Mission::new(1);
         m.score_mask("10", 33);
-        assert_eq!((m.known(), m.home()), (2, Home::Present(1)));
+        assert_eq!((m.known, m.home()), (2, Home::Present(1)));
         assert_eq!(m.visit_cycle(0), Some(33));
         assert!(!m.all_visited());
         let mut m = Mission::new(1);
@@ -328,18 +318,16 @@ mod tests {
         let mut m = Mission::new(1);
         m.score_mask("1x", 40);
         m.score_mask("", 40);
-        assert_eq!((m.known(), m.home()), (1, Home::Unknown));
+        assert_eq!((m.known, m.home()), (1, Home::Unknown));
     }
 
     #[test]
-    fn beacons_are_sought_in_index_order() {
+    fn every_beacon_visited_in_any_order_and_no_home_area_is_all_visited() {
         let mut m = Mission::new(3);
-        assert_eq!(m.next_beacon(), Some(0));
         m.visited(0, 1);
         m.visited(2, 2);
-        assert_eq!(m.next_beacon(), Some(1));
         m.visited(1, 3);
-        assert_eq!(m.next_beacon(), None);
+        assert!(!m.all_visited(), "a home area may still be unseen");
         m.heard_start(HOME_POSITION, None);
         assert!(m.all_visited());
     }
@@ -362,6 +350,6 @@ mod tests {
         let mut m = Mission::new(1);
         m.saw(1000, at(0.0, 0.0));
         m.visited(1000, 5);
-        assert_eq!(m.known(), 1, "out-of-range indices are dropped");
+        assert_eq!(m.known, 1, "out-of-range indices are dropped");
     }
 }

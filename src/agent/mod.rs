@@ -273,11 +273,6 @@ impl Agent {
         }
     }
 
-    /// The IR placement (degrees; front, left, right, back) to send at registration.
-    pub fn ir_angles_deg(&self) -> [f64; 4] {
-        self.ir_angles
-    }
-
     /// One cycle: the cache was just updated with `freshness`; returns the Actions to send.
     /// A repeated or older Time changes nothing and repeats the previous Actions, unless the
     /// buttons changed (Start arrives in a Measures that repeats Time 0).

@@ -47,10 +47,6 @@ impl Sweep {
         }
     }
 
-    pub fn radius(&self) -> f64 {
-        self.radius
-    }
-
     fn side(&self) -> i32 {
         2 * self.half
     }
@@ -142,16 +138,6 @@ impl Sweep {
                 .is_some_and(|i| !self.covered[i] && self.clear[i])
     }
 
-    /// Candidate cells left.
-    pub fn remaining(&self) -> usize {
-        (0..self.covered.len())
-            .filter(|&i| {
-                let (x, y) = self.centre(i);
-                x.hypot(y) <= self.radius && !self.covered[i] && self.clear[i]
-            })
-            .count()
-    }
-
     /// Forget the coverage (a search to run again).
     pub fn uncover(&mut self) {
         self.covered.iter_mut().for_each(|c| *c = false);
@@ -163,20 +149,30 @@ mod tests {
     use super::*;
     use crate::agent::map::MapTuning;
 
+    /// Candidate cells left.
+    fn remaining(s: &Sweep) -> usize {
+        (0..s.covered.len())
+            .filter(|&i| {
+                let (x, y) = s.centre(i);
+                x.hypot(y) <= s.radius && !s.covered[i] && s.clear[i]
+            })
+            .count()
+    }
+
     #[test]
     fn covering_rules_out_the_cells_within_the_detection_radius() {
         let mut s = Sweep::new(3.0);
-        let before = s.remaining();
+        let before = remaining(&s);
         assert!(s.is_candidate(1.25, 1.25));
         s.cover(1.25, 1.25, 1.0);
         assert!(!s.is_candidate(1.25, 1.25));
         assert!(!s.is_candidate(1.75, 1.75), "0.7 away");
         assert!(s.is_candidate(2.25, 0.25), "1.4 away");
-        assert!(s.remaining() < before);
+        assert!(remaining(&s) < before);
         assert!(!s.is_candidate(3.5, 0.0), "beyond the radius");
         s.cover(f64::NAN, 0.0, 1.0);
         s.uncover();
-        assert_eq!(s.remaining(), before);
+        assert_eq!(remaining(&s), before);
     }
 
     #[test]

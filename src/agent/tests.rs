@@ -138,7 +138,7 @@ fn stands_still_before_start_then_drives_and_dead_reckons() {
         ..AgentConfig::default()
     };
     let mut agent = Agent::new(config, &params);
-    assert_eq!(agent.ir_angles_deg(), [0.0, 60.0, -60.0, 180.0]);
+    assert_eq!(agent.ir_angles, [0.0, 60.0, -60.0, 180.0]);
     let mut cache = SensorCache::new();
     let mut before = running(0);
     before.buttons = Some(Buttons::default());

@@ -42,10 +42,6 @@ impl Triangulator {
         self.estimate
     }
 
-    pub fn ray_count(&self) -> usize {
-        self.rays.len()
-    }
-
     pub fn clear(&mut self) {
         self.rays.clear();
         self.estimate = None;

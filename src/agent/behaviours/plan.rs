@@ -50,8 +50,8 @@ pub struct Plan {
     sweep_exhausted: bool,
     /// The sweep candidate headed for and the cycle it was first chosen.
     sweep_goal: Option<((f64, f64), u32)>,
-    /// Searches run (for cost reports).
-    pub plans: u64,
+    /// Searches run (the tests count replans by it).
+    plans: u64,
 }
 
 /// Distance from a point to a segment.

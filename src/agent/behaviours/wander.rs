@@ -26,10 +26,6 @@ impl Wander {
         };
         Wander { rng, side }
     }
-
-    pub fn side(&self) -> Side {
-        self.side
-    }
 }
 
 impl Behaviour for Wander {
@@ -72,10 +68,10 @@ mod tests {
         let mut flips = 0;
         let mut out = Vec::new();
         for _ in 0..cycles {
-            let before = w.side();
+            let before = w.side;
             assert!(w.wants_control(&scene.percept(), &m));
             out.push(wheels(&w.command(&scene.percept(), &mut m)));
-            flips += usize::from(w.side() != before);
+            flips += usize::from(w.side != before);
         }
         (out, flips)
     }
