@@ -24,9 +24,10 @@ use crate::protocol::{
 };
 use crate::sensors::{Freshness, SensorCache};
 
-use arbiter::{Arbiter, Behaviour};
+use arbiter::Arbiter;
 use behaviours::finish::FINISHED_MESSAGE;
 use behaviours::make_way;
+pub use behaviours::{BehaviourKind, default_behaviours, parse_behaviours};
 use memory::Memory;
 use percept::{Percept, wrap_angle};
 use planner::Covered;
@@ -45,132 +46,6 @@ pub enum AgentError {
     UnknownBehaviour { name: String, valid: String },
     #[error("the behaviour list is empty; valid behaviours: {valid}")]
     EmptyBehaviourList { valid: String },
-}
-
-/// The behaviours of the library, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum BehaviourKind {
-    Avoid,
-    Finish,
-    Beacon,
-    ApproxBeacon,
-    FollowWall,
-    Wander,
-    /// Bug2-style wall following between robot and beacon.
-    WallBug,
-    /// Breaks loops with the coarse visited-places memory.
-    EscapeLoop,
-    /// Goes round robots parked on the target.
-    GiveWay,
-    /// Escapes when the robot has not moved for a while.
-    Unstick,
-    /// Follows a path planned on the occupancy map.
-    Plan,
-    /// Backs away and waits when jammed against a team-mate that outranks it.
-    MakeWay,
-}
-
-impl BehaviourKind {
-    pub const ALL: [BehaviourKind; 12] = [
-        BehaviourKind::Avoid,
-        BehaviourKind::Finish,
-        BehaviourKind::Beacon,
-        BehaviourKind::ApproxBeacon,
-        BehaviourKind::FollowWall,
-        BehaviourKind::Wander,
-        BehaviourKind::WallBug,
-        BehaviourKind::EscapeLoop,
-        BehaviourKind::GiveWay,
-        BehaviourKind::Unstick,
-        BehaviourKind::Plan,
-        BehaviourKind::MakeWay,
-    ];
-
-    /// The name used in lists (`parse_behaviours`) and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            BehaviourKind::Avoid => "avoid",
-            BehaviourKind::Finish => "finish",
-            BehaviourKind::Beacon => "beacon",
-            BehaviourKind::ApproxBeacon => "approx-beacon",
-            BehaviourKind::FollowWall => "follow-wall",
-            BehaviourKind::Wander => "wander",
-            BehaviourKind::WallBug => "wall-bug",
-            BehaviourKind::EscapeLoop => "escape-loop",
-            BehaviourKind::GiveWay => "give-way",
-            BehaviourKind::Unstick => "unstick",
-            BehaviourKind::Plan => "plan",
-            BehaviourKind::MakeWay => "make-way",
-        }
-    }
-
-    fn build(self, seed: u64) -> Box<dyn Behaviour> {
-        use behaviours::*;
-        match self {
-            BehaviourKind::Avoid => Box::new(avoid::Avoid::new()),
-            BehaviourKind::Finish => Box::new(finish::Finish::new()),
-            BehaviourKind::Beacon => Box::new(beacon::Beacon::new()),
-            BehaviourKind::ApproxBeacon => Box::new(approx_beacon::ApproxBeacon::new()),
-            BehaviourKind::FollowWall => Box::new(follow_wall::FollowWall::new()),
-            BehaviourKind::Wander => Box::new(wander::Wander::new(seed)),
-            BehaviourKind::WallBug => Box::new(wall_bug::WallBug::new()),
-            BehaviourKind::EscapeLoop => Box::new(escape_loop::EscapeLoop::new()),
-            BehaviourKind::GiveWay => Box::new(give_way::GiveWay::new()),
-            BehaviourKind::Unstick => Box::new(unstick::Unstick::new()),
-            BehaviourKind::Plan => Box::new(plan::Plan::new()),
-            BehaviourKind::MakeWay => Box::new(make_way::MakeWay::new()),
-        }
-    }
-}
-
-fn valid_names() -> String {
-    BehaviourKind::ALL
-        .iter()
-        .map(|k| k.name())
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// Parse a comma-separated, priority-ordered list such as
-/// `"finish,avoid,beacon,approx-beacon,follow-wall,wander"`. Blanks around names are ignored.
-pub fn parse_behaviours(list: &str) -> Result<Vec<BehaviourKind>, AgentError> {
-    let mut kinds = Vec::new();
-    for name in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-        let kind = BehaviourKind::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(name))
-            .ok_or_else(|| AgentError::UnknownBehaviour {
-                name: name.to_string(),
-                valid: valid_names(),
-            })?;
-        kinds.push(kind);
-    }
-    if kinds.is_empty() {
-        return Err(AgentError::EmptyBehaviourList {
-            valid: valid_names(),
-        });
-    }
-    Ok(kinds)
-}
-
-/// The default priority list, highest first. GiveWay is not in it: Plan already routes round
-/// robots parked on the target (they are obstacles in its map), and GiveWay above it cost teams
-/// robots. MakeWay sits high, under Finish: a robot giving way must not be pulled back into the
-/// jam by Unstick or the planner (it acts only in teams).
-pub fn default_behaviours() -> Vec<BehaviourKind> {
-    vec![
-        BehaviourKind::Finish,
-        BehaviourKind::MakeWay,
-        BehaviourKind::Unstick,
-        BehaviourKind::Avoid,
-        BehaviourKind::Plan,
-        BehaviourKind::EscapeLoop,
-        BehaviourKind::WallBug,
-        BehaviourKind::Beacon,
-        BehaviourKind::ApproxBeacon,
-        BehaviourKind::FollowWall,
-        BehaviourKind::Wander,
-    ]
 }
 
 /// How to build an agent.
