@@ -24,9 +24,10 @@ use crate::protocol::{
 };
 use crate::sensors::{Freshness, SensorCache};
 
-use arbiter::{Arbiter, Behaviour};
+use arbiter::Arbiter;
 use behaviours::finish::FINISHED_MESSAGE;
 use behaviours::make_way;
+pub use behaviours::{BehaviourKind, default_behaviours, parse_behaviours};
 use memory::Memory;
 use percept::{Percept, wrap_angle};
 use planner::Covered;
@@ -45,135 +46,6 @@ pub enum AgentError {
     UnknownBehaviour { name: String, valid: String },
     #[error("the behaviour list is empty; valid behaviours: {valid}")]
     EmptyBehaviourList { valid: String },
-}
-
-/// The behaviours of the library, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum BehaviourKind {
-    Avoid,
-    Finish,
-    Beacon,
-    ApproxBeacon,
-    FollowWall,
-    Wander,
-    /// Bug2-style wall following between robot and beacon.
-    WallBug,
-    /// Breaks loops with the coarse visited-places memory.
-    EscapeLoop,
-    /// Goes round robots parked on the target.
-    GiveWay,
-    /// Escapes when the robot has not moved for a while.
-    Unstick,
-    /// Follows a path planned on the occupancy map.
-    Plan,
-    /// Backs away and waits when jammed against a team-mate that outranks it.
-    MakeWay,
-}
-
-impl BehaviourKind {
-    pub const ALL: [BehaviourKind; 12] = [
-        BehaviourKind::Avoid,
-        BehaviourKind::Finish,
-        BehaviourKind::Beacon,
-        BehaviourKind::ApproxBeacon,
-        BehaviourKind::FollowWall,
-        BehaviourKind::Wander,
-        BehaviourKind::WallBug,
-        BehaviourKind::EscapeLoop,
-        BehaviourKind::GiveWay,
-        BehaviourKind::Unstick,
-        BehaviourKind::Plan,
-        BehaviourKind::MakeWay,
-    ];
-
-    /// The name used in lists (`parse_behaviours`) and reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            BehaviourKind::Avoid => "avoid",
-            BehaviourKind::Finish => "finish",
-            BehaviourKind::Beacon => "beacon",
-            BehaviourKind::ApproxBeacon => "approx-beacon",
-            BehaviourKind::FollowWall => "follow-wall",
-            BehaviourKind::Wander => "wander",
-            BehaviourKind::WallBug => "wall-bug",
-            BehaviourKind::EscapeLoop => "escape-loop",
-            BehaviourKind::GiveWay => "give-way",
-            BehaviourKind::Unstick => "unstick",
-            BehaviourKind::Plan => "plan",
-            BehaviourKind::MakeWay => "make-way",
-        }
-    }
-
-    fn build(self, seed: u64) -> Box<dyn Behaviour> {
-        use behaviours::*;
-        match self {
-            BehaviourKind::Avoid => Box::new(avoid::Avoid::new()),
-            BehaviourKind::Finish => Box::new(finish::Finish::new()),
-            BehaviourKind::Beacon => Box::new(beacon::GoToBeacon::new()),
-            BehaviourKind::ApproxBeacon => Box::new(approx_beacon::GoToApproxBeacon::new()),
-            BehaviourKind::FollowWall => Box::new(follow_wall::FollowWall::new()),
-            BehaviourKind::Wander => Box::new(wander::Wander::new(seed)),
-            BehaviourKind::WallBug => Box::new(wall_bug::WallBug::new()),
-            BehaviourKind::EscapeLoop => Box::new(escape_loop::EscapeLoop::new()),
-            BehaviourKind::GiveWay => Box::new(give_way::GiveWay::new()),
-            BehaviourKind::Unstick => Box::new(unstick::Unstick::new()),
-            BehaviourKind::Plan => Box::new(plan::FollowPlan::new()),
-            BehaviourKind::MakeWay => Box::new(make_way::MakeWay::new()),
-        }
-    }
-}
-
-fn valid_names() -> String {
-    BehaviourKind::ALL
-        .iter()
-        .map(|k| k.name())
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// Parse a comma-separated, priority-ordered list such as
-/// `"finish,avoid,beacon,approx-beacon,follow-wall,wander"`. Blanks around names are ignored.
-pub fn parse_behaviours(list: &str) -> Result<Vec<BehaviourKind>, AgentError> {
-    let mut kinds = Vec::new();
-    for name in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-        let kind = BehaviourKind::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(name))
-            .ok_or_else(|| AgentError::UnknownBehaviour {
-                name: name.to_string(),
-                valid: valid_names(),
-            })?;
-        kinds.push(kind);
-    }
-    if kinds.is_empty() {
-        return Err(AgentError::EmptyBehaviourList {
-            valid: valid_names(),
-        });
-    }
-    Ok(kinds)
-}
-
-/// The default priority list, highest first. GiveWay is not in it: the planner already routes
-/// round robots parked on the target (they are obstacles in its map), and measured on teams of
-/// five (`SET=team SEEDS=30 examples/measure_agent`, 150 robot-runs) GiveWay above it cost
-/// robots (90.0 % reached with it, 93.3 % without); single-robot runs never hear a finished
-/// robot, so they are unchanged. MakeWay sits high, under Finish: a robot giving way must not
-/// be pulled back into the jam by Unstick or the planner (it acts only in teams; measured in
-/// the README, "Team-mates jammed against each other").
-pub fn default_behaviours() -> Vec<BehaviourKind> {
-    vec![
-        BehaviourKind::Finish,
-        BehaviourKind::MakeWay,
-        BehaviourKind::Unstick,
-        BehaviourKind::Avoid,
-        BehaviourKind::Plan,
-        BehaviourKind::EscapeLoop,
-        BehaviourKind::WallBug,
-        BehaviourKind::Beacon,
-        BehaviourKind::ApproxBeacon,
-        BehaviourKind::FollowWall,
-        BehaviourKind::Wander,
-    ]
 }
 
 /// How to build an agent.
@@ -197,7 +69,8 @@ impl AgentConfig {
             id: pos,
             ir_sensors: self
                 .tuning
-                .ir_angles_deg
+                .ir
+                .angles_deg
                 .iter()
                 .enumerate()
                 .map(|(id, &angle_deg)| IrPlacement {
@@ -244,17 +117,17 @@ pub struct Agent {
 impl Agent {
     /// `params` are the Parameters of the simulator's Reply.
     pub fn new(mut config: AgentConfig, params: &Parameters) -> Agent {
-        // Only FollowPlan drives home: without it, a robot would roam after its visit and never
+        // Only Plan drives home: without it, a robot would roam after its visit and never
         // end, so it backs out of the target instead.
         if !config.behaviours.contains(&BehaviourKind::Plan) {
-            config.tuning.return_home = false;
+            config.tuning.finish.return_home = false;
         }
         let behaviours = config
             .behaviours
             .iter()
             .map(|k| k.build(config.seed))
             .collect();
-        let ir_angles = config.tuning.ir_angles_deg;
+        let ir_angles = config.tuning.ir.angles_deg;
         let mut memory = Memory::new(config.tuning, params.clone());
         memory.id = config.id;
         Agent {
@@ -273,11 +146,6 @@ impl Agent {
             start_target: None,
             finished: false,
         }
-    }
-
-    /// The IR placement (degrees; front, left, right, back) to send at registration.
-    pub fn ir_angles_deg(&self) -> [f64; 4] {
-        self.ir_angles
     }
 
     /// One cycle: the cache was just updated with `freshness`; returns the Actions to send.
@@ -366,7 +234,7 @@ impl Agent {
             && (self.params.compass_latency == 0 || p.cycle > self.params.compass_latency)
         {
             self.pose
-                .correct_heading(c.value, c.measured_at, tuning.compass_gain);
+                .correct_heading(c.value, c.measured_at, tuning.pose.compass_gain);
         }
         if let Some(g) = p.gps
             && g.fresh
@@ -374,119 +242,35 @@ impl Agent {
             let gain = if self.params.gps_lin_noise <= 0.0 {
                 1.0
             } else {
-                tuning.gps_gain
+                tuning.pose.gps_gain
             };
             self.pose.correct_gps(g.value, gain);
         }
     }
 
+    /// What this cycle's percept tells the shared memory: pose, beacons, ground, what was heard,
+    /// the visited grid, the map and where a collision touched.
     fn update_memory(&mut self, p: &Percept) {
-        let m = &mut self.memory;
+        let (m, pose) = (&mut self.memory, &self.pose);
         m.cycle = p.cycle;
-        m.pose = self.pose.pose();
-        m.wheel_outputs = self.pose.outputs();
-        m.odometer = self.pose.odometer();
+        m.pose = pose.pose();
+        m.wheel_outputs = pose.outputs();
+        m.odometer = pose.odometer();
         // Without a compass the frame's axes are not the lab's, and a box in it says nothing.
-        if self.pose.heading_known() {
+        if pose.heading_known() {
             m.covered
                 .get_or_insert_with(|| Covered::at(0.0, 0.0))
                 .include(m.pose.x, m.pose.y);
         }
-        m.beacon_bearing = None;
-        m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon_max_age);
-        if m.beacon_reporting
-            && let Some(b) = p.beacon
-            && let Some(bearing) = b.value
-        {
-            let then = self.pose.pose_at(b.measured_at);
-            let direction = then.heading + bearing;
-            m.beacon_bearing = Some(wrap_angle(direction - m.pose.heading));
-            if b.fresh {
-                m.beacon.add(BearingRay {
-                    x: then.x,
-                    y: then.y,
-                    direction,
-                });
-            }
-        }
-        // The beacons not sought now are triangulated too, to choose the nearest next.
-        let sought = m.goal_beacon();
-        for k in (0..p.beacon_count()).filter(|&k| k != sought) {
-            if let Some(b) = p.beacon_of(k)
-                && b.fresh
-                && let Some(bearing) = b.value
-            {
-                let then = self.pose.pose_at(b.measured_at);
-                m.add_beacon_ray(
-                    k,
-                    BearingRay {
-                        x: then.x,
-                        y: then.y,
-                        direction: then.heading + bearing,
-                    },
-                );
-            }
-        }
-        // An estimate reached without finding the target (or the beacon) was wrong.
-        if let Some((x, y)) = m.beacon_estimate()
-            && m.beacon_bearing.is_none()
-            && m.pose.distance_to(x, y) < m.tuning.approx_arrive_distance
-            && p.on_target() != i32::try_from(m.goal_beacon()).ok()
-        {
-            m.beacon.clear();
-        }
-        if let Some(g) = p.ground
-            && g.fresh
-            && g.value >= 0
-        {
-            let then = self.pose.pose_at(g.measured_at);
-            if m.finish == memory::FinishPhase::Idle {
-                m.target_entry = Some(then);
-            }
-            m.target_pose = Some(then);
-        }
-        if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
-            m.finished_heard_at = Some(p.cycle);
-        }
-        if p.colliding() || p.front() < m.tuning.avoid_front_distance {
-            m.close_call_at = Some(p.cycle);
-        }
-        let homing = m.homing();
-        if let Some(id) = m.id
-            && p.heard
-                .iter()
-                .any(|h| make_way::outranks(&h.text, h.from, id, homing))
-        {
-            m.jam_heard_at = Some(p.cycle);
-        }
+        note_beacons(m, pose, p);
+        note_ground_and_words(m, pose, p);
         if self.run_started {
             behaviours::escape_loop::note_visit(m);
         }
         // Before Start the other robots may still be arriving: what the IR sees then depends on
         // registration timing, so it does not go into the map.
         let mapping = p.started || self.run_started;
-        // With a stride, the sensors feed the map in turns (see `Tuning::map_sensor_stride`).
-        let every = m.tuning.map_sensor_stride.max(1) as usize;
-        for (i, (reading, &angle)) in p.obstacle.iter().zip(&p.ir_angles).enumerate() {
-            if mapping
-                && let Some(r) = reading
-                && r.fresh
-                && (i + p.cycle as usize).is_multiple_of(every)
-            {
-                let then = self.pose.pose_at(r.measured_at);
-                m.map.integrate_ir(then, angle, r.value, p.max_range);
-            }
-        }
-        m.map.integrate_footprint(m.pose);
-        let (left, right) = m.wheel_outputs;
-        m.contact_bearing = p.contact_bearing(
-            0.5 * (left + right),
-            m.tuning.avoid_min_speed,
-            m.tuning.contact_distance,
-        );
-        if let Some(bearing) = m.contact_bearing {
-            m.map.integrate_collision(m.pose, m.pose.heading + bearing);
-        }
+        update_map(m, pose, p, mapping);
     }
 
     /// What the ground, the LED echo, the Score sensor and team-mates tell of the mission; then
@@ -527,7 +311,7 @@ impl Agent {
             }
         }
         m.sweep
-            .cover(m.pose.x, m.pose.y, m.tuning.home_detect_radius);
+            .cover(m.pose.x, m.pose.y, m.tuning.home_search.detect_radius);
         let errand = if m.finish == memory::FinishPhase::Idle || m.homing() {
             m.decide_errand()
         } else {
@@ -539,10 +323,10 @@ impl Agent {
                 m.finish = memory::FinishPhase::Homing { since: p.cycle };
             }
             memory::Errand::SearchHome
-                if p.cycle.is_multiple_of(m.tuning.plan_period.max(1))
+                if p.cycle.is_multiple_of(m.tuning.plan.period.max(1))
                     || m.home_search.started == Some(p.cycle) =>
             {
-                m.sweep.refresh(&m.map, m.tuning.home_clearance);
+                m.sweep.refresh(&m.map, m.tuning.home_search.clearance);
             }
             _ => {}
         }
@@ -616,6 +400,107 @@ impl Agent {
     /// The shared memory (pose estimate, beacon estimate, ...), for reports and tests.
     pub fn memory(&self) -> &Memory {
         &self.memory
+    }
+}
+
+/// The sought beacon's bearing and rays, the other beacons' rays, and an estimate reached
+/// without finding the target dropped.
+fn note_beacons(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
+    m.beacon_bearing = None;
+    m.beacon_reporting = p.beacon.is_some_and(|b| b.age <= m.tuning.beacon.max_age);
+    if m.beacon_reporting
+        && let Some(b) = p.beacon
+        && let Some(bearing) = b.value
+    {
+        let then = pose.pose_at(b.measured_at);
+        let direction = then.heading + bearing;
+        m.beacon_bearing = Some(wrap_angle(direction - m.pose.heading));
+        if b.fresh {
+            m.beacon.add(BearingRay {
+                x: then.x,
+                y: then.y,
+                direction,
+            });
+        }
+    }
+    // The beacons not sought now are triangulated too, to choose the nearest next.
+    let sought = m.goal_beacon();
+    for k in (0..p.beacon_count()).filter(|&k| k != sought) {
+        if let Some(b) = p.beacon_of(k)
+            && b.fresh
+            && let Some(bearing) = b.value
+        {
+            let then = pose.pose_at(b.measured_at);
+            m.add_beacon_ray(
+                k,
+                BearingRay {
+                    x: then.x,
+                    y: then.y,
+                    direction: then.heading + bearing,
+                },
+            );
+        }
+    }
+    // An estimate reached without finding the target (or the beacon) was wrong.
+    if let Some((x, y)) = m.beacon_estimate()
+        && m.beacon_bearing.is_none()
+        && m.pose.distance_to(x, y) < m.tuning.approx_beacon.arrive_distance
+        && p.on_target() != i32::try_from(m.goal_beacon()).ok()
+    {
+        m.beacon.clear();
+    }
+}
+
+/// Where the ground showed a target, a finished robot heard, a close call, a jam heard from a
+/// team-mate that outranks this robot.
+fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
+    if let Some(g) = p.ground
+        && g.fresh
+        && g.value >= 0
+    {
+        let then = pose.pose_at(g.measured_at);
+        if m.finish == memory::FinishPhase::Idle {
+            m.target_entry = Some(then);
+        }
+        m.target_pose = Some(then);
+    }
+    if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
+        m.finished_heard_at = Some(p.cycle);
+    }
+    if p.colliding() || p.front() < m.tuning.avoid.front_distance {
+        m.close_call_at = Some(p.cycle);
+    }
+    let homing = m.homing();
+    if let Some(id) = m.id
+        && p.heard
+            .iter()
+            .any(|h| make_way::outranks(&h.text, h.from, id, homing))
+    {
+        m.jam_heard_at = Some(p.cycle);
+    }
+}
+
+/// The fresh IR readings (when `mapping`), the robot's footprint and a collision's contact into
+/// the occupancy map.
+fn update_map(m: &mut Memory, pose: &PoseEstimator, p: &Percept, mapping: bool) {
+    for (reading, &angle) in p.obstacle.iter().zip(&p.ir_angles) {
+        if mapping
+            && let Some(r) = reading
+            && r.fresh
+        {
+            let then = pose.pose_at(r.measured_at);
+            m.map.integrate_ir(then, angle, r.value, p.max_range);
+        }
+    }
+    m.map.integrate_footprint(m.pose);
+    let (left, right) = m.wheel_outputs;
+    m.contact_bearing = p.contact_bearing(
+        0.5 * (left + right),
+        m.tuning.avoid.min_speed,
+        m.tuning.avoid.contact_distance,
+    );
+    if let Some(bearing) = m.contact_bearing {
+        m.map.integrate_collision(m.pose, m.pose.heading + bearing);
     }
 }
 
