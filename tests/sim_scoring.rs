@@ -199,7 +199,8 @@ fn control_counts_loop_cells_in_order_and_subtracts_collisions() {
     }
     let turned = score(&sim, 1);
     assert_eq!(turned, 18, "turning in place enters no cell");
-    // EndLed: score = P, and the robot finishes.
+    // EndLed: score = P, the penalties alone (−2): the loop points are dropped, and the robot
+    // finishes (traces/08-c1-control).
     sim.queue_actions(
         1,
         Actions {
@@ -210,7 +211,7 @@ fn control_counts_loop_cells_in_order_and_subtracts_collisions() {
     sim.step();
     sim.step();
     let snapshot = sim.robots().next().expect("robot");
-    assert_eq!(snapshot.score.score, 18);
+    assert_eq!(snapshot.score.score, -2);
     assert_eq!(snapshot.state, RobotState::Finished);
 }
 
