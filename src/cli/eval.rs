@@ -1,0 +1,134 @@
+//! `ciberrato eval`: the agent over labs, start positions and seeds, summed up per lab, group
+//! and in total.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use ciberrato::agent::parse_behaviours;
+use ciberrato::tools::eval::{
+    EvalConfig, LabCase, eval_parameters, load_cases, run_count, run_eval,
+};
+
+use super::write_json;
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// An index (INDEX.tsv: lab<TAB>grid[<TAB>notes] lines), a directory of labs, or one lab file.
+    #[arg(long)]
+    labs: PathBuf,
+    /// Start grid for every lab (overrides the index).
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Parameter file (over the reference defaults with the beacon sensor on).
+    #[arg(long)]
+    param: Option<PathBuf>,
+    /// Runs per lab and start position.
+    #[arg(long, default_value_t = 3)]
+    seeds: u32,
+    /// Base seed every run's seeds derive from.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// 1: one robot per run from each start position; N > 1: positions 1..N together.
+    #[arg(long, default_value_t = 1)]
+    robots: u32,
+    /// Override SimTime (cycles); 1800 unless the parameter file says otherwise.
+    #[arg(long)]
+    sim_time: Option<u32>,
+    /// Behaviour priority list, highest first.
+    #[arg(long)]
+    behaviours: Option<String>,
+    /// Worker threads (default: the available parallelism).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write one SVG per run into this directory.
+    #[arg(long)]
+    svg_dir: Option<PathBuf>,
+    /// Also sum up the labs by these keys of the index's notes (`key=value` tokens, as labgen
+    /// writes them), one line per combination of values, e.g. `--group-by high,radius`; a lab
+    /// without a key counts as `key=-`.
+    #[arg(long, value_name = "KEY[,KEY...]", value_delimiter = ',')]
+    group_by: Vec<String>,
+    /// No progress bar and no table.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Runs the evaluation, writes its JSON, prints its table and timing unless quiet.
+pub fn eval(args: EvalArgs) -> Result<ExitCode> {
+    let behaviours = match &args.behaviours {
+        Some(list) => parse_behaviours(list)?,
+        None => ciberrato::agent::default_behaviours(),
+    };
+    let labs = load_cases(&args.labs, args.grid.as_deref())?;
+    warn_missing_keys(&args, &labs);
+    let config = EvalConfig {
+        labs,
+        params: eval_parameters(args.param.as_deref(), args.sim_time)?,
+        seeds: args.seeds,
+        robots: args.robots,
+        behaviours,
+        base_seed: args.seed,
+        jobs: args
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        svg_dir: args.svg_dir.clone(),
+        group_by: args.group_by.clone(),
+    };
+    let bar = progress_bar(args.quiet, run_count(&config) as u64);
+    let started = std::time::Instant::now();
+    let report = run_eval(&config, &|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let elapsed = started.elapsed();
+    if let Some(path) = &args.json {
+        write_json(path, report.to_json())?;
+    }
+    if !args.quiet {
+        print!("{}", report.table());
+        println!(
+            "{} runs in {:.1} s on {} thread(s)",
+            report.runs.len(),
+            elapsed.as_secs_f64(),
+            config.jobs
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Warns of each `--group-by` key no lab's notes have: every lab would group as `key=-`.
+fn warn_missing_keys(args: &EvalArgs, labs: &[LabCase]) {
+    for key in args
+        .group_by
+        .iter()
+        .map(|k| k.trim())
+        .filter(|k| !k.is_empty())
+    {
+        if !labs.iter().any(|c| c.notes.contains_key(key)) {
+            eprintln!(
+                "warning: no lab of {} has a note `{key}=...`; they all group as `{key}=-`",
+                args.labs.display()
+            );
+        }
+    }
+}
+
+/// A bar of `runs` on stderr when it is a terminal and not `quiet`; a hidden one otherwise.
+fn progress_bar(quiet: bool, runs: u64) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(runs);
+    if let Ok(style) =
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed} (eta {eta})")
+    {
+        bar.set_style(style);
+    }
+    bar
+}

@@ -1,0 +1,198 @@
+//! `ciberrato run`: field a team against the embedded simulator or a real one, report how it did.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use tokio::sync::mpsc::UnboundedSender;
+use tokio_util::sync::CancellationToken;
+
+use ciberrato::agent::parse_behaviours;
+use ciberrato::link::resolve;
+use ciberrato::protocol::{Grid, Lab};
+use ciberrato::sim::server::StepMode;
+use ciberrato::team::{self, RobotProgress, ScoreSource, TeamConfig, TeamReport};
+use ciberrato::tools::episode::{TrajectoryPoint, first_arrival};
+use ciberrato::tools::svg;
+
+use super::world::WorldArgs;
+use super::{progress, shutdown, write_json};
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Field N robots at positions 1..N.
+    #[arg(long, default_value_t = 5, conflicts_with = "pos")]
+    robots: u32,
+    /// Run a single robot at grid position K.
+    #[arg(long)]
+    pos: Option<u32>,
+    /// Simulator host (`H` or `H:P`); without it the embedded simulator runs in-process.
+    #[arg(long)]
+    host: Option<String>,
+    /// Simulator reception port.
+    #[arg(long, default_value_t = 6000)]
+    port: u16,
+    /// Robot names are PREFIX<pos>.
+    #[arg(long = "name", default_value = "ciberrato")]
+    name_prefix: String,
+    #[command(flatten)]
+    world: WorldArgs,
+    /// Seed of the agents (and of the embedded simulator's noise).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Embedded simulator in real time (one step per CycleTime) instead of lockstep.
+    #[arg(long)]
+    realtime: bool,
+    /// Register as a View too and send Start (to drive a headless simulator).
+    #[arg(long)]
+    start: bool,
+    /// A robot silent this long (ms) is lost.
+    #[arg(long, default_value_t = 2000)]
+    timeout_ms: u64,
+    /// Behaviour priority list, highest first.
+    #[arg(long)]
+    behaviours: Option<String>,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// No live progress line and no table.
+    #[arg(long)]
+    quiet: bool,
+    /// Write an SVG of the lab and every robot's true trajectory (embedded simulator only).
+    #[arg(long, conflicts_with = "host")]
+    svg: Option<PathBuf>,
+}
+
+/// Runs the team; exit code 1 when it did not complete, with the reason on stderr.
+pub async fn run(args: RunArgs) -> Result<ExitCode> {
+    let config = team_config(&args)?;
+    let shutdown = shutdown::ctrl_c_token();
+    let (progress_tx, display) = progress::start(args.quiet);
+    let report = match &args.host {
+        Some(host) => {
+            let addr = resolve(host, args.port).await?;
+            team::run_team(addr, config, ScoreSource::Robots, shutdown, progress_tx).await
+        }
+        None => run_embedded(&args, config, shutdown, progress_tx).await?,
+    };
+    if let Some(display) = display {
+        let _ = display.await;
+    }
+    if let Some(path) = &args.json {
+        write_json(path, report.to_json())?;
+    }
+    if !args.quiet {
+        print!("{}", report.table());
+    }
+    Ok(if report.completed() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("ciberrato: {}", failure_line(&report));
+        ExitCode::from(1)
+    })
+}
+
+/// The team the arguments describe: its positions, names, seed, behaviours and timeout.
+fn team_config(args: &RunArgs) -> Result<TeamConfig> {
+    let behaviours = match &args.behaviours {
+        Some(list) => parse_behaviours(list)?,
+        None => ciberrato::agent::default_behaviours(),
+    };
+    let positions: Vec<u32> = match args.pos {
+        Some(k) => vec![k],
+        None => (1..=args.robots).collect(),
+    };
+    Ok(TeamConfig {
+        positions,
+        name_prefix: args.name_prefix.clone(),
+        seed: args.seed,
+        behaviours,
+        timeout: Duration::from_millis(args.timeout_ms),
+        send_start: args.start,
+        ..TeamConfig::default()
+    })
+}
+
+/// The team against the embedded simulator, with the SVG of its trajectories if asked for.
+async fn run_embedded(
+    args: &RunArgs,
+    config: TeamConfig,
+    shutdown: CancellationToken,
+    progress_tx: Option<UnboundedSender<RobotProgress>>,
+) -> Result<TeamReport> {
+    let world = args.world.or_default_map();
+    let sim_config = world.spec(args.seed).load()?;
+    let pictured = (sim_config.lab.clone(), sim_config.grid.clone());
+    let mode = if args.realtime {
+        StepMode::RealTime
+    } else {
+        StepMode::Lockstep
+    };
+    let (report, trajectories) = team::run_embedded_recorded(
+        sim_config,
+        mode,
+        config,
+        shutdown,
+        progress_tx,
+        args.svg.is_some(),
+    )
+    .await?;
+    if let Some(path) = &args.svg {
+        write_run_svg(path, &pictured.0, &pictured.1, &trajectories)?;
+    }
+    Ok(report)
+}
+
+/// Why a run did not complete, in one line for stderr (the table, when shown, has the details).
+fn failure_line(report: &TeamReport) -> String {
+    let first_error = report
+        .robots
+        .iter()
+        .find_map(|r| r.error.as_deref())
+        .unwrap_or("no error recorded");
+    let failed = report
+        .robots
+        .iter()
+        .filter(|r| {
+            matches!(
+                r.status,
+                team::RobotStatus::Lost | team::RobotStatus::Refused
+            )
+        })
+        .count();
+    match report.end_reason {
+        team::EndReason::SimulatorVanished if report.cycles == 0 => {
+            format!("the simulator never answered: {first_error}")
+        }
+        team::EndReason::SimulatorVanished => format!(
+            "the simulator vanished: every robot lost after cycle {} ({first_error})",
+            report.cycles
+        ),
+        team::EndReason::NoRobot => format!("no robot was accepted ({first_error})"),
+        _ => format!(
+            "{failed} of {} robots lost or refused ({first_error})",
+            report.robots.len()
+        ),
+    }
+}
+
+/// The lab with every robot's true trajectory, as an SVG file.
+fn write_run_svg(
+    path: &Path,
+    lab: &Lab,
+    grid: &Grid,
+    trajectories: &[(u32, Vec<TrajectoryPoint>)],
+) -> Result<()> {
+    let tracks: Vec<svg::RobotTrack> = trajectories
+        .iter()
+        .map(|(id, points)| svg::RobotTrack {
+            label: format!("pos {id}"),
+            arrival_cycle: first_arrival(lab, points),
+            points: points.clone(),
+        })
+        .collect();
+    std::fs::write(path, svg::render(lab, grid, &tracks, &lab.name))
+        .with_context(|| format!("cannot write {}", path.display()))
+}
