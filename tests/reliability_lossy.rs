@@ -16,9 +16,12 @@ use ciberrato::sim::server::{self, ServerConfig, StepMode};
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::sim::{RegistrationOutcome, SimConfig, Simulator};
 use ciberrato::team::{self, RobotStatus, ScoreSource, TeamConfig, TeamReport};
-use ciberrato::tools::lossy::{self, Fate, FateDraw, LossConfig};
 use tokio::net::UdpSocket;
 use tokio_util::sync::CancellationToken;
+
+mod lossy;
+
+use lossy::{Fate, FateDraw, LossConfig};
 
 fn map(name: &str, seed: u64) -> SimConfig {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -4,7 +4,6 @@
 pub mod episode;
 pub mod eval;
 pub mod labgen;
-pub mod lossy;
 pub mod lower_bound;
 pub mod stress;
 pub mod svg;

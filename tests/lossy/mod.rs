@@ -1,6 +1,7 @@
 //! A lossy UDP proxy on loopback, for testing a team on a bad network: it sits between clients
 //! and a simulator's reception port and drops, duplicates, delays and reorders datagrams in both
-//! directions with seeded probabilities.
+//! directions with seeded probabilities. Test support for `reliability_lossy`, not part of the
+//! library.
 //!
 //! Clients register at [`LossyProxy::addr`] instead of the simulator. For each client address the
 //! proxy opens an upstream socket of its own (which the simulator sees as the client) and
@@ -32,7 +33,7 @@ use tokio::task::JoinHandle;
 use tokio::time::Instant;
 use tokio_util::sync::CancellationToken;
 
-use crate::protocol::MAX_SIM_DATAGRAM;
+use ciberrato::protocol::MAX_SIM_DATAGRAM;
 
 /// How bad the network is. Probabilities are per datagram, in [0, 1].
 #[derive(Debug, Clone, PartialEq)]
