@@ -150,13 +150,6 @@ pub fn write_g(out: &mut Vec<u8>, v: f64) {
     }
 }
 
-/// `%g` into a new string (convenience for tests and logs).
-pub fn format_g(v: f64) -> String {
-    let mut out = Vec::new();
-    write_g(&mut out, v);
-    String::from_utf8(out).unwrap_or_default()
-}
-
 /// Append `v` formatted like C `printf("%f", v)` (6 decimals).
 pub fn write_f6(out: &mut Vec<u8>, v: f64) {
     let mut buf = StackBuf::new();
@@ -195,6 +188,13 @@ pub fn write_shortest(out: &mut Vec<u8>, v: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `%g` into a new string.
+    fn format_g(v: f64) -> String {
+        let mut out = Vec::new();
+        write_g(&mut out, v);
+        String::from_utf8(out).unwrap_or_default()
+    }
 
     #[test]
     fn g_matches_c_printf() {
