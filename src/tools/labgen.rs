@@ -58,6 +58,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::protocol::files::{encode_grid, encode_lab};
 use crate::protocol::{Beacon, Grid, GridPosition, Lab, Target, Wall};
+use crate::tools::seed::splitmix;
 
 /// Height of the beacon over the target.
 pub const BEACON_HEIGHT: f64 = 2.0;
@@ -1085,13 +1086,6 @@ impl Lattice {
         }
         reached
     }
-}
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
 
 /// The seed of lab `k` of a set generated with `seed`.

@@ -5,6 +5,8 @@ pub mod episode;
 pub mod eval;
 pub mod labgen;
 pub mod lower_bound;
+mod seed;
+pub mod stats;
 pub mod stress;
 pub mod svg;
 pub mod variants;
