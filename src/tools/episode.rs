@@ -72,11 +72,39 @@ pub enum EpisodeError {
     NotStarted,
 }
 
+/// One robot of the episode: its agent, sensor cache and result so far.
 struct Player {
+    /// Its grid position until registered, then its robot id.
     pos: u32,
     agent: Agent,
     cache: SensorCache,
     result: EpisodeRobot,
+}
+
+impl Player {
+    /// The result so far from the simulator's view of the robot after the step of `time`, with
+    /// its pose added to the trajectory if recorded.
+    fn update(&mut self, robot: &RobotSnapshot, time: u32, record_trajectory: bool) {
+        let r = &mut self.result;
+        r.collisions = robot.score.collisions;
+        r.score = robot.score.score;
+        r.finished = robot.state == RobotState::Finished;
+        r.returned = robot.returned;
+        r.home_distance = robot.home_distance();
+        r.mission_complete = robot.mission_complete();
+        if r.reached_cycle.is_none() && robot.reached_beacon() {
+            r.reached_cycle = Some(time);
+        }
+        r.visited_mask.clone_from(&robot.score.visited_mask);
+        if record_trajectory && time > 0 && r.trajectory.last().is_none_or(|p| p.time != time) {
+            r.trajectory.push(TrajectoryPoint {
+                time,
+                x: robot.x,
+                y: robot.y,
+                collision: robot.collision_wall || robot.collision_robot,
+            });
+        }
+    }
 }
 
 /// Whether a robot's disc (radius 0.5) centred at (x, y) is fully inside one of the lab's targets.
@@ -156,12 +184,71 @@ pub fn run_episode_observed(
     run(episode, Some(observe))
 }
 
+/// Registers the robots, starts the simulator and steps it until it finishes, SimTime, every
+/// robot reached (if asked) or finished, or (untimed) 100 000 cycles.
 fn run(
     episode: &Episode,
     mut observe: Option<&mut dyn FnMut(Answer<'_>)>,
 ) -> Result<EpisodeResult, EpisodeError> {
     let mut sim = Simulator::new(episode.sim.clone())?;
     let sim_time = sim.params().sim_time;
+    let mut players = register(&mut sim, episode);
+    sim.start();
+    let mut started = false;
+    let mut steps_before_start = 0u32;
+    let mut answers = Vec::with_capacity(players.len());
+    loop {
+        let output = sim.step();
+        for (robot_id, measures) in &output.measures {
+            if let Some(player) = players.iter_mut().find(|p| p.pos == *robot_id) {
+                let freshness = player.cache.update(measures);
+                answers.push((*robot_id, player.agent.decide(&player.cache, freshness)));
+            }
+        }
+        for (robot_id, actions) in answers.drain(..) {
+            if let Some(observe) = observe.as_mut() {
+                show(&sim, robot_id, &actions, &mut **observe);
+            }
+            sim.queue_actions(robot_id, actions);
+        }
+        let time = sim.time();
+        if sim.state() == SimState::Running {
+            started = true;
+        }
+        for robot in sim.robots() {
+            if let Some(player) = players.iter_mut().find(|p| p.pos == robot.id) {
+                player.update(&robot, time, episode.record_trajectories);
+            }
+        }
+        if over(&sim, sim_time, episode, &players, started) {
+            break;
+        }
+        steps_before_start += u32::from(!started);
+        if steps_before_start > 10 {
+            return Err(EpisodeError::NotStarted);
+        }
+        // An untimed run (SimTime 0) still needs an end.
+        if sim_time == 0 && time >= 100_000 {
+            break;
+        }
+    }
+    let cycles = sim.time();
+    Ok(EpisodeResult {
+        robots: players
+            .into_iter()
+            .map(|mut p| {
+                p.result.behaviours = p.agent.behaviour_cycles();
+                p.result
+            })
+            .collect(),
+        cycles,
+        sim_time,
+    })
+}
+
+/// One player per position, registered in one step: robot k's agent gets seed `agent.seed + k`;
+/// a player stays `refused` unless the simulator accepted it, and then goes by its robot id.
+fn register(sim: &mut Simulator, episode: &Episode) -> Vec<Player> {
     let mut players: Vec<Player> = Vec::with_capacity(episode.positions.len());
     for &pos in &episode.positions {
         let config = AgentConfig {
@@ -202,98 +289,42 @@ fn run(
             player.pos = robot_id;
         }
     }
-    sim.start();
-    let mut started = false;
-    let mut steps_before_start = 0u32;
-    let mut answers = Vec::with_capacity(players.len());
-    loop {
-        let output = sim.step();
-        for (robot_id, measures) in &output.measures {
-            if let Some(player) = players.iter_mut().find(|p| p.pos == *robot_id) {
-                let freshness = player.cache.update(measures);
-                answers.push((*robot_id, player.agent.decide(&player.cache, freshness)));
-            }
-        }
-        for (robot_id, actions) in answers.drain(..) {
-            if let Some(observe) = observe.as_mut() {
-                let mask = sim
-                    .robots()
-                    .find(|r| r.id == robot_id)
-                    .map(|r| r.score.visited_mask)
-                    .unwrap_or_default();
-                observe(Answer {
-                    time: sim.time(),
-                    pos: robot_id,
-                    actions: &actions,
-                    visited_mask: &mask,
-                });
-            }
-            sim.queue_actions(robot_id, actions);
-        }
-        let time = sim.time();
-        if sim.state() == SimState::Running {
-            started = true;
-        }
-        for robot in sim.robots() {
-            let Some(player) = players.iter_mut().find(|p| p.pos == robot.id) else {
-                continue;
-            };
-            let r = &mut player.result;
-            r.collisions = robot.score.collisions;
-            r.score = robot.score.score;
-            r.finished = robot.state == RobotState::Finished;
-            r.returned = robot.returned;
-            r.home_distance = robot.home_distance();
-            r.mission_complete = robot.mission_complete();
-            if r.reached_cycle.is_none() && robot.reached_beacon() {
-                r.reached_cycle = Some(time);
-            }
-            r.visited_mask.clone_from(&robot.score.visited_mask);
-            if episode.record_trajectories
-                && time > 0
-                && r.trajectory.last().is_none_or(|p| p.time != time)
-            {
-                r.trajectory.push(TrajectoryPoint {
-                    time,
-                    x: robot.x,
-                    y: robot.y,
-                    collision: robot.collision_wall || robot.collision_robot,
-                });
-            }
-        }
-        let all_reached = players
-            .iter()
-            .all(|p| p.result.refused || p.result.reached_cycle.is_some());
-        // Scores and poses of finished robots never change again.
-        let all_finished = players
-            .iter()
-            .all(|p| p.result.refused || p.result.finished);
-        if sim.state() == SimState::Finished
-            || (sim_time > 0 && time >= sim_time)
-            || (episode.stop_when_all_reached && all_reached)
-            || (started && all_finished)
-        {
-            break;
-        }
-        steps_before_start += u32::from(!started);
-        if steps_before_start > 10 {
-            return Err(EpisodeError::NotStarted);
-        }
-        // An untimed run (SimTime 0) still needs an end.
-        if sim_time == 0 && time >= 100_000 {
-            break;
-        }
-    }
-    let cycles = sim.time();
-    Ok(EpisodeResult {
-        robots: players
-            .into_iter()
-            .map(|mut p| {
-                p.result.behaviours = p.agent.behaviour_cycles();
-                p.result
-            })
-            .collect(),
-        cycles,
-        sim_time,
-    })
+    players
+}
+
+/// Shows robot `robot_id`'s answer to `observe`, with the simulator's VisitedMask for it.
+fn show(sim: &Simulator, robot_id: u32, actions: &Actions, observe: &mut dyn FnMut(Answer<'_>)) {
+    let mask = sim
+        .robots()
+        .find(|r| r.id == robot_id)
+        .map(|r| r.score.visited_mask)
+        .unwrap_or_default();
+    observe(Answer {
+        time: sim.time(),
+        pos: robot_id,
+        actions,
+        visited_mask: &mask,
+    });
+}
+
+/// Whether the episode is over after this step: the simulator finished, SimTime is reached,
+/// every robot reached (if that ends it), or every robot has finished once started (scores and
+/// poses of finished robots never change again).
+fn over(
+    sim: &Simulator,
+    sim_time: u32,
+    episode: &Episode,
+    players: &[Player],
+    started: bool,
+) -> bool {
+    let all_reached = players
+        .iter()
+        .all(|p| p.result.refused || p.result.reached_cycle.is_some());
+    let all_finished = players
+        .iter()
+        .all(|p| p.result.refused || p.result.finished);
+    sim.state() == SimState::Finished
+        || (sim_time > 0 && sim.time() >= sim_time)
+        || (episode.stop_when_all_reached && all_reached)
+        || (started && all_finished)
 }

@@ -14,6 +14,7 @@ use crate::protocol::{Grid, Lab};
 pub const SCALE: f64 = 40.0;
 /// Space around the lab, in pixels (room for the legend under it).
 const MARGIN: f64 = 20.0;
+/// Height of one legend line, in pixels.
 const LEGEND_LINE: f64 = 16.0;
 
 /// Distinct colours, cycled when there are more robots.
@@ -58,7 +59,9 @@ fn num(v: f64) -> f64 {
     if v.is_finite() { v } else { 0.0 }
 }
 
+/// The lab's size and the mapping of lab coordinates to pixels (y flipped).
 struct Frame {
+    width: f64,
     height: f64,
 }
 
@@ -80,13 +83,29 @@ fn wall_fill(height: f64) -> String {
 
 /// The SVG document of a lab, its grid and the robots' tracks.
 pub fn render(lab: &Lab, grid: &Grid, robots: &[RobotTrack], title: &str) -> String {
-    let width = num(lab.width).max(1.0);
-    let height = num(lab.height).max(1.0);
-    let frame = Frame { height };
-    let legend_lines = 1 + robots.len();
+    let frame = Frame {
+        width: num(lab.width).max(1.0),
+        height: num(lab.height).max(1.0),
+    };
+    let mut s = String::new();
+    write_header(&mut s, &frame, 1 + robots.len(), title);
+    write_walls(&mut s, &frame, lab);
+    write_targets_and_beacons(&mut s, &frame, lab);
+    write_grid(&mut s, &frame, grid);
+    for (index, robot) in robots.iter().enumerate() {
+        write_track(&mut s, &frame, index, robot);
+    }
+    write_legend(&mut s, &frame, robots, title);
+    s.push_str("</svg>\n");
+    s
+}
+
+/// The document's opening: its size (the lab and `legend_lines` under it), title, background
+/// and the lab's border.
+fn write_header(s: &mut String, frame: &Frame, legend_lines: usize, title: &str) {
+    let (width, height) = (frame.width, frame.height);
     let px_w = 2.0 * MARGIN + width * SCALE;
     let px_h = 2.0 * MARGIN + height * SCALE + LEGEND_LINE * legend_lines as f64;
-    let mut s = String::new();
     let _ = writeln!(
         s,
         r##"<?xml version="1.0" encoding="UTF-8"?>
@@ -100,7 +119,10 @@ pub fn render(lab: &Lab, grid: &Grid, robots: &[RobotTrack], title: &str) -> Str
         width * SCALE,
         height * SCALE,
     );
+}
 
+/// The walls: shaded by height, line walls (height 0) dashed.
+fn write_walls(s: &mut String, frame: &Frame, lab: &Lab) {
     s.push_str("<g id=\"walls\">\n");
     for wall in &lab.walls {
         let points: Vec<String> = wall
@@ -124,7 +146,12 @@ pub fn render(lab: &Lab, grid: &Grid, robots: &[RobotTrack], title: &str) -> Str
             );
         }
     }
-    s.push_str("</g>\n<g id=\"targets\">\n");
+    s.push_str("</g>\n");
+}
+
+/// The target discs, then the beacons with their heights.
+fn write_targets_and_beacons(s: &mut String, frame: &Frame, lab: &Lab) {
+    s.push_str("<g id=\"targets\">\n");
     for target in &lab.targets {
         let _ = writeln!(
             s,
@@ -145,7 +172,12 @@ pub fn render(lab: &Lab, grid: &Grid, robots: &[RobotTrack], title: &str) -> Str
             num(beacon.height)
         );
     }
-    s.push_str("</g>\n<g id=\"grid\">\n");
+    s.push_str("</g>\n");
+}
+
+/// The numbered start positions, each with a tick for its heading.
+fn write_grid(s: &mut String, frame: &Frame, grid: &Grid) {
+    s.push_str("<g id=\"grid\">\n");
     for (i, p) in grid.positions.iter().enumerate() {
         let (cx, cy) = (frame.x(p.x), frame.y(p.y));
         let dir = num(p.dir_deg).to_radians();
@@ -160,63 +192,68 @@ pub fn render(lab: &Lab, grid: &Grid, robots: &[RobotTrack], title: &str) -> Str
         );
     }
     s.push_str("</g>\n");
+}
 
-    for (index, robot) in robots.iter().enumerate() {
-        let colour = colour(index);
-        let mut d = String::new();
-        for (k, p) in robot.points.iter().enumerate() {
-            let _ = write!(
-                d,
-                "{}{:.1} {:.1}",
-                if k == 0 { "M" } else { " L" },
-                frame.x(p.x),
-                frame.y(p.y)
-            );
-        }
-        if d.is_empty() {
-            // An empty path is still one path per robot (and valid SVG).
-            d.push_str("M0 0");
-        }
-        let _ = writeln!(
-            s,
-            r##"<g id="robot{index}"><path d="{d}" fill="none" stroke="{colour}" stroke-width="2" stroke-linejoin="round" stroke-opacity="0.85"/>"##
+/// Robot `index`'s group: its path, a ring where each collision began, its arrival label.
+fn write_track(s: &mut String, frame: &Frame, index: usize, robot: &RobotTrack) {
+    let colour = colour(index);
+    let mut d = String::new();
+    for (k, p) in robot.points.iter().enumerate() {
+        let _ = write!(
+            d,
+            "{}{:.1} {:.1}",
+            if k == 0 { "M" } else { " L" },
+            frame.x(p.x),
+            frame.y(p.y)
         );
-        // A collision lasting several cycles is marked once, where it began.
-        let mut colliding = false;
-        for p in &robot.points {
-            if p.collision && !colliding {
-                let _ = writeln!(
-                    s,
-                    r##"<circle cx="{:.1}" cy="{:.1}" r="4" fill="none" stroke="red" stroke-width="1.5"><title>collision at {}</title></circle>"##,
-                    frame.x(p.x),
-                    frame.y(p.y),
-                    p.time
-                );
-            }
-            colliding = p.collision;
-        }
-        if let Some(cycle) = robot.arrival_cycle
-            && let Some(p) = robot.points.iter().find(|p| p.time == cycle)
-        {
-            let (cx, cy) = (frame.x(p.x), frame.y(p.y));
+    }
+    if d.is_empty() {
+        // An empty path is still one path per robot (and valid SVG).
+        d.push_str("M0 0");
+    }
+    let _ = writeln!(
+        s,
+        r##"<g id="robot{index}"><path d="{d}" fill="none" stroke="{colour}" stroke-width="2" stroke-linejoin="round" stroke-opacity="0.85"/>"##
+    );
+    // A collision lasting several cycles is marked once, where it began.
+    let mut colliding = false;
+    for p in &robot.points {
+        if p.collision && !colliding {
             let _ = writeln!(
                 s,
-                r##"<circle cx="{cx:.1}" cy="{cy:.1}" r="4" fill="{colour}" stroke="black"/><text x="{:.1}" y="{:.1}" fill="{colour}" font-weight="bold">t={cycle}</text>"##,
-                cx + 6.0,
-                cy + 14.0 + 12.0 * index as f64
+                r##"<circle cx="{:.1}" cy="{:.1}" r="4" fill="none" stroke="red" stroke-width="1.5"><title>collision at {}</title></circle>"##,
+                frame.x(p.x),
+                frame.y(p.y),
+                p.time
             );
         }
-        s.push_str("</g>\n");
+        colliding = p.collision;
     }
+    if let Some(cycle) = robot.arrival_cycle
+        && let Some(p) = robot.points.iter().find(|p| p.time == cycle)
+    {
+        let (cx, cy) = (frame.x(p.x), frame.y(p.y));
+        let _ = writeln!(
+            s,
+            r##"<circle cx="{cx:.1}" cy="{cy:.1}" r="4" fill="{colour}" stroke="black"/><text x="{:.1}" y="{:.1}" fill="{colour}" font-weight="bold">t={cycle}</text>"##,
+            cx + 6.0,
+            cy + 14.0 + 12.0 * index as f64
+        );
+    }
+    s.push_str("</g>\n");
+}
 
-    let legend_y = MARGIN + height * SCALE + LEGEND_LINE;
+/// Under the lab: the title and size, then one line per robot with its colour, arrival and
+/// collisions.
+fn write_legend(s: &mut String, frame: &Frame, robots: &[RobotTrack], title: &str) {
+    let legend_y = MARGIN + frame.height * SCALE + LEGEND_LINE;
     let _ = writeln!(
         s,
         r##"<text x="{MARGIN}" y="{:.1}">{} ({}x{})</text>"##,
         legend_y - 2.0,
         escape(title),
-        width,
-        height
+        frame.width,
+        frame.height
     );
     for (index, robot) in robots.iter().enumerate() {
         let y = legend_y + LEGEND_LINE * (index as f64 + 1.0) - 2.0;
@@ -239,6 +276,4 @@ pub fn render(lab: &Lab, grid: &Grid, robots: &[RobotTrack], title: &str) -> Str
             escape(&robot.label)
         );
     }
-    s.push_str("</svg>\n");
-    s
 }

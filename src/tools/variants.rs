@@ -145,72 +145,17 @@ pub fn random_starts(
     rng: &mut ChaCha8Rng,
     config: &VariantConfig,
 ) -> Result<Grid, VariantError> {
-    let geometry = WorldGeometry::from_lab(lab);
-    let step = config.lattice.max(0.05);
-    let (cols, rows) = (
-        (lab.width / step).floor().max(0.0) as usize,
-        (lab.height / step).floor().max(0.0) as usize,
-    );
-    let point = |i: usize, j: usize| Point::new((i as f64 + 0.5) * step, (j as f64 + 0.5) * step);
-    let inside_wall = |p: Point| {
-        geometry
-            .solid_walls()
-            .any(|w| !w.is_border && w.contains(p))
-    };
-    let clearance: Vec<f64> = (0..rows)
-        .flat_map(|j| (0..cols).map(move |i| (i, j)))
-        .map(|(i, j)| {
-            let p = point(i, j);
-            if inside_wall(p) {
-                0.0
-            } else {
-                geometry.distance_to_solid(p)
-            }
-        })
-        .collect();
-    let slot = |i: usize, j: usize| j * cols + i;
-    // Lattice points where the body fits, flooded from the one nearest the first target.
-    let passable = |k: usize| clearance[k] >= config.passage_clearance;
-    let mut steps: Vec<Option<u32>> = vec![None; clearance.len()];
-    let seed = lab.targets.first().and_then(|t| {
-        (0..clearance.len())
-            .filter(|&k| passable(k))
-            .min_by(|&a, &b| {
-                let d = |k: usize| point(k % cols, k / cols).dist(Point::new(t.x, t.y));
-                d(a).total_cmp(&d(b))
-            })
-    });
-    let mut queue: std::collections::VecDeque<usize> = seed.into_iter().collect();
-    if let Some(k) = seed {
-        steps[k] = Some(0);
-    }
-    while let Some(k) = queue.pop_front() {
-        let here = steps[k].unwrap_or(0);
-        let (i, j) = (k % cols, k / cols);
-        let neighbours = [
-            (i.wrapping_sub(1), j),
-            (i + 1, j),
-            (i, j.wrapping_sub(1)),
-            (i, j + 1),
-        ];
-        for (ni, nj) in neighbours {
-            if ni < cols && nj < rows {
-                let n = slot(ni, nj);
-                if steps[n].is_none() && passable(n) {
-                    steps[n] = Some(here + 1);
-                    queue.push_back(n);
-                }
-            }
-        }
-    }
+    let lattice = StartLattice::new(lab, config.lattice.max(0.05));
+    let steps = lattice.steps_from_target(lab, config.passage_clearance);
     let farthest = steps.iter().flatten().copied().max().unwrap_or(0);
     let far_enough = (config.far_fraction.clamp(0.0, 1.0) * f64::from(farthest)) as u32;
-    let mut candidates: Vec<usize> = (0..clearance.len())
+    let mut candidates: Vec<usize> = (0..lattice.clearance.len())
         .filter(|&k| {
-            steps[k].is_some_and(|d| d >= far_enough) && clearance[k] >= config.wall_clearance
+            steps[k].is_some_and(|d| d >= far_enough)
+                && lattice.clearance[k] >= config.wall_clearance
         })
         .filter(|&k| {
-            let p = point(k % cols, k / cols);
+            let p = lattice.point(k);
             lab.targets
                 .iter()
                 .all(|t| p.dist(Point::new(t.x, t.y)) > t.radius + config.target_clearance)
@@ -222,7 +167,7 @@ pub fn random_starts(
         if chosen.len() == count {
             break;
         }
-        let p = point(k % cols, k / cols);
+        let p = lattice.point(k);
         if chosen.iter().all(|c| c.dist(p) >= config.start_spacing) {
             chosen.push(p);
         }
@@ -244,6 +189,93 @@ pub fn random_starts(
             })
             .collect(),
     })
+}
+
+/// The cell centres of a square lattice over the lab, indexed `j·cols + i`, each with its
+/// clearance: the distance to the nearest solid wall, 0 inside a wall.
+struct StartLattice {
+    step: f64,
+    cols: usize,
+    rows: usize,
+    clearance: Vec<f64>,
+}
+
+impl StartLattice {
+    fn new(lab: &Lab, step: f64) -> StartLattice {
+        let geometry = WorldGeometry::from_lab(lab);
+        let (cols, rows) = (
+            (lab.width / step).floor().max(0.0) as usize,
+            (lab.height / step).floor().max(0.0) as usize,
+        );
+        let mut lattice = StartLattice {
+            step,
+            cols,
+            rows,
+            clearance: Vec::new(),
+        };
+        let inside_wall = |p: Point| {
+            geometry
+                .solid_walls()
+                .any(|w| !w.is_border && w.contains(p))
+        };
+        lattice.clearance = (0..cols * rows)
+            .map(|k| {
+                let p = lattice.point(k);
+                if inside_wall(p) {
+                    0.0
+                } else {
+                    geometry.distance_to_solid(p)
+                }
+            })
+            .collect();
+        lattice
+    }
+
+    /// The centre of point `k`.
+    fn point(&self, k: usize) -> Point {
+        let (i, j) = (k % self.cols, k / self.cols);
+        Point::new((i as f64 + 0.5) * self.step, (j as f64 + 0.5) * self.step)
+    }
+
+    /// Lattice steps from the passable point nearest the first target to every point reached
+    /// through points where the body fits (clearance at least `passage`); `None` elsewhere.
+    fn steps_from_target(&self, lab: &Lab, passage: f64) -> Vec<Option<u32>> {
+        let (cols, rows) = (self.cols, self.rows);
+        let passable = |k: usize| self.clearance[k] >= passage;
+        let mut steps: Vec<Option<u32>> = vec![None; self.clearance.len()];
+        let seed = lab.targets.first().and_then(|t| {
+            (0..self.clearance.len())
+                .filter(|&k| passable(k))
+                .min_by(|&a, &b| {
+                    let d = |k: usize| self.point(k).dist(Point::new(t.x, t.y));
+                    d(a).total_cmp(&d(b))
+                })
+        });
+        let mut queue: std::collections::VecDeque<usize> = seed.into_iter().collect();
+        if let Some(k) = seed {
+            steps[k] = Some(0);
+        }
+        while let Some(k) = queue.pop_front() {
+            let here = steps[k].unwrap_or(0);
+            let (i, j) = (k % cols, k / cols);
+            let neighbours = [
+                (i.wrapping_sub(1), j),
+                (i + 1, j),
+                (i, j.wrapping_sub(1)),
+                (i, j + 1),
+            ];
+            for (ni, nj) in neighbours {
+                if ni < cols && nj < rows {
+                    let n = nj * cols + ni;
+                    if steps[n].is_none() && passable(n) {
+                        steps[n] = Some(here + 1);
+                        queue.push_back(n);
+                    }
+                }
+            }
+        }
+        steps
+    }
 }
 
 /// One variant: the lab mirrored at random and fresh starts, as many as `starts`.
