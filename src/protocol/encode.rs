@@ -183,7 +183,31 @@ pub fn encode_parameters_element(p: &Parameters, out: &mut Vec<u8>) {
 pub fn encode_measures(m: &Measures, out: &mut Vec<u8>) {
     out.extend_from_slice(b"<Measures Time=\"");
     write_u64(out, u64::from(m.time));
-    out.extend_from_slice(b"\">\n\t<Sensors");
+    out.extend_from_slice(b"\">\n");
+    write_sensors(m, out);
+    if let Some(leds) = &m.leds {
+        out.extend_from_slice(b"\t<Leds EndLed=\"");
+        out.extend_from_slice(on_off(leds.end).as_bytes());
+        out.extend_from_slice(b"\" ReturningLed=\"");
+        out.extend_from_slice(on_off(leds.returning).as_bytes());
+        out.extend_from_slice(b"\" VisitingLed=\"");
+        out.extend_from_slice(on_off(leds.visiting).as_bytes());
+        out.extend_from_slice(b"\"/>\n");
+    }
+    if let Some(buttons) = &m.buttons {
+        out.extend_from_slice(b"\t<Buttons Start=\"");
+        out.extend_from_slice(on_off(buttons.start).as_bytes());
+        out.extend_from_slice(b"\" Stop=\"");
+        out.extend_from_slice(on_off(buttons.stop).as_bytes());
+        out.extend_from_slice(b"\"/>\n");
+    }
+    out.extend_from_slice(b"</Measures>\n\0");
+}
+
+/// The `<Sensors>` element of a Measures: its attributes, then IR, beacon, GPS, line sensor,
+/// messages and score children.
+fn write_sensors(m: &Measures, out: &mut Vec<u8>) {
+    out.extend_from_slice(b"\t<Sensors");
     if let Some(collision) = m.collision {
         out.extend_from_slice(if collision {
             b" Collision=\"Yes\""
@@ -219,6 +243,24 @@ pub fn encode_measures(m: &Measures, out: &mut Vec<u8>) {
         }
         out.extend_from_slice(b"/>\n");
     }
+    write_position_sensors(m, out);
+    for message in &m.messages {
+        out.extend_from_slice(b"\t\t<Message From=\"");
+        write_u64(out, u64::from(message.from));
+        out.extend_from_slice(b"\">");
+        write_cdata(out, &message.text);
+        out.extend_from_slice(b"</Message>\n");
+    }
+    if let Some(score) = &m.score {
+        out.extend_from_slice(b"\t\t<Score");
+        write_score_attrs(out, score);
+        out.extend_from_slice(b" />\n");
+    }
+    out.extend_from_slice(b"\t</Sensors>\n");
+}
+
+/// The `<GPS>` and `<LineSensor>` children of `<Sensors>`, when measured.
+fn write_position_sensors(m: &Measures, out: &mut Vec<u8>) {
     if let Some(gps) = &m.gps {
         out.extend_from_slice(b"\t\t<GPS");
         attr_g(out, "X", gps.x);
@@ -233,38 +275,9 @@ pub fn encode_measures(m: &Measures, out: &mut Vec<u8>) {
         out.extend(bits.iter().map(|&b| if b { b'1' } else { b'0' }));
         out.extend_from_slice(b"\" />\n");
     }
-    for message in &m.messages {
-        out.extend_from_slice(b"\t\t<Message From=\"");
-        write_u64(out, u64::from(message.from));
-        out.extend_from_slice(b"\">");
-        write_cdata(out, &message.text);
-        out.extend_from_slice(b"</Message>\n");
-    }
-    if let Some(score) = &m.score {
-        out.extend_from_slice(b"\t\t<Score");
-        write_score_attrs(out, score);
-        out.extend_from_slice(b" />\n");
-    }
-    out.extend_from_slice(b"\t</Sensors>\n");
-    if let Some(leds) = &m.leds {
-        out.extend_from_slice(b"\t<Leds EndLed=\"");
-        out.extend_from_slice(on_off(leds.end).as_bytes());
-        out.extend_from_slice(b"\" ReturningLed=\"");
-        out.extend_from_slice(on_off(leds.returning).as_bytes());
-        out.extend_from_slice(b"\" VisitingLed=\"");
-        out.extend_from_slice(on_off(leds.visiting).as_bytes());
-        out.extend_from_slice(b"\"/>\n");
-    }
-    if let Some(buttons) = &m.buttons {
-        out.extend_from_slice(b"\t<Buttons Start=\"");
-        out.extend_from_slice(on_off(buttons.start).as_bytes());
-        out.extend_from_slice(b"\" Stop=\"");
-        out.extend_from_slice(on_off(buttons.stop).as_bytes());
-        out.extend_from_slice(b"\"/>\n");
-    }
-    out.extend_from_slice(b"</Measures>\n\0");
 }
 
+/// The score attributes shared by `<Score>` (Measures) and the viewer `<Robot>`.
 fn write_score_attrs(out: &mut Vec<u8>, score: &ScoreReport) {
     out.extend_from_slice(b" Score=\"");
     write_wrapped_score(out, score.score);

@@ -4,6 +4,8 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
+use quick_xml::events::BytesStart;
+
 use super::error::DecodeError;
 use super::number::{write_g, write_shortest, write_u64};
 use super::types::{Beacon, Grid, GridPosition, Lab, Parameters, Target, Wall};
@@ -251,6 +253,8 @@ fn decode_lab_located(text: &str) -> Result<Lab, Located> {
     Ok(lab)
 }
 
+/// One node of a Lab file: the root's attributes, a beacon, target, wall (with its corners,
+/// closed into a polygon at its end) or row pattern; other elements are ignored.
 fn lab_node(
     lab: &mut Lab,
     stack: &mut Vec<LabElement>,
@@ -276,57 +280,14 @@ fn lab_node(
         if name != "Lab" {
             return Err((DecodeError::UnexpectedRoot(name.to_string()), Some(offset)));
         }
-        xml::for_each_attr(start, offset, |key, value| {
-            match key {
-                "Name" => lab.name = value.to_string(),
-                "Width" => lab.width = number("Lab", key, value)?,
-                "Height" => lab.height = number("Lab", key, value)?,
-                _ => {}
-            }
-            Ok(())
-        })
-        .map_err(at(offset))?;
+        lab_attributes(lab, start, offset).map_err(at(offset))?;
         stack.push(LabElement::Lab);
         return Ok(());
     }
     let mut kind = LabElement::Other;
     match name {
-        "Beacon" => {
-            let mut beacon = Beacon {
-                x: 0.0,
-                y: 0.0,
-                height: 0.0,
-            };
-            xml::for_each_attr(start, offset, |key, value| {
-                match key {
-                    "X" => beacon.x = number(name, key, value)?,
-                    "Y" => beacon.y = number(name, key, value)?,
-                    "Height" => beacon.height = number(name, key, value)?,
-                    _ => {}
-                }
-                Ok(())
-            })
-            .map_err(at(offset))?;
-            lab.beacons.push(beacon);
-        }
-        "Target" => {
-            let mut target = Target {
-                x: 0.0,
-                y: 0.0,
-                radius: DEFAULT_TARGET_RADIUS,
-            };
-            xml::for_each_attr(start, offset, |key, value| {
-                match key {
-                    "X" => target.x = number(name, key, value)?,
-                    "Y" => target.y = number(name, key, value)?,
-                    "Radius" => target.radius = number(name, key, value)?,
-                    _ => {}
-                }
-                Ok(())
-            })
-            .map_err(at(offset))?;
-            lab.targets.push(target);
-        }
+        "Beacon" => lab.beacons.push(beacon(start, offset).map_err(at(offset))?),
+        "Target" => lab.targets.push(target(start, offset).map_err(at(offset))?),
         "Wall" if wall.is_none() => {
             let mut height = DEFAULT_WALL_HEIGHT;
             xml::for_each_attr(start, offset, |key, value| {
@@ -341,32 +302,11 @@ fn lab_node(
         }
         "Corner" => {
             if let Some((_, corners, _)) = wall.as_mut() {
-                let (mut x, mut y) = (0.0, 0.0);
-                xml::for_each_attr(start, offset, |key, value| {
-                    match key {
-                        "X" => x = number(name, key, value)?,
-                        "Y" => y = number(name, key, value)?,
-                        _ => {}
-                    }
-                    Ok(())
-                })
-                .map_err(at(offset))?;
-                corners.push((x, y));
+                corners.push(corner(start, offset).map_err(at(offset))?);
             }
         }
         "Row" => {
-            let (mut pos, mut height, mut pattern) = (0i64, DEFAULT_WALL_HEIGHT, String::new());
-            xml::for_each_attr(start, offset, |key, value| {
-                match key {
-                    "Pos" => pos = signed(name, key, value)?,
-                    "Height" => height = number(name, key, value)?,
-                    "Pattern" => pattern = value.to_string(),
-                    _ => {}
-                }
-                Ok(())
-            })
-            .map_err(at(offset))?;
-            for row_wall in expand_row(pos, height, &pattern) {
+            for row_wall in row(start, offset).map_err(at(offset))? {
                 push_wall(&mut lab.walls, row_wall.height, row_wall.corners, offset);
             }
         }
@@ -374,6 +314,90 @@ fn lab_node(
     }
     stack.push(kind);
     Ok(())
+}
+
+/// The `<Lab Name Width Height>` attributes.
+fn lab_attributes(lab: &mut Lab, start: &BytesStart<'_>, offset: usize) -> Result<(), DecodeError> {
+    xml::for_each_attr(start, offset, |key, value| {
+        match key {
+            "Name" => lab.name = value.to_string(),
+            "Width" => lab.width = number("Lab", key, value)?,
+            "Height" => lab.height = number("Lab", key, value)?,
+            _ => {}
+        }
+        Ok(())
+    })
+}
+
+/// A `<Beacon X Y Height>` (each 0 when absent).
+fn beacon(start: &BytesStart<'_>, offset: usize) -> Result<Beacon, DecodeError> {
+    let name = xml::name(start);
+    let mut beacon = Beacon {
+        x: 0.0,
+        y: 0.0,
+        height: 0.0,
+    };
+    xml::for_each_attr(start, offset, |key, value| {
+        match key {
+            "X" => beacon.x = number(name, key, value)?,
+            "Y" => beacon.y = number(name, key, value)?,
+            "Height" => beacon.height = number(name, key, value)?,
+            _ => {}
+        }
+        Ok(())
+    })?;
+    Ok(beacon)
+}
+
+/// A `<Target X Y Radius>` (the radius defaults to spec §8.1's).
+fn target(start: &BytesStart<'_>, offset: usize) -> Result<Target, DecodeError> {
+    let name = xml::name(start);
+    let mut target = Target {
+        x: 0.0,
+        y: 0.0,
+        radius: DEFAULT_TARGET_RADIUS,
+    };
+    xml::for_each_attr(start, offset, |key, value| {
+        match key {
+            "X" => target.x = number(name, key, value)?,
+            "Y" => target.y = number(name, key, value)?,
+            "Radius" => target.radius = number(name, key, value)?,
+            _ => {}
+        }
+        Ok(())
+    })?;
+    Ok(target)
+}
+
+/// A `<Corner X Y>` of the wall being read.
+fn corner(start: &BytesStart<'_>, offset: usize) -> Result<(f64, f64), DecodeError> {
+    let name = xml::name(start);
+    let (mut x, mut y) = (0.0, 0.0);
+    xml::for_each_attr(start, offset, |key, value| {
+        match key {
+            "X" => x = number(name, key, value)?,
+            "Y" => y = number(name, key, value)?,
+            _ => {}
+        }
+        Ok(())
+    })?;
+    Ok((x, y))
+}
+
+/// The walls of a `<Row Pos Height Pattern>` ([`expand_row`]).
+fn row(start: &BytesStart<'_>, offset: usize) -> Result<Vec<Wall>, DecodeError> {
+    let name = xml::name(start);
+    let (mut pos, mut height, mut pattern) = (0i64, DEFAULT_WALL_HEIGHT, String::new());
+    xml::for_each_attr(start, offset, |key, value| {
+        match key {
+            "Pos" => pos = signed(name, key, value)?,
+            "Height" => height = number(name, key, value)?,
+            "Pattern" => pattern = value.to_string(),
+            _ => {}
+        }
+        Ok(())
+    })?;
+    Ok(expand_row(pos, height, &pattern))
 }
 
 /// Decode a Lab file or LabReq answer (spec §8.1, §8.2).

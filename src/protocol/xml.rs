@@ -5,7 +5,7 @@
 use std::borrow::Cow;
 
 use quick_xml::XmlVersion;
-use quick_xml::events::{BytesStart, Event};
+use quick_xml::events::{BytesRef, BytesStart, Event};
 use quick_xml::reader::Reader;
 
 use super::error::DecodeError;
@@ -76,12 +76,7 @@ where
                     root_seen = true;
                 }
                 elements += 1;
-                if elements > limits.max_elements {
-                    return Err(xml_error(start_offset, "too many elements"));
-                }
-                if depth >= limits.max_depth {
-                    return Err(xml_error(start_offset, "elements nested too deeply"));
-                }
+                check_open(limits, elements, depth, start_offset)?;
                 visit(Node::Open(start), depth, offset)?;
                 if matches!(event, Event::Empty(_)) {
                     visit(Node::Close, depth, offset)?;
@@ -117,20 +112,11 @@ where
                 if depth == 0 {
                     return Err(xml_error(start_offset, "entity outside the root element"));
                 }
-                let resolved: Cow<'_, str> = match r.resolve_char_ref() {
-                    Ok(Some(c)) => Cow::Owned(c.to_string()),
-                    Ok(None) => match quick_xml::escape::resolve_predefined_entity(&r) {
-                        Some(s) => Cow::Borrowed(s),
-                        None => {
-                            return Err(xml_error(
-                                start_offset,
-                                format_args!("unknown entity &{};", &*r),
-                            ));
-                        }
-                    },
-                    Err(e) => return Err(xml_error(start_offset, e)),
-                };
-                visit(Node::Text(&resolved), depth, offset)?;
+                visit(
+                    Node::Text(&resolve_entity(&r, start_offset)?),
+                    depth,
+                    offset,
+                )?;
             }
             Event::Comment(_) | Event::Decl(_) | Event::PI(_) | Event::DocType(_) => {}
             Event::Eof => {
@@ -143,6 +129,37 @@ where
                 return Ok(());
             }
         }
+    }
+}
+
+/// The limits an element opened at `depth`, the `elements`-th of the document, must keep.
+fn check_open(
+    limits: Limits,
+    elements: usize,
+    depth: usize,
+    start_offset: u64,
+) -> Result<(), DecodeError> {
+    if elements > limits.max_elements {
+        return Err(xml_error(start_offset, "too many elements"));
+    }
+    if depth >= limits.max_depth {
+        return Err(xml_error(start_offset, "elements nested too deeply"));
+    }
+    Ok(())
+}
+
+/// The text of a character reference or a predefined entity; any other entity is an error.
+fn resolve_entity<'r>(r: &'r BytesRef<'_>, start_offset: u64) -> Result<Cow<'r, str>, DecodeError> {
+    match r.resolve_char_ref() {
+        Ok(Some(c)) => Ok(Cow::Owned(c.to_string())),
+        Ok(None) => match quick_xml::escape::resolve_predefined_entity(r) {
+            Some(s) => Ok(Cow::Borrowed(s)),
+            None => Err(xml_error(
+                start_offset,
+                format_args!("unknown entity &{};", &**r),
+            )),
+        },
+        Err(e) => Err(xml_error(start_offset, e)),
     }
 }
 
