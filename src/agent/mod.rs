@@ -7,11 +7,13 @@
 
 pub mod arbiter;
 pub mod behaviours;
+pub mod course;
 pub mod map;
 pub mod memory;
 pub mod mission;
 pub mod motion;
 pub mod percept;
+pub mod pilot;
 pub mod planner;
 pub mod pose;
 pub mod sweep;
@@ -28,8 +30,10 @@ use arbiter::Arbiter;
 use behaviours::finish::FINISHED_MESSAGE;
 use behaviours::make_way;
 pub use behaviours::{BehaviourKind, default_behaviours, parse_behaviours};
+pub use course::Challenge;
 use memory::Memory;
 use percept::{Percept, wrap_angle};
+pub use pilot::{OutputFile, Pilot};
 use planner::Covered;
 use pose::PoseEstimator;
 use triangulation::BearingRay;
@@ -59,6 +63,8 @@ pub struct AgentConfig {
     /// The robot's id (its grid position), when known: MakeWay ranks jammed team-mates by it
     /// (`make_way::outranks`). `None`: this robot never gives way.
     pub id: Option<u32>,
+    /// A course challenge to play instead of the classic competition.
+    pub challenge: Option<Challenge>,
 }
 
 impl AgentConfig {
@@ -89,6 +95,7 @@ impl Default for AgentConfig {
             seed: 0,
             tuning: Tuning::default(),
             id: None,
+            challenge: None,
         }
     }
 }

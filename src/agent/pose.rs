@@ -184,6 +184,13 @@ impl PoseEstimator {
         }
     }
 
+    /// Moves the current estimate (a correction from a measurement of the lab's walls).
+    pub fn shift(&mut self, dx: f64, dy: f64, dheading: f64) {
+        self.pose.x += dx;
+        self.pose.y += dy;
+        self.pose.heading = wrap_angle(self.pose.heading + dheading);
+    }
+
     /// A GPS position (unknown offset frame) measured now. The first reading fixes the offset;
     /// later ones pull the position by `gain`.
     pub fn correct_gps(&mut self, gps: (f64, f64), gain: f64) {

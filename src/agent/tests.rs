@@ -805,6 +805,7 @@ fn closed_loop_ground_latency_backs_onto_the_target() {
                 ..Tuning::default()
             },
             id: None,
+            challenge: None,
         };
         let sim = SimConfig {
             lab: arena.lab(),

@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use ciberrato::agent::parse_behaviours;
+use ciberrato::agent::{Challenge, parse_behaviours};
 use ciberrato::tools::eval::{
     EvalConfig, LabCase, eval_parameters, load_cases, run_count, run_eval,
 };
@@ -59,10 +59,18 @@ pub struct EvalArgs {
     /// No progress bar and no table.
     #[arg(long)]
     quiet: bool,
+    /// Evaluate a course challenge (c1, c2, c3) instead of the competition: the judge's scores
+    /// per lab (the parameters default to the challenge's shipped config, or a config.xml next
+    /// to the index).
+    #[arg(long, value_parser = super::run::parse_challenge)]
+    challenge: Option<Challenge>,
 }
 
 /// Runs the evaluation, writes its JSON, prints its table and timing unless quiet.
 pub fn eval(args: EvalArgs) -> Result<ExitCode> {
+    if let Some(challenge) = args.challenge {
+        return eval_challenge(&args, challenge);
+    }
     let behaviours = match &args.behaviours {
         Some(list) => parse_behaviours(list)?,
         None => ciberrato::agent::default_behaviours(),
@@ -131,4 +139,48 @@ fn progress_bar(quiet: bool, runs: u64) -> ProgressBar {
         bar.set_style(style);
     }
     bar
+}
+
+/// `eval --challenge`: every lab × seed judged as the course judges it.
+fn eval_challenge(args: &EvalArgs, challenge: Challenge) -> Result<ExitCode> {
+    use ciberrato::tools::challenge::eval::{ChallengeEvalConfig, eval_challenge};
+    let labs = load_cases(&args.labs, args.grid.as_deref())?;
+    let param = args.param.clone().or_else(|| {
+        let beside = args.labs.parent().map(|d| d.join("config.xml"));
+        beside.filter(|p| args.labs.is_file() && p.is_file())
+    });
+    let mut world = super::world::WorldArgs::default().or_course_map(challenge);
+    if param.is_some() {
+        world.param = param;
+    }
+    let mut params = ciberrato::protocol::Parameters::default();
+    if let Some(path) = &world.param {
+        ciberrato::protocol::files::load_parameters(path, &mut params)?;
+    }
+    if let Some(t) = args.sim_time {
+        params.sim_time = t;
+    }
+    let config = ChallengeEvalConfig {
+        challenge,
+        labs,
+        params,
+        seeds: args.seeds,
+        base_seed: args.seed,
+        jobs: args.jobs.unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+        }),
+    };
+    let bar = progress_bar(
+        args.quiet,
+        (config.labs.len() * config.seeds.max(1) as usize) as u64,
+    );
+    let report = eval_challenge(&config, |n| bar.set_position(n as u64));
+    bar.finish_and_clear();
+    if let Some(path) = &args.json {
+        write_json(path, serde_json::to_string_pretty(&report)?)?;
+    }
+    if !args.quiet {
+        print!("{}", report.table());
+    }
+    Ok(ExitCode::SUCCESS)
 }

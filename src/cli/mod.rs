@@ -1,6 +1,7 @@
 //! The binary's subcommands, one module each, and what they share: the world files, the Ctrl-C
 //! token, the live progress line and the one-line error message.
 
+pub mod challenge;
 pub mod error_line;
 pub mod eval;
 pub mod labgen;

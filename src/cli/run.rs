@@ -9,7 +9,7 @@ use clap::Args;
 use tokio::sync::mpsc::UnboundedSender;
 use tokio_util::sync::CancellationToken;
 
-use ciberrato::agent::parse_behaviours;
+use ciberrato::agent::{Challenge, parse_behaviours};
 use ciberrato::link::resolve;
 use ciberrato::protocol::{Grid, Lab};
 use ciberrato::sim::TrajectoryPoint;
@@ -18,14 +18,15 @@ use ciberrato::team::{self, RobotProgress, ScoreSource, TeamConfig, TeamReport};
 use ciberrato::tools::episode::first_arrival;
 use ciberrato::tools::svg;
 
+use super::challenge;
 use super::world::WorldArgs;
 use super::{progress, shutdown, write_json};
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// Field N robots at positions 1..N.
-    #[arg(long, default_value_t = 5, conflicts_with = "pos")]
-    robots: u32,
+    /// Field N robots at positions 1..N (default 5; 1 with --challenge).
+    #[arg(long, conflicts_with = "pos")]
+    robots: Option<u32>,
     /// Run a single robot at grid position K.
     #[arg(long)]
     pos: Option<u32>,
@@ -64,6 +65,21 @@ pub struct RunArgs {
     /// Write an SVG of the lab and every robot's true trajectory (embedded simulator only).
     #[arg(long, conflicts_with = "host")]
     svg: Option<PathBuf>,
+    /// Play a course challenge (c1 control, c2 mapping, c3 planning) instead of the
+    /// competition: its agent, and on the embedded simulator its lab and scoring mode unless
+    /// --lab / --scoring say otherwise.
+    #[arg(long, value_parser = parse_challenge)]
+    challenge: Option<Challenge>,
+    /// Base of the challenge files (BASE.map, BASE.path); default: the robot's name.
+    #[arg(long, value_name = "BASE")]
+    out: Option<PathBuf>,
+    /// Scoring mode of the embedded simulator (0 competition; 1–3 the course's).
+    #[arg(long, conflicts_with = "host")]
+    scoring: Option<u32>,
+}
+
+pub fn parse_challenge(text: &str) -> Result<Challenge, String> {
+    Challenge::parse(text).ok_or_else(|| format!("`{text}`: expected c1, c2 or c3"))
 }
 
 /// Runs the team; exit code 1 when it did not complete, with the reason on stderr.
@@ -86,6 +102,9 @@ pub async fn run(args: RunArgs) -> Result<ExitCode> {
     }
     if !args.quiet {
         print!("{}", report.table());
+        if let Some(challenge) = args.challenge {
+            print!("{}", challenge::summary(challenge, &report));
+        }
     }
     Ok(if report.completed() {
         ExitCode::SUCCESS
@@ -101,9 +120,12 @@ fn team_config(args: &RunArgs) -> Result<TeamConfig> {
         Some(list) => parse_behaviours(list)?,
         None => ciberrato::agent::default_behaviours(),
     };
+    let robots = args
+        .robots
+        .unwrap_or(if args.challenge.is_some() { 1 } else { 5 });
     let positions: Vec<u32> = match args.pos {
         Some(k) => vec![k],
-        None => (1..=args.robots).collect(),
+        None => (1..=robots).collect(),
     };
     Ok(TeamConfig {
         positions,
@@ -112,6 +134,8 @@ fn team_config(args: &RunArgs) -> Result<TeamConfig> {
         behaviours,
         timeout: Duration::from_millis(args.timeout_ms),
         send_start: args.start,
+        challenge: args.challenge,
+        files_base: args.out.clone(),
         ..TeamConfig::default()
     })
 }
@@ -123,8 +147,16 @@ async fn run_embedded(
     shutdown: CancellationToken,
     progress_tx: Option<UnboundedSender<RobotProgress>>,
 ) -> Result<TeamReport> {
-    let world = args.world.or_default_map();
-    let sim_config = world.spec(args.seed).load()?;
+    let world = match args.challenge {
+        Some(challenge) => args.world.or_course_map(challenge),
+        None => args.world.or_default_map(),
+    };
+    let mut spec = world.spec(args.seed);
+    spec.scoring = args
+        .scoring
+        .or(args.challenge.map(Challenge::scoring_mode))
+        .unwrap_or(0);
+    let sim_config = spec.load()?;
     let pictured = (sim_config.lab.clone(), sim_config.grid.clone());
     let mode = if args.realtime {
         StepMode::RealTime

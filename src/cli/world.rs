@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
+use ciberrato::agent::Challenge;
 use ciberrato::sim::setup::WorldSpec;
 
 /// Lab, grid and parameter files, as the reference simulator takes them.
@@ -30,6 +31,21 @@ impl WorldArgs {
         }
     }
 
+    /// These files, or the shipped course lab, grid and config of `challenge` when none is
+    /// given.
+    pub fn or_course_map(&self, challenge: Challenge) -> WorldArgs {
+        if self.lab.is_some() || self.grid.is_some() || self.param.is_some() {
+            return self.clone();
+        }
+        let root = maps_dir().join("course");
+        let k = &challenge.name()[1..];
+        WorldArgs {
+            lab: Some(root.join(format!("C{k}-lab.xml"))),
+            grid: Some(root.join(format!("C{k}-grid.xml"))),
+            param: Some(root.join(format!("C{k}-config.xml"))),
+        }
+    }
+
     /// The simulator's world from these files, with `seed` for its random draws.
     pub fn spec(&self, seed: u64) -> WorldSpec {
         WorldSpec {
@@ -42,15 +58,20 @@ impl WorldArgs {
     }
 }
 
-/// The default map of the main job, relative to the crate (or the working directory).
-fn default_map() -> WorldArgs {
-    let root = [
-        PathBuf::from("maps/default"),
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps/default"),
+/// The shipped maps, relative to the working directory or else to the crate.
+fn maps_dir() -> PathBuf {
+    [
+        PathBuf::from("maps"),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("maps"),
     ]
     .into_iter()
-    .find(|p| p.is_dir())
-    .unwrap_or_else(|| PathBuf::from("maps/default"));
+    .find(|p| p.join("default").is_dir())
+    .unwrap_or_else(|| PathBuf::from("maps"))
+}
+
+/// The default map of the main job.
+fn default_map() -> WorldArgs {
+    let root = maps_dir().join("default");
     WorldArgs {
         lab: Some(root.join("lab.xml")),
         grid: Some(root.join("grid.xml")),

@@ -13,7 +13,7 @@ use tokio::sync::{mpsc, watch};
 use tokio::task::JoinSet;
 use tokio_util::sync::CancellationToken;
 
-use crate::agent::{Agent, AgentConfig, BehaviourKind};
+use crate::agent::{AgentConfig, BehaviourKind, Challenge, Pilot, pilot};
 use crate::link::{Link, LinkConfig, LinkError};
 use crate::protocol::{Actions, Registration, RobotState, SimMessage, ViewCommand};
 use crate::sensors::{Freshness, SensorCache};
@@ -37,6 +37,11 @@ pub struct TeamConfig {
     /// Register a View too and send Start once every robot is registered.
     pub send_start: bool,
     pub link: LinkConfig,
+    /// A course challenge to play instead of the classic competition.
+    pub challenge: Option<Challenge>,
+    /// Where the robots write their challenge files: `BASE.map`, `BASE.path` (`BASE<pos>` when
+    /// several robots share it). `None`: each robot's name, in the working directory.
+    pub files_base: Option<std::path::PathBuf>,
 }
 
 impl Default for TeamConfig {
@@ -49,6 +54,8 @@ impl Default for TeamConfig {
             timeout: Duration::from_millis(2000),
             send_start: false,
             link: LinkConfig::default(),
+            challenge: None,
+            files_base: None,
         }
     }
 }
@@ -93,7 +100,9 @@ pub async fn run_team(
                 seed: config.seed.wrapping_add(u64::from(pos)),
                 tuning: Default::default(),
                 id: Some(pos),
+                challenge: config.challenge,
             },
+            files_base: files_base(&config, pos),
             timeout: config.timeout,
             link: config.link.clone(),
             stop: stop_robots.clone(),
@@ -327,10 +336,25 @@ pub enum EmbeddedError {
     Server(#[from] ServerError),
 }
 
+/// Robot `pos`'s file base: the configured one (with the position when several robots share
+/// it), else its name.
+fn files_base(config: &TeamConfig, pos: u32) -> std::path::PathBuf {
+    match &config.files_base {
+        Some(base) if config.positions.len() > 1 => {
+            let mut name = base.as_os_str().to_owned();
+            name.push(pos.to_string());
+            name.into()
+        }
+        Some(base) => base.clone(),
+        None => format!("{}{}", config.name_prefix, pos).into(),
+    }
+}
+
 struct RobotTask {
     pos: u32,
     name: String,
     agent_config: AgentConfig,
+    files_base: std::path::PathBuf,
     timeout: Duration,
     link: LinkConfig,
     stop: CancellationToken,
@@ -352,7 +376,7 @@ impl RobotTask {
 
     async fn run(self, simulator: SocketAddr) -> RobotReport {
         let mut report = RobotReport::new(self.pos, &self.name);
-        let registration = self.agent_config.registration(self.name.clone(), self.pos);
+        let registration = pilot::registration(&self.agent_config, self.name.clone(), self.pos);
         let registering = tokio::select! {
             r = Link::register(simulator, &registration, &self.link) => r,
             _ = self.stop.cancelled() => {
@@ -378,7 +402,8 @@ impl RobotTask {
         let _ = self.events.send((self.pos, RobotStatus::Running));
         let params = link.parameters().clone();
         report.sim_time = params.sim_time;
-        let mut agent = Agent::new(self.agent_config.clone(), &params);
+        let mut agent = pilot::build(self.agent_config.clone(), &params);
+        let mut files_written = 0;
         let mut cache = SensorCache::new();
         let mut started = false;
         let mut last_collision = false;
@@ -431,6 +456,7 @@ impl RobotTask {
                 last_collision = collision;
             }
             observed.update(&measures);
+            files_written = self.write_files(agent.as_ref(), files_written, &mut report);
             if report.arrival_cycle.is_none() {
                 report.arrival_cycle = agent.reached_beacon();
             }
@@ -455,8 +481,33 @@ impl RobotTask {
         }
         report.link = link.stats();
         report.collisions = report.collisions_seen;
-        observed.apply(&mut report, &agent);
+        observed.apply(&mut report, agent.as_ref());
         report
+    }
+
+    /// Writes the agent's files when their revision moved past `written`; the new revision.
+    fn write_files(&self, agent: &dyn Pilot, written: u64, report: &mut RobotReport) -> u64 {
+        let (revision, files) = agent.files();
+        if revision == written || files.is_empty() {
+            return written;
+        }
+        for file in files {
+            let mut path = self.files_base.as_os_str().to_owned();
+            path.push(format!(".{}", file.extension));
+            let path = std::path::PathBuf::from(path);
+            match std::fs::write(&path, &file.text) {
+                Ok(()) => {
+                    if !report.files.contains(&path) {
+                        report.files.push(path);
+                    }
+                }
+                Err(e) => {
+                    tracing::warn!(pos = self.pos, path = %path.display(), error = %e, "cannot write");
+                    report.error = Some(format!("cannot write {}: {e}", path.display()));
+                }
+            }
+        }
+        revision
     }
 }
 
@@ -482,7 +533,7 @@ impl Observed {
         }
     }
 
-    fn apply(&self, report: &mut RobotReport, agent: &Agent) {
+    fn apply(&self, report: &mut RobotReport, agent: &dyn Pilot) {
         match &self.score {
             Some(score) => {
                 report.set_visits(&score.visited_mask, Source::ScoreSensor);

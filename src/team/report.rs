@@ -130,6 +130,9 @@ pub struct RobotReport {
     #[serde(serialize_with = "shares_as_map")]
     pub behaviours: Vec<(&'static str, u64)>,
     pub error: Option<String>,
+    /// The challenge files it wrote (course challenges only).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub files: Vec<std::path::PathBuf>,
     #[serde(skip)]
     pub cycles: u32,
     #[serde(skip)]
@@ -218,6 +221,7 @@ impl RobotReport {
             sources: Sources::default(),
             behaviours: Vec::new(),
             error: None,
+            files: Vec::new(),
             cycles: 0,
             sim_time: 0,
             collisions_seen: 0,

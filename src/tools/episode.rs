@@ -3,7 +3,7 @@
 //! cache) and answer every step, so the answer to Measures t is applied in step t+1, as with a
 //! prompt client of the reference.
 
-use crate::agent::{Agent, AgentConfig};
+use crate::agent::{AgentConfig, OutputFile, Pilot, pilot};
 use crate::protocol::{Actions, Lab, RobotState};
 use crate::sensors::SensorCache;
 use crate::sim::{
@@ -45,6 +45,10 @@ pub struct EpisodeRobot {
     pub behaviours: Vec<(&'static str, u64)>,
     pub trajectory: Vec<TrajectoryPoint>,
     pub refused: bool,
+    /// The cycle the simulator first had it finished.
+    pub finished_cycle: Option<u32>,
+    /// The challenge files its agent holds at the end (`BASE.map`, `BASE.path`).
+    pub files: Vec<OutputFile>,
 }
 
 /// How the whole run went.
@@ -54,6 +58,8 @@ pub struct EpisodeResult {
     /// The last Time stepped.
     pub cycles: u32,
     pub sim_time: u32,
+    /// The ground-truth file of a MAPPING or PLANNING run (`mapping.out`, `planning.out`).
+    pub map_file: Option<(&'static str, String)>,
 }
 
 /// Why an episode could not run.
@@ -69,7 +75,7 @@ pub enum EpisodeError {
 struct Player {
     /// Its grid position until registered, then its robot id.
     pos: u32,
-    agent: Agent,
+    agent: Box<dyn Pilot>,
     cache: SensorCache,
     result: EpisodeRobot,
 }
@@ -82,6 +88,9 @@ impl Player {
         r.collisions = robot.score.collisions;
         r.score = robot.score.score;
         r.finished = robot.state == RobotState::Finished;
+        if r.finished && r.finished_cycle.is_none() {
+            r.finished_cycle = Some(time);
+        }
         r.returned = robot.returned;
         r.home_distance = robot.home_distance();
         r.mission_complete = robot.mission_complete();
@@ -152,8 +161,12 @@ fn run(
     let mut started = false;
     let mut steps_before_start = 0u32;
     let mut answers = Vec::with_capacity(players.len());
+    let mut map_file = None;
     loop {
         let output = sim.step();
+        if output.map_file.is_some() {
+            map_file.clone_from(&output.map_file);
+        }
         for (robot_id, measures) in &output.measures {
             if let Some(player) = players.iter_mut().find(|p| p.pos == *robot_id) {
                 let freshness = player.cache.update(measures);
@@ -193,11 +206,13 @@ fn run(
             .into_iter()
             .map(|mut p| {
                 p.result.behaviours = p.agent.behaviour_cycles();
+                p.result.files = p.agent.files().1;
                 p.result
             })
             .collect(),
         cycles,
         sim_time,
+        map_file,
     })
 }
 
@@ -213,11 +228,11 @@ fn register(sim: &mut Simulator, episode: &Episode) -> Vec<Player> {
         };
         sim.queue_registration(
             u64::from(pos),
-            config.registration(format!("eval{pos}"), pos),
+            pilot::registration(&config, format!("eval{pos}"), pos),
         );
         players.push(Player {
             pos,
-            agent: Agent::new(config, sim.params()),
+            agent: pilot::build(config, sim.params()),
             cache: SensorCache::new(),
             result: EpisodeRobot {
                 pos,
@@ -232,6 +247,8 @@ fn register(sim: &mut Simulator, episode: &Episode) -> Vec<Player> {
                 behaviours: Vec::new(),
                 trajectory: Vec::new(),
                 refused: true,
+                finished_cycle: None,
+                files: Vec::new(),
             },
         });
     }

@@ -1,6 +1,7 @@
 //! Tools on top of the team and the simulator: stress, eval, seeded lab generation, variants of
 //! existing labs, SVG, the course judge.
 
+pub mod challenge;
 pub mod episode;
 pub mod eval;
 pub mod judge;

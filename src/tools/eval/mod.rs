@@ -61,7 +61,7 @@
 //! there are no groups.
 
 mod cases;
-mod runs;
+pub(crate) mod runs;
 mod summary;
 mod table;
 

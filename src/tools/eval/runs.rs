@@ -61,7 +61,7 @@ pub(super) fn jobs_of(config: &EvalConfig) -> Vec<Job> {
 /// `work(i)` for every `i` in `0..count` on `threads` scoped threads, each claiming the next
 /// index; `done(n)` after each, with the number finished so far. The results in index order, so
 /// they do not depend on the number of threads.
-fn parallel_map<R: Send>(
+pub(crate) fn parallel_map<R: Send>(
     count: usize,
     threads: usize,
     work: impl Fn(usize) -> R + Sync,

@@ -1,0 +1,209 @@
+//! C1 (control): the loop the simulator scores, lap after lap, with IR only.
+//!
+//! The simulator's loop starts with a step east from the start cell, then at each cell goes
+//! straight on, else right, else left. On the first lap the robot reads the walls of each cell
+//! as it comes to it and applies the same rule, so it drives exactly that loop; back in the start
+//! cell it knows the whole loop and replays it at full speed. Without GPS or compass the pose is
+//! dead reckoning, held to the grid by the side walls (the lateral offset and, through its drift,
+//! the heading) and by the wall ahead (the distance along the corridor).
+
+use crate::agent::pose::{Pose, PoseEstimator};
+
+use super::cells::{Cell, Dir, cell_at, centre, neighbour};
+use super::drive;
+use super::{CourseTuning, Ir};
+
+/// IR slots of the course placement.
+const FRONT: usize = 0;
+const LEFT: usize = 1;
+const RIGHT: usize = 2;
+
+/// Readings of one side of the cell ahead: their sum and count.
+#[derive(Debug, Clone, Copy, Default)]
+struct Votes {
+    sum: f64,
+    count: u32,
+}
+
+impl Votes {
+    fn add(&mut self, value: f64) {
+        self.sum += value;
+        self.count += 1;
+    }
+
+    /// Open when the mean reading is under `threshold` (no reading: closed).
+    fn open(&self, threshold: f64) -> bool {
+        self.count > 0 && self.sum / f64::from(self.count) < threshold
+    }
+}
+
+pub struct Lapper {
+    tuning: CourseTuning,
+    /// The loop so far (the start cell first); complete once `closed`.
+    cells: Vec<Cell>,
+    closed: bool,
+    /// Index in `cells` of the cell last reached.
+    at: usize,
+    /// Votes on the front, left and right sides of the cell ahead (first lap).
+    ahead: [Votes; 3],
+    laps: u32,
+}
+
+impl Lapper {
+    pub fn new(tuning: CourseTuning) -> Lapper {
+        Lapper {
+            tuning,
+            cells: vec![(0, 0), (1, 0)],
+            closed: false,
+            at: 0,
+            ahead: [Votes::default(); 3],
+            laps: 0,
+        }
+    }
+
+    /// Laps completed (back in the start cell).
+    pub fn laps(&self) -> u32 {
+        self.laps
+    }
+
+    /// The loop found, once the first lap closed it.
+    pub fn loop_cells(&self) -> Option<&[Cell]> {
+        self.closed.then_some(&self.cells[..])
+    }
+
+    fn from(&self) -> Cell {
+        self.cells[self.at]
+    }
+
+    /// The cells ahead: the rest of the known loop (wrapping once closed), a few laps' worth.
+    fn route(&self) -> Vec<Cell> {
+        let n = self.cells.len();
+        if self.closed {
+            (1..=n.min(16))
+                .map(|k| self.cells[(self.at + k) % n])
+                .collect()
+        } else {
+            self.cells[self.at + 1..].to_vec()
+        }
+    }
+
+    /// One cycle: corrects the pose against the walls, reads the cell ahead, returns the wheels.
+    pub fn step(&mut self, estimator: &mut PoseEstimator, ir: &Ir) -> (f64, f64) {
+        let next = self.route().first().copied().unwrap_or((1, 0));
+        let dir = direction(self.from(), next);
+        correct(&self.tuning, estimator, dir, ir);
+        let pose = estimator.pose();
+        if !self.closed && self.at + 1 == self.cells.len() - 1 {
+            self.read_ahead(&pose, dir, next, ir);
+        }
+        while drive::reached(&self.tuning.drive, &pose, self.from(), &self.route()) {
+            self.advance();
+        }
+        drive::wheels(&self.tuning.drive, &pose, self.from(), &self.route())
+    }
+
+    fn advance(&mut self) {
+        self.at += 1;
+        if self.closed && self.at == self.cells.len() {
+            self.at = 0;
+        }
+        if self.at == 0 || (!self.closed && self.at == self.cells.len()) {
+            self.laps += 1;
+        }
+    }
+
+    /// First lap, approaching `next` along `dir`: vote on its sides and, once close, choose the
+    /// cell after it by the simulator's rule.
+    fn read_ahead(&mut self, pose: &Pose, dir: Dir, next: Cell, ir: &Ir) {
+        let (nx, ny) = centre(next);
+        let (ux, uy) = (dir.angle().cos(), dir.angle().sin());
+        let along = (pose.x - nx) * ux + (pose.y - ny) * uy;
+        // Farther back, a side sensor's outer rays reach the walls of the cells beyond.
+        if !(-0.4..=0.3).contains(&along) {
+            return;
+        }
+        let threshold = |slot: usize| {
+            if slot == FRONT {
+                self.tuning.ahead_threshold
+            } else {
+                self.tuning.side_threshold
+            }
+        };
+        for slot in [FRONT, LEFT, RIGHT] {
+            if let Some(value) = ir[slot] {
+                self.ahead[slot].add(value);
+            }
+        }
+        if along < -0.25 {
+            return;
+        }
+        let choice = [(FRONT, 0), (RIGHT, -1), (LEFT, 1)]
+            .into_iter()
+            .find(|&(slot, _)| self.ahead[slot].open(threshold(slot)))
+            .map(|(_, quarters)| dir.turned(quarters))
+            .unwrap_or(dir.turned(2));
+        let after = neighbour(next, choice);
+        self.ahead = [Votes::default(); 3];
+        if after == self.cells[0] {
+            self.closed = true;
+        } else {
+            self.cells.push(after);
+        }
+    }
+}
+
+fn direction(from: Cell, to: Cell) -> Dir {
+    let step = (to.0 - from.0, to.1 - from.1);
+    Dir::ALL
+        .into_iter()
+        .find(|d| d.step() == step)
+        .unwrap_or(Dir::East)
+}
+
+/// Holds the dead-reckoned pose to the walls while driving along `dir`: a side wall gives the
+/// offset from the corridor's centre line (and its drift the heading), a wall ahead the
+/// distance along it.
+fn correct(t: &CourseTuning, estimator: &mut PoseEstimator, dir: Dir, ir: &Ir) {
+    let pose = estimator.pose();
+    let heading_off = crate::agent::percept::wrap_angle(pose.heading - dir.angle());
+    if heading_off.abs() > 0.3 {
+        return;
+    }
+    let (cx, cy) = centre(cell_at(pose.x, pose.y));
+    let (ux, uy) = (dir.angle().cos(), dir.angle().sin());
+    let (nx, ny) = (-uy, ux);
+    let along = (pose.x - cx) * ux + (pose.y - cy) * uy;
+    let lateral = (pose.x - cx) * nx + (pose.y - cy) * ny;
+    let reading = |slot: usize| ir[slot].filter(|&v| v > 0.0);
+    // Side walls: faces 0.9 from the centre line, the sensors 0.5 out from the robot's centre.
+    let mut side = Vec::new();
+    if along.abs() < 0.6 {
+        if let Some(v) = reading(LEFT).filter(|&v| v > t.wall_threshold) {
+            side.push(0.4 - 1.0 / v);
+        }
+        if let Some(v) = reading(RIGHT).filter(|&v| v > t.wall_threshold) {
+            side.push(1.0 / v - 0.4);
+        }
+    }
+    for measured in side {
+        let innovation = measured - lateral;
+        if innovation.abs() < 0.25 {
+            let gain = 0.25;
+            estimator.shift(
+                gain * innovation * nx,
+                gain * innovation * ny,
+                0.08 * innovation,
+            );
+        }
+    }
+    // The wall ahead: its face 0.9 before the centre of the cell it closes.
+    if let Some(v) = reading(FRONT).filter(|&v| v > 0.9) {
+        let d = 1.0 / v;
+        let face = 0.9 + 2.0 * ((along + 0.5 + d - 0.9) / 2.0).round();
+        let innovation = (face - 0.5 - d) - along;
+        if innovation.abs() < 0.3 {
+            let gain = 0.3;
+            estimator.shift(gain * innovation * ux, gain * innovation * uy, 0.0);
+        }
+    }
+}

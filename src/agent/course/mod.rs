@@ -1,0 +1,317 @@
+//! The course challenges (C1 control, C2 mapping, C3 planning) on Row labs of 2 × 2 cells: one
+//! controller per challenge on a shared cell map, route planner and driver.
+//!
+//! | unit | concept |
+//! |---|---|
+//! | [`cells`] | cells relative to the start, the sides the robot learnt, the map file |
+//! | [`route`] | quickest routes (turns cost), step distances, the best closed tour |
+//! | [`drive`] | straight runs at full speed, a stop and a turn in place at corners |
+//! | [`explore`] | C2 and C3: where to go next, when the job is done, the files |
+//! | [`lap`] | C1: the loop the simulator scores, lap after lap, without GPS or compass |
+
+pub mod cells;
+pub mod drive;
+pub mod explore;
+pub mod lap;
+pub mod route;
+
+use std::f64::consts::PI;
+
+use crate::protocol::{Actions, Buttons, IrPlacement, Parameters, Registration, RobotRegistration};
+use crate::sensors::{Freshness, SensorCache};
+
+use super::pilot::{OutputFile, Pilot};
+use super::pose::PoseEstimator;
+use drive::DriveTuning;
+use explore::{Explorer, Step};
+use lap::Lapper;
+
+/// IR placement of the course agents: front, left, right, back (degrees).
+pub const IR_ANGLES_DEG: [f64; 4] = [0.0, 90.0, -90.0, 180.0];
+
+/// One cycle's IR values (when measured), in the order of [`IR_ANGLES_DEG`].
+pub type Ir = [Option<f64>; 4];
+
+/// A course challenge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Challenge {
+    C1,
+    C2,
+    C3,
+}
+
+impl Challenge {
+    /// `c1`, `c2` or `c3` (any case).
+    pub fn parse(text: &str) -> Option<Challenge> {
+        match text.to_ascii_lowercase().as_str() {
+            "c1" => Some(Challenge::C1),
+            "c2" => Some(Challenge::C2),
+            "c3" => Some(Challenge::C3),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Challenge::C1 => "c1",
+            Challenge::C2 => "c2",
+            Challenge::C3 => "c3",
+        }
+    }
+
+    /// The simulator's scoring mode for it (`--scoring`).
+    pub fn scoring_mode(self) -> u32 {
+        match self {
+            Challenge::C1 => 1,
+            Challenge::C2 => 2,
+            Challenge::C3 => 3,
+        }
+    }
+
+    /// The sensors it needs that `params` switch off.
+    pub fn missing_sensors(self, params: &Parameters) -> Vec<&'static str> {
+        let mut missing = Vec::new();
+        if matches!(self, Challenge::C2 | Challenge::C3) {
+            if !params.gps {
+                missing.push("GPS");
+            }
+            if !params.compass_sensor {
+                missing.push("compass");
+            }
+        }
+        missing
+    }
+}
+
+/// The course agents' knobs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CourseTuning {
+    pub drive: DriveTuning,
+    /// An IR value above this means a wall on that side (a wall 0.9 from the centre reads 2.5,
+    /// an open side under 0.7).
+    pub wall_threshold: f64,
+    /// C1, 0.25–0.4 before the centre of the cell ahead: a mean front value above this means a
+    /// wall closes it (a wall reads 1.25–1.5 there, an open side under 0.7)...
+    pub ahead_threshold: f64,
+    /// ...and a side value above this a wall beside it (2–3.3; the walls of the cells beyond
+    /// read under 1.3).
+    pub side_threshold: f64,
+    /// Readings count within this distance of a cell centre...
+    pub sense_radius: f64,
+    /// ...and this heading error (radians) from the grid.
+    pub sense_heading: f64,
+    /// Agreeing votes a side needs.
+    pub votes_needed: u32,
+    /// Route costs: one step, one quarter turn (about the cycles each takes).
+    pub step_cost: u32,
+    pub turn_cost: u32,
+    /// Cycles turning in place in a cell before its unknown sides are settled by majority.
+    pub linger_cycles: u32,
+    pub linger_turn: f64,
+    /// The course labs' size in cells (bounds the hopeful tour of C3).
+    pub lab_cells: (i32, i32),
+}
+
+impl Default for CourseTuning {
+    fn default() -> Self {
+        CourseTuning {
+            drive: DriveTuning::default(),
+            wall_threshold: 1.2,
+            ahead_threshold: 1.0,
+            side_threshold: 1.6,
+            sense_radius: 0.25,
+            sense_heading: 0.17,
+            votes_needed: 2,
+            step_cost: 14,
+            turn_cost: 8,
+            linger_cycles: 60,
+            linger_turn: 0.04,
+            lab_cells: (14, 7),
+        }
+    }
+}
+
+enum Brain {
+    Explore(Explorer),
+    Lap(Lapper),
+}
+
+/// One robot playing a course challenge.
+pub struct CourseAgent {
+    challenge: Challenge,
+    params: Parameters,
+    brain: Brain,
+    pose: PoseEstimator,
+    last_inputs: (f64, f64),
+    last_buttons: Option<Buttons>,
+    last_actions: Option<Actions>,
+    end_cycle: Option<u32>,
+}
+
+impl CourseAgent {
+    pub fn new(challenge: Challenge, seed: u64, params: &Parameters) -> CourseAgent {
+        let _ = seed;
+        let tuning = CourseTuning::default();
+        let missing = challenge.missing_sensors(params);
+        if !missing.is_empty() {
+            tracing::warn!(
+                challenge = challenge.name(),
+                "the parameters switch off what this challenge needs: {}; dead reckoning stands in",
+                missing.join(", ")
+            );
+        }
+        let brain = match challenge {
+            Challenge::C1 => Brain::Lap(Lapper::new(tuning)),
+            _ => Brain::Explore(Explorer::new(challenge, tuning, params.n_beacons as usize)),
+        };
+        CourseAgent {
+            challenge,
+            params: params.clone(),
+            brain,
+            pose: PoseEstimator::new(),
+            last_inputs: (0.0, 0.0),
+            last_buttons: None,
+            last_actions: None,
+            end_cycle: None,
+        }
+    }
+
+    /// The Robot registration with the course IR placement.
+    pub fn registration(name: impl Into<String>, pos: u32) -> Registration {
+        Registration::Robot(RobotRegistration {
+            name: name.into(),
+            id: pos,
+            ir_sensors: IR_ANGLES_DEG
+                .iter()
+                .enumerate()
+                .map(|(id, &angle_deg)| IrPlacement {
+                    id: id as u8,
+                    angle_deg,
+                })
+                .collect(),
+        })
+    }
+
+    pub fn challenge(&self) -> Challenge {
+        self.challenge
+    }
+
+    /// The cycle it lit EndLed in.
+    pub fn end_cycle(&self) -> Option<u32> {
+        self.end_cycle
+    }
+
+    fn update_pose(&mut self, cache: &SensorCache, time: u32) {
+        self.pose
+            .advance(time, self.last_inputs.0, self.last_inputs.1);
+        if cache.current(&cache.collision) == Some(true) {
+            self.pose.refuse_translation(time);
+        }
+        if let Some(deg) = cache.current(&cache.compass) {
+            let gain = if self.params.compass_noise > 0.0 {
+                0.2
+            } else {
+                1.0
+            };
+            let measured_at = time.saturating_sub(self.params.compass_latency);
+            self.pose
+                .correct_heading(deg * PI / 180.0, measured_at, gain);
+        }
+        if let Some(gps) = cache.current(&cache.gps) {
+            let gain = if self.params.gps_lin_noise > 0.0 {
+                0.2
+            } else {
+                1.0
+            };
+            self.pose.correct_gps((gps.x, gps.y), gain);
+        }
+    }
+
+    /// This cycle's IR values, in the order of [`IR_ANGLES_DEG`].
+    fn ir(cache: &SensorCache) -> Ir {
+        std::array::from_fn(|i| cache.current(&cache.ir[i]))
+    }
+
+    /// The wheel inputs of a running cycle, or `None` when the job is done.
+    fn think(&mut self, cache: &SensorCache) -> Option<(f64, f64)> {
+        let pose = self.pose.pose();
+        let ir = Self::ir(cache);
+        match &mut self.brain {
+            Brain::Explore(explorer) => {
+                explorer.sense(&pose, &ir, cache.current(&cache.ground));
+                match explorer.step(&pose) {
+                    Step::Drive(l, r) => Some((l, r)),
+                    Step::Done => None,
+                }
+            }
+            Brain::Lap(lapper) => Some(lapper.step(&mut self.pose, &ir)),
+        }
+    }
+}
+
+impl Pilot for CourseAgent {
+    fn decide(&mut self, cache: &SensorCache, freshness: Freshness) -> Actions {
+        let buttons = cache.buttons.map(|b| b.value);
+        let buttons_changed = buttons != self.last_buttons;
+        self.last_buttons = buttons;
+        if freshness != Freshness::NewCycle
+            && !buttons_changed
+            && let Some(previous) = &self.last_actions
+        {
+            return previous.clone();
+        }
+        let time = cache.time.unwrap_or(0);
+        self.update_pose(cache, time);
+        let timed_out = self.params.sim_time > 0 && time >= self.params.sim_time;
+        let mut inputs = (0.0, 0.0);
+        if cache.started() && !timed_out && self.end_cycle.is_none() {
+            match self.think(cache) {
+                Some(wheels) => inputs = wheels,
+                None => self.end_cycle = Some(time),
+            }
+        }
+        self.last_inputs = inputs;
+        let actions = Actions {
+            left_motor: Some(inputs.0),
+            right_motor: Some(inputs.1),
+            end_led: Some(self.end_cycle.is_some()),
+            ..Actions::default()
+        };
+        self.last_actions = Some(actions.clone());
+        actions
+    }
+
+    fn finished(&self) -> bool {
+        self.end_cycle.is_some()
+    }
+
+    fn reached_beacon(&self) -> Option<u32> {
+        None
+    }
+
+    fn visited_mask(&self) -> String {
+        String::new()
+    }
+
+    fn active_behaviour(&self) -> Option<&'static str> {
+        Some(self.challenge.name())
+    }
+
+    fn behaviour_cycles(&self) -> Vec<(&'static str, u64)> {
+        Vec::new()
+    }
+
+    fn files(&self) -> (u64, Vec<OutputFile>) {
+        match &self.brain {
+            Brain::Explore(explorer) => (
+                explorer.map.revision(),
+                explorer
+                    .files()
+                    .into_iter()
+                    .map(|(extension, text)| OutputFile { extension, text })
+                    .collect(),
+            ),
+            Brain::Lap(_) => (0, Vec::new()),
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! A course challenge over labs × seeds: per lab and in total, what the judge scored.
+
+use std::fmt::Write;
+
+use serde::Serialize;
+
+use crate::agent::Challenge;
+use crate::protocol::Parameters;
+use crate::tools::eval::LabCase;
+use crate::tools::eval::runs::parallel_map;
+use crate::tools::seed::splitmix;
+
+use super::{ChallengeError, run_challenge};
+
+/// A share at least this close to 1 counts as perfect (the judge prints six digits).
+const PERFECT: f64 = 1.0 - 1e-6;
+
+/// What to evaluate.
+pub struct ChallengeEvalConfig {
+    pub challenge: Challenge,
+    pub labs: Vec<LabCase>,
+    pub params: Parameters,
+    pub seeds: u32,
+    pub base_seed: u64,
+    pub jobs: usize,
+}
+
+/// One run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChallengeRow {
+    pub lab: String,
+    pub seed: u64,
+    /// C1: score / top-speed bound; C2: map score / perfect map's; C3: path score.
+    pub share: f64,
+    pub score: i64,
+    pub cycles_used: u32,
+    pub finished: bool,
+    pub collisions: u32,
+    pub error: Option<String>,
+}
+
+/// Runs or their sum: the mean and worst share, how many were perfect, cycles and collisions.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChallengeSummary {
+    pub name: String,
+    pub runs: usize,
+    pub mean_share: f64,
+    pub worst_share: f64,
+    pub perfect_runs: usize,
+    pub mean_cycles: f64,
+    pub collisions: u32,
+    pub errors: usize,
+}
+
+/// The whole evaluation.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChallengeEval {
+    pub challenge: &'static str,
+    pub runs: Vec<ChallengeRow>,
+    pub labs: Vec<ChallengeSummary>,
+    pub total: ChallengeSummary,
+}
+
+/// Every lab × seed, in parallel; `done` hears the count of finished runs.
+pub fn eval_challenge(config: &ChallengeEvalConfig, done: impl Fn(usize) + Sync) -> ChallengeEval {
+    let seeds = config.seeds.max(1) as usize;
+    let count = config.labs.len() * seeds;
+    let runs = parallel_map(
+        count,
+        config.jobs.max(1),
+        |i| run_one(config, i / seeds, i % seeds),
+        done,
+    );
+    let labs = config
+        .labs
+        .iter()
+        .map(|case| summarise(&case.name, runs.iter().filter(|r| r.lab == case.name)))
+        .collect();
+    let total = summarise("total", runs.iter());
+    ChallengeEval {
+        challenge: config.challenge.name(),
+        runs,
+        labs,
+        total,
+    }
+}
+
+fn run_one(config: &ChallengeEvalConfig, lab: usize, k: usize) -> ChallengeRow {
+    let case = &config.labs[lab];
+    let seed = splitmix(splitmix(config.base_seed ^ lab as u64).wrapping_add(k as u64));
+    let result = run_challenge(
+        &case.lab,
+        &case.grid,
+        &config.params,
+        config.challenge,
+        seed,
+    );
+    match result {
+        Ok(run) => ChallengeRow {
+            lab: case.name.clone(),
+            seed,
+            share: run.share(),
+            score: run.score,
+            cycles_used: run.cycles_used,
+            finished: run.finished,
+            collisions: run.collisions,
+            error: None,
+        },
+        Err(e) => failed(case, seed, &e),
+    }
+}
+
+fn failed(case: &LabCase, seed: u64, e: &ChallengeError) -> ChallengeRow {
+    ChallengeRow {
+        lab: case.name.clone(),
+        seed,
+        share: 0.0,
+        score: 0,
+        cycles_used: 0,
+        finished: false,
+        collisions: 0,
+        error: Some(e.to_string()),
+    }
+}
+
+fn summarise<'a>(name: &str, rows: impl Iterator<Item = &'a ChallengeRow>) -> ChallengeSummary {
+    let rows: Vec<&ChallengeRow> = rows.collect();
+    let n = rows.len().max(1) as f64;
+    ChallengeSummary {
+        name: name.to_string(),
+        runs: rows.len(),
+        mean_share: rows.iter().map(|r| r.share).sum::<f64>() / n,
+        worst_share: rows
+            .iter()
+            .map(|r| r.share)
+            .fold(f64::INFINITY, f64::min)
+            .min(1.0),
+        perfect_runs: rows.iter().filter(|r| r.share >= PERFECT).count(),
+        mean_cycles: rows.iter().map(|r| f64::from(r.cycles_used)).sum::<f64>() / n,
+        collisions: rows.iter().map(|r| r.collisions).sum(),
+        errors: rows.iter().filter(|r| r.error.is_some()).count(),
+    }
+}
+
+impl ChallengeEval {
+    /// One line per lab, then the total.
+    pub fn table(&self) -> String {
+        let share = match self.challenge {
+            "c1" => "of bound",
+            "c2" => "of perfect",
+            _ => "path",
+        };
+        let mut out = format!(
+            "{:<28} {:>4} {:>10} {:>7} {:>7} {:>8} {:>5} {:>4}\n",
+            "lab", "runs", share, "worst", "perfect", "cycles", "coll", "err"
+        );
+        for s in self.labs.iter().chain(std::iter::once(&self.total)) {
+            let _ = writeln!(
+                out,
+                "{:<28} {:>4} {:>9.1}% {:>6.1}% {:>7} {:>8.0} {:>5} {:>4}",
+                s.name,
+                s.runs,
+                100.0 * s.mean_share,
+                100.0 * s.worst_share,
+                format!("{}/{}", s.perfect_runs, s.runs),
+                s.mean_cycles,
+                s.collisions,
+                s.errors
+            );
+        }
+        out
+    }
+}
