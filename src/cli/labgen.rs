@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 
-use ciberrato::tools::labgen::{LabGenConfig, parse_beacon_targets, write_set};
+use ciberrato::tools::labgen::{
+    CourseKind, LabGenConfig, parse_beacon_targets, write_course_set, write_set,
+};
 
 #[derive(Args, Debug)]
 pub struct LabgenArgs {
@@ -22,6 +24,16 @@ pub struct LabgenArgs {
     /// Probability that a lab has high walls (above the beacon).
     #[arg(long)]
     high_walls: Option<f64>,
+    /// Labs of a course challenge instead: Row-format 28 x 14 mazes of 2 x 2 cells, one start
+    /// facing east on target 0, the challenge's config.xml beside them (the kind options do not
+    /// apply).
+    #[arg(
+        long,
+        value_name = "c1|c2|c3|c4",
+        value_parser = course_kind,
+        conflicts_with_all = ["high_walls", "width", "height", "targets", "home_area", "home_radius"]
+    )]
+    course: Option<CourseKind>,
     /// Lab width.
     #[arg(long)]
     width: Option<f64>,
@@ -41,8 +53,19 @@ pub struct LabgenArgs {
     home_radius: Vec<f64>,
 }
 
+/// `--course`'s value.
+fn course_kind(text: &str) -> Result<CourseKind, String> {
+    text.parse()
+        .map_err(|e: ciberrato::tools::labgen::LabGenError| e.to_string())
+}
+
 /// Writes the set and prints the path of its index.
 pub fn labgen(args: LabgenArgs) -> Result<ExitCode> {
+    if let Some(kind) = args.course {
+        let index = write_course_set(&args.out, args.count, args.seed, kind)?;
+        println!("{}", index.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     let defaults = LabGenConfig::default();
     let beacon_targets = match &args.targets {
         Some(text) => parse_beacon_targets(text)?,

@@ -64,37 +64,14 @@ impl Maze {
 
     /// Randomized depth-first spanning tree from a random cell: every cell reachable.
     fn carve_tree(&mut self, rng: &mut ChaCha8Rng) {
-        let cols = self.cols;
-        let mut visited = vec![false; self.cells()];
         let root = rng.random_range(0..self.cells());
-        visited[root] = true;
-        let mut stack = vec![self.cell_of(root)];
-        while let Some(&(i, j)) = stack.last() {
-            let fresh: Vec<((usize, usize), Edge)> = self
-                .edges
-                .neighbours(i, j)
-                .into_iter()
-                .filter(|((ni, nj), _)| !visited[nj * cols + ni])
-                .collect();
-            if fresh.is_empty() {
-                stack.pop();
-                continue;
-            }
-            let ((ni, nj), edge) = fresh[rng.random_range(0..fresh.len())];
-            self.edges.remove(edge);
-            visited[nj * cols + ni] = true;
-            stack.push((ni, nj));
-        }
+        let root = self.cell_of(root);
+        self.edges.carve_tree(rng, &[root], &|_| true);
     }
 
     /// Removes `fraction` of the standing internal walls, drawn at random: loops and rooms.
     fn open_loops(&mut self, rng: &mut ChaCha8Rng, fraction: f64) {
-        let mut standing = self.edges.standing();
-        standing.shuffle(rng);
-        let removed = (fraction * standing.len() as f64).round() as usize;
-        for &edge in standing.iter().take(removed) {
-            self.edges.remove(edge);
-        }
+        self.edges.open_fraction(rng, fraction, &|_| true);
     }
 
     /// The number of cells.
@@ -169,8 +146,18 @@ pub(super) enum Edge {
     Horizontal(usize, usize),
 }
 
+impl Edge {
+    /// The two cells the edge lies between (west or south first).
+    pub(super) fn cells(self) -> ((usize, usize), (usize, usize)) {
+        match self {
+            Edge::Vertical(i, j) => ((i - 1, j), (i, j)),
+            Edge::Horizontal(j, i) => ((i, j - 1), (i, j)),
+        }
+    }
+}
+
 impl Edges {
-    fn full(cols: usize, rows: usize) -> Edges {
+    pub(super) fn full(cols: usize, rows: usize) -> Edges {
         Edges {
             cols,
             rows,
@@ -179,14 +166,19 @@ impl Edges {
         }
     }
 
-    fn present(&self, edge: Edge) -> bool {
+    /// The grid's columns and rows of cells.
+    pub(super) fn size(&self) -> (usize, usize) {
+        (self.cols, self.rows)
+    }
+
+    pub(super) fn present(&self, edge: Edge) -> bool {
         match edge {
             Edge::Vertical(i, j) => self.vertical[i][j],
             Edge::Horizontal(j, i) => self.horizontal[j][i],
         }
     }
 
-    fn remove(&mut self, edge: Edge) {
+    pub(super) fn remove(&mut self, edge: Edge) {
         match edge {
             Edge::Vertical(i, j) => self.vertical[i][j] = false,
             Edge::Horizontal(j, i) => self.horizontal[j][i] = false,
@@ -205,7 +197,7 @@ impl Edges {
     }
 
     /// The neighbours of cell (i, j) with the edge between.
-    fn neighbours(&self, i: usize, j: usize) -> Vec<((usize, usize), Edge)> {
+    pub(super) fn neighbours(&self, i: usize, j: usize) -> Vec<((usize, usize), Edge)> {
         let mut out = Vec::with_capacity(4);
         if i > 0 {
             out.push(((i - 1, j), Edge::Vertical(i, j)));
@@ -220,6 +212,66 @@ impl Edges {
             out.push(((i, j + 1), Edge::Horizontal(j + 1, i)));
         }
         out
+    }
+
+    /// Randomized depth-first carving from `roots` (already part of the maze, the last one first)
+    /// into the cells not reached yet, through the edges `allowed` lets go: a spanning forest of
+    /// every cell those edges join to a root.
+    pub(super) fn carve_tree(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        roots: &[(usize, usize)],
+        allowed: &dyn Fn(Edge) -> bool,
+    ) {
+        let cols = self.cols;
+        let mut visited = vec![false; self.cols * self.rows];
+        for &(i, j) in roots {
+            visited[j * cols + i] = true;
+        }
+        let mut stack = roots.to_vec();
+        while let Some(&(i, j)) = stack.last() {
+            let fresh: Vec<((usize, usize), Edge)> = self
+                .neighbours(i, j)
+                .into_iter()
+                .filter(|((ni, nj), edge)| !visited[nj * cols + ni] && allowed(*edge))
+                .collect();
+            if fresh.is_empty() {
+                stack.pop();
+                continue;
+            }
+            let ((ni, nj), edge) = fresh[rng.random_range(0..fresh.len())];
+            self.remove(edge);
+            visited[nj * cols + ni] = true;
+            stack.push((ni, nj));
+        }
+    }
+
+    /// Removes `fraction` of the standing internal walls that `allowed` lets go, drawn at
+    /// random: loops and rooms.
+    pub(super) fn open_fraction(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        fraction: f64,
+        allowed: &dyn Fn(Edge) -> bool,
+    ) {
+        let mut standing: Vec<Edge> = self
+            .standing()
+            .into_iter()
+            .filter(|e| allowed(*e))
+            .collect();
+        standing.shuffle(rng);
+        let removed = (fraction * standing.len() as f64).round() as usize;
+        for &edge in standing.iter().take(removed) {
+            self.remove(edge);
+        }
+    }
+
+    /// The edge between two neighbouring cells, if they are neighbours inside the grid.
+    pub(super) fn between(&self, a: (usize, usize), b: (usize, usize)) -> Option<Edge> {
+        self.neighbours(a.0, a.1)
+            .into_iter()
+            .find(|(cell, _)| *cell == b)
+            .map(|(_, edge)| edge)
     }
 
     /// These edges less those whose wall rectangle comes within `radius` of `centre` (a small

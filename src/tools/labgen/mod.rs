@@ -50,7 +50,12 @@
 //! back to exactly the generated values for labs up to 100 units wide.
 
 mod config;
+mod course;
+mod course_loop;
+#[cfg(test)]
+mod course_tests;
 mod maze;
+mod row;
 mod starts;
 mod targets;
 mod write;
@@ -60,9 +65,15 @@ use std::path::PathBuf;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::protocol::{Beacon, Grid, Lab, Target, Wall};
+use crate::protocol::{Beacon, DecodeError, Grid, Lab, Target, Wall};
 
 pub use config::{LabGenConfig, parse_beacon_targets};
+pub use course::{
+    COURSE_BEACON_HEIGHTS, COURSE_COLS, COURSE_EXTRA_TARGETS, COURSE_LOOP_CELLS,
+    COURSE_REMOVED_FRACTION, COURSE_ROWS, COURSE_TARGET_RADIUS, CourseKind, CourseLab,
+    generate_course, write_course_set,
+};
+pub use row::CourseTarget;
 pub use write::{file_names, lab_seed, write_set};
 
 use config::{draw_kind, validate};
@@ -153,6 +164,10 @@ pub enum LabGenError {
     NoRoomBesideHome { radius: f64, home_radius: f64 },
     #[error("none of the {cells} cells is clear of the target for a start")]
     NoRoomForStarts { cells: usize },
+    #[error("no control loop in {attempts} draws of course lab C1 from seed {seed}")]
+    NoControlLoop { seed: u64, attempts: u64 },
+    #[error("a generated course lab does not decode: {0}")]
+    CourseText(DecodeError),
     #[error("cannot write {}: {source}", path.display())]
     Io {
         path: PathBuf,

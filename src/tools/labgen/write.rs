@@ -15,15 +15,20 @@ pub fn lab_seed(seed: u64, k: usize) -> u64 {
 /// The file names of lab `k` of a set of `count`: (`gen_<k>_lab.xml`, `gen_<k>_grid.xml`), `k`
 /// zero-padded to the width of `count − 1` (at least 3 digits).
 pub fn file_names(k: usize, count: usize) -> (String, String) {
+    numbered_names("gen", k, count)
+}
+
+/// (`<prefix>_<k>_lab.xml`, `<prefix>_<k>_grid.xml`), `k` padded as in [`file_names`].
+pub(super) fn numbered_names(prefix: &str, k: usize, count: usize) -> (String, String) {
     let digits = count.saturating_sub(1).to_string().len().max(3);
     (
-        format!("gen_{k:0digits$}_lab.xml"),
-        format!("gen_{k:0digits$}_grid.xml"),
+        format!("{prefix}_{k:0digits$}_lab.xml"),
+        format!("{prefix}_{k:0digits$}_grid.xml"),
     )
 }
 
 /// Writes `bytes` to `path`, naming the file if that fails.
-fn write_file(path: PathBuf, bytes: &[u8]) -> Result<(), LabGenError> {
+pub(super) fn write_file(path: PathBuf, bytes: &[u8]) -> Result<(), LabGenError> {
     std::fs::write(&path, bytes).map_err(|source| LabGenError::Io { path, source })
 }
 
