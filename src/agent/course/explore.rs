@@ -5,6 +5,8 @@
 //! cell centre, facing along the grid, each IR sensor votes on the side of the cell it faces.
 //! The route leads to the nearest reachable cell with a side still unknown.
 
+use std::collections::HashSet;
+
 use crate::agent::pose::Pose;
 
 use super::cells::{Cell, CellMap, Dir, Passage, cell_at, centre, neighbour};
@@ -14,6 +16,9 @@ use super::{Challenge, CourseTuning, IR_ANGLES_DEG, Ir};
 
 /// Longest route considered, in steps (more than any 14 × 7 lab needs).
 const ROUTE_LIMIT: u32 = 400;
+/// A cell is visited once the robot's centre is this close to its centre: inside the target
+/// disc (radius 1) that a target there would have.
+const VISIT_RADIUS: f64 = 0.6;
 
 /// What the explorer does this cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,6 +40,8 @@ pub struct Explorer {
     planned_revision: Option<u64>,
     /// Cycles spent in the current cell without completing it.
     lingering: u32,
+    /// Cells whose target disc the robot's centre has crossed (the ground sensor has seen them).
+    visited: HashSet<Cell>,
 }
 
 impl Explorer {
@@ -48,6 +55,7 @@ impl Explorer {
             route: Vec::new(),
             planned_revision: None,
             lingering: 0,
+            visited: HashSet::from([(0, 0)]),
         }
     }
 
@@ -59,6 +67,9 @@ impl Explorer {
             self.map.set_target(id, cell);
         }
         let (cx, cy) = centre(cell);
+        if pose.distance_to(cx, cy) < VISIT_RADIUS && self.visited.insert(cell) {
+            self.planned_revision = None;
+        }
         let (_, off) = Dir::nearest(pose.heading);
         if pose.distance_to(cx, cy) > self.tuning.sense_radius
             || off.abs() > self.tuning.sense_heading
@@ -105,7 +116,11 @@ impl Explorer {
         let map = &self.map;
         let known = |cell: Cell, dir: Dir| map.passage(cell, dir) == Passage::Open;
         let heading = Dir::nearest(pose.heading).0;
-        let goal = |cell: Cell| !map.complete(cell);
+        // C3 also looks into every cell while a target is missing: a cell whose sides are all
+        // known from its neighbours may still hold one.
+        let looking = self.challenge == Challenge::C3 && self.stops().is_none();
+        let visited = &self.visited;
+        let goal = |cell: Cell| !map.complete(cell) || (looking && !visited.contains(&cell));
         let route = if self.finished() {
             Some(Vec::new())
         } else {
@@ -135,7 +150,8 @@ impl Explorer {
         let reachable = self.map.reachable();
         let complete = reachable.iter().all(|&c| self.map.complete(c));
         match self.challenge {
-            Challenge::C3 => complete || self.tour_is_sure(&reachable),
+            Challenge::C3 if self.stops().is_some() => complete || self.tour_is_sure(&reachable),
+            Challenge::C3 => complete && reachable.iter().all(|c| self.visited.contains(c)),
             _ => complete,
         }
     }

@@ -1,0 +1,96 @@
+//! The course challenges closed-loop on the embedded simulator, judged as the course judges
+//! them: C2's map file against `mapping.out`, C3's path file against `planning.out`, C1's
+//! control score against the top-speed bound; on the shipped 2024/25 labs and on generated ones.
+
+use std::path::PathBuf;
+
+use ciberrato::agent::Challenge;
+use ciberrato::protocol::files::{apply_parameters, load_grid, load_lab, load_parameters};
+use ciberrato::protocol::{Grid, Lab, Parameters};
+use ciberrato::tools::challenge::{ChallengeRun, run_challenge};
+use ciberrato::tools::labgen::{CourseKind, generate_course};
+
+fn shipped(k: u32) -> (Lab, Grid, Parameters) {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/challenges/rmi-2425");
+    let lab = load_lab(&dir.join(format!("C{k}-lab.xml"))).expect("lab");
+    let grid = load_grid(&dir.join(format!("C{k}-grid.xml"))).expect("grid");
+    let mut params = Parameters::default();
+    load_parameters(&dir.join(format!("C{k}-config.xml")), &mut params).expect("config");
+    (lab, grid, params)
+}
+
+fn generated(kind: CourseKind, seed: u64) -> (Lab, Grid, Parameters) {
+    let course = generate_course(seed, kind).expect("a course lab");
+    let mut params = Parameters::default();
+    apply_parameters(kind.config(), &mut params).expect("config");
+    (course.lab, course.grid, params)
+}
+
+fn play(world: &(Lab, Grid, Parameters), challenge: Challenge, seed: u64) -> ChallengeRun {
+    run_challenge(&world.0, &world.1, &world.2, challenge, seed).expect("a judged run")
+}
+
+#[test]
+fn c2_maps_the_shipped_lab_perfectly_and_ends() {
+    let run = play(&shipped(2), Challenge::C2, 1);
+    let map = run.map.as_ref().expect("a judged map");
+    assert_eq!(
+        map.score, map.perfect,
+        "wrong {:?} missing {:?}",
+        map.wrong, map.missing
+    );
+    assert_eq!(map.perfect, 3110.0);
+    assert!(run.finished && run.cycles_used < 3000, "{run:?}");
+}
+
+#[test]
+fn c2_maps_a_generated_lab_perfectly() {
+    let run = play(&generated(CourseKind::C2, 7), Challenge::C2, 3);
+    let map = run.map.as_ref().expect("a judged map");
+    assert_eq!(
+        map.score, map.perfect,
+        "wrong {:?} missing {:?}",
+        map.wrong, map.missing
+    );
+    assert!(run.finished);
+}
+
+#[test]
+fn c3_writes_the_optimal_tour_of_the_shipped_lab() {
+    let run = play(&shipped(3), Challenge::C3, 1);
+    let path = run.path.as_ref().expect("a judged path");
+    assert_eq!(path.score, 1.0, "{path:?}");
+    assert_eq!(path.length, 80.0);
+    assert!(run.finished);
+    let text = &run
+        .files
+        .iter()
+        .find(|f| f.extension == "path")
+        .expect("path")
+        .text;
+    assert!(text.starts_with("0 0\n") && text.ends_with("0 0\n"));
+}
+
+#[test]
+fn c3_writes_the_optimal_tour_of_a_generated_lab() {
+    let run = play(&generated(CourseKind::C3, 11), Challenge::C3, 2);
+    let path = run.path.as_ref().expect("a judged path");
+    assert_eq!(path.score, 1.0, "{path:?}");
+}
+
+#[test]
+fn c1_laps_the_shipped_loop_without_collisions() {
+    let run = play(&shipped(1), Challenge::C1, 1);
+    assert_eq!(run.collisions, 0);
+    assert!(!run.finished, "a C1 robot never ends");
+    // 52 loop cells at 10 points: more than five laps in 5000 cycles.
+    assert!(run.score >= 5 * 520, "score {}", run.score);
+    assert!(run.share() > 0.7);
+}
+
+#[test]
+fn c1_laps_a_generated_loop() {
+    let run = play(&generated(CourseKind::C1, 5), Challenge::C1, 4);
+    assert_eq!(run.collisions, 0);
+    assert!(run.share() > 0.6, "share {}", run.share());
+}
