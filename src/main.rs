@@ -35,6 +35,9 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Generate a seeded set of random labs with an INDEX.tsv for `eval --labs`.
     Labgen(cli::labgen::LabgenArgs),
+    /// Score a robot's map or path file against the simulator's mapping.out / planning.out, as
+    /// the course's scripts do, and say why.
+    Score(cli::score::ScoreArgs),
     /// Write variants of the labs of an index (mirrored, with fresh start poses) and their
     /// INDEX.tsv for `eval --labs`.
     Variants(cli::variants::VariantsArgs),
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
             // CPU-bound on its own threads; blocking the main future is harmless here.
             Command::Eval(args) => cli::eval::eval(args),
             Command::Labgen(args) => cli::labgen::labgen(args),
+            Command::Score(args) => cli::score::score(args),
             Command::Variants(args) => cli::variants::variants(args),
         }
     });

@@ -6,6 +6,7 @@ pub mod eval;
 pub mod labgen;
 pub mod progress;
 pub mod run;
+pub mod score;
 pub mod shutdown;
 pub mod sim;
 pub mod stress;

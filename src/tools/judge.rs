@@ -19,12 +19,23 @@ const MAX_SHIFT: i64 = 2;
 /// The map score's penalty per unit of shift.
 const SHIFT_FACTOR: f64 = 0.85;
 
-/// Why a path file cannot be judged.
+/// Why a file cannot be judged: the line (1-based) of the problem in its file, and what it is.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum JudgeError {
-    #[error("line {line}: expected `x y` (two integers), found {text:?}")]
-    BadPathLine { line: usize, text: String },
-    #[error("the reference has no tour length (its last line is {0:?})")]
+#[error("line {line}: {problem}")]
+pub struct JudgeError {
+    pub line: usize,
+    pub problem: JudgeProblem,
+}
+
+/// What is wrong with a line of a path file or of the reference.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum JudgeProblem {
+    /// A path line that is not `x y` in whole units.
+    #[error("expected two numbers `x y` (whole units), found {0:?}")]
+    NotTwoNumbers(String),
+    /// The reference's last line (trimmed, at most 40 characters) is not the best tour's length:
+    /// not a `planning.out` with targets.
+    #[error("expected the best tour's length, found {0:?}: not a planning.out with targets")]
     NoTourLength(String),
 }
 
@@ -169,9 +180,9 @@ pub fn parse_path(text: &str) -> Result<Vec<PathPoint>, JudgeError> {
         if line.trim().is_empty() {
             continue;
         }
-        let bad = || JudgeError::BadPathLine {
+        let bad = || JudgeError {
             line: k + 1,
-            text: line.to_string(),
+            problem: JudgeProblem::NotTwoNumbers(line.to_string()),
         };
         let mut fields = line.split_whitespace();
         let (Some(x), Some(y), None) = (fields.next(), fields.next(), fields.next()) else {
@@ -241,10 +252,10 @@ fn targets(map: &[&str]) -> Vec<(usize, PathPoint)> {
 pub fn judge_path(reference: &str, path: &[PathPoint]) -> Result<PathJudgement, JudgeError> {
     let map = lines(reference);
     let last = map.last().copied().unwrap_or_default();
-    let best_length: f64 = last
-        .trim()
-        .parse()
-        .map_err(|_| JudgeError::NoTourLength(last.to_string()))?;
+    let best_length: f64 = last.trim().parse().map_err(|_| JudgeError {
+        line: map.len().max(1),
+        problem: JudgeProblem::NoTourLength(last.trim().chars().take(40).collect()),
+    })?;
     let best_tour = map
         .iter()
         .rev()
@@ -382,21 +393,27 @@ impl PathJudgement {
             }
             None => {}
         }
-        let tour: Vec<String> = self.best_tour.iter().map(|k| k.to_string()).collect();
-        let visited: Vec<String> = self.visited.iter().map(|k| k.to_string()).collect();
+        let numbers = |ks: &[usize]| -> String {
+            let ks: Vec<String> = ks.iter().map(ToString::to_string).collect();
+            ks.join(" ")
+        };
+        let mut order = self.visited.clone();
+        if self.fault != Some(PathFault::NotClosed) && order.first() == Some(&0) {
+            order.push(0);
+        }
         let _ = writeln!(
             out,
-            "length {} against the best tour's {} ({})",
-            awk_number(self.length),
-            awk_number(self.best_length),
-            tour.join(" ")
+            "best tour: {}, length {}",
+            numbers(&self.best_tour),
+            awk_number(self.best_length)
         );
         let _ = writeln!(
             out,
-            "targets reached: {} of {} ({})",
+            "this path: {}, length {} (targets in the order first reached: {} of {})",
+            numbers(&order),
+            awk_number(self.length),
             self.visited.len(),
-            self.targets,
-            visited.join(" ")
+            self.targets
         );
         out
     }
@@ -421,16 +438,19 @@ mod tests {
     fn bad_path_lines_are_errors_with_their_line() {
         assert_eq!(parse_path("0 0\n\n2 0\n"), Ok(vec![(0, 0), (2, 0)]));
         assert_eq!(
-            parse_path("0 0\n2 x\n"),
-            Err(JudgeError::BadPathLine {
-                line: 2,
-                text: "2 x".into()
+            parse_path("0 0\n\n2 x\n"),
+            Err(JudgeError {
+                line: 3,
+                problem: JudgeProblem::NotTwoNumbers("2 x".into())
             })
         );
         assert!(parse_path("0 0 0\n").is_err());
         assert!(matches!(
-            judge_path("map\n", &[(0, 0)]),
-            Err(JudgeError::NoTourLength(_))
+            judge_path("map\nmore\n", &[(0, 0)]),
+            Err(JudgeError {
+                line: 2,
+                problem: JudgeProblem::NoTourLength(_)
+            })
         ));
     }
 }
