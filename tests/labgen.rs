@@ -17,10 +17,10 @@ use ciberrato::tools::eval::{
     EvalConfig, Outcome, eval_parameters, lab_groups, load_cases, parse_notes, run_eval,
 };
 use ciberrato::tools::labgen::{
-    BEACON_HEIGHT, GeneratedLab, HIGH_WALL_HEIGHT, HOME_OUTSIDE_MARGIN, HOME_START_CLEARANCE,
-    HOME_START_MAX, HOME_START_MIN, HOME_START_SPACING, LOW_WALL_HEIGHT, LabGenConfig, LabGenError,
-    TARGET_GAP, file_names, generate, generate_with_info, lab_seed, parse_beacon_targets,
-    write_set,
+    BEACON_HEIGHT, CourseKind, GeneratedLab, HIGH_WALL_HEIGHT, HOME_OUTSIDE_MARGIN,
+    HOME_START_CLEARANCE, HOME_START_MAX, HOME_START_MIN, HOME_START_SPACING, LOW_WALL_HEIGHT,
+    LabGenConfig, LabGenError, TARGET_GAP, file_names, generate, generate_with_info, lab_seed,
+    parse_beacon_targets, write_course_set, write_set,
 };
 use ciberrato::tools::lower_bound::ROBOT_RADIUS;
 
@@ -647,6 +647,79 @@ fn cli_writes_the_set_and_prints_the_index() {
     for d in [dir, expected] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+/// `labgen --course cK` writes the library's course set, with the shipped config and notes
+/// that `eval` reads; the kind options do not mix with it.
+#[test]
+fn cli_course_sets_are_the_library_sets_and_feed_eval() {
+    let dir = temp_dir("course-cli");
+    let run = |args: &[&str], out: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_ciberrato"))
+            .arg("labgen")
+            .args(args)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .expect("run ciberrato")
+    };
+    for (name, kind) in [("c1", CourseKind::C1), ("c4", CourseKind::C4)] {
+        let out = dir.join(name);
+        let output = run(&["--course", name, "--count", "4", "--seed", "3"], &out);
+        assert!(output.status.success(), "{output:?}");
+        let expected = dir.join(format!("{name}-expected"));
+        write_course_set(&expected, 4, 3, kind).expect("course set");
+        assert_eq!(read_dir_files(&out), read_dir_files(&expected));
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!(
+            "tests/fixtures/challenges/rmi-2425/C{}-config.xml",
+            &name[1..]
+        ));
+        assert_eq!(
+            std::fs::read(out.join("config.xml")).expect("config"),
+            std::fs::read(shipped).expect("shipped config")
+        );
+        let cases = load_cases(&out.join("INDEX.tsv"), None).expect("load");
+        assert_eq!(cases.len(), 4);
+        for case in &cases {
+            let notes = &case.notes;
+            assert_eq!(notes.get("challenge").map(String::as_str), Some(name));
+            let targets = case.lab.targets.len();
+            assert_eq!(notes.get("targets"), Some(&targets.to_string()));
+            let start = &case.grid.positions[0];
+            assert_eq!(
+                notes.get("start"),
+                Some(&format!("{},{}", start.x, start.y))
+            );
+            assert_eq!(start.dir_deg, 0.0);
+            assert_eq!(notes.contains_key("loop"), kind == CourseKind::C1);
+            assert!(notes.contains_key("seed"));
+            if kind == CourseKind::C4 {
+                assert!((2..=6).contains(&targets), "{targets} targets");
+            }
+        }
+    }
+    let bad = run(
+        &["--course", "c5", "--count", "1", "--seed", "1"],
+        &dir.join("bad"),
+    );
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("expected c1, c2, c3 or c4"));
+    let mixed = run(
+        &[
+            "--course",
+            "c2",
+            "--targets",
+            "2",
+            "--count",
+            "1",
+            "--seed",
+            "1",
+        ],
+        &dir.join("mixed"),
+    );
+    assert_eq!(mixed.status.code(), Some(2));
+    assert!(!dir.join("mixed").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // Lab kinds: several beacon targets, a home area.

@@ -135,7 +135,7 @@ mod tests {
             let length = rng.random_range(4..=90);
             let cycle = grow_cycle(&mut rng, (14, 7), start, length);
             assert_eq!(cycle[..2], [start, (start.0 + 1, start.1)]);
-            assert!(cycle.len() <= length.max(4) && cycle.len() % 2 == 0);
+            assert!(cycle.len() <= length.max(4) && cycle.len().is_multiple_of(2));
             let mut seen = cycle.clone();
             seen.sort();
             seen.dedup();

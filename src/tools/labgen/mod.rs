@@ -46,6 +46,18 @@
 //! radius) is drawn from a random stream of its own, so the rest of a lab of the default kind is
 //! the lab the default configuration makes from the same seed.
 //!
+//! # Course labs
+//! [`write_course_set`] (`labgen --course c1|c2|c3|c4`) makes labs of the course challenges
+//! instead (`tests/fixtures/challenges/README.md`): 28 × 14 with 14 × 7 cells of 2 × 2, written as
+//! `<Row Pos Pattern>` lines in the style of the 2024/25 labs, one start at a random cell centre
+//! facing east on target 0 (radius 1, a beacon of height 2–5), and the challenge's shipped config
+//! beside them. The maze is a randomized depth-first spanning tree with
+//! [`COURSE_REMOVED_FRACTION`] of its walls then removed. A C1 lab is instead walled round a
+//! random loop of cells through the start and its east neighbour, checked with the simulator's
+//! [`control_loop`](crate::sim::scoring::control_loop) (drawn again from a derived seed when the
+//! check fails); C3 and C4 labs have 1 to 5 more targets, each on a beacon at the centre of a
+//! distinct reachable cell.
+//!
 //! Every number written is rounded to 1e-4, so the lab files (6 significant digits, `%g`) decode
 //! back to exactly the generated values for labs up to 100 units wide.
 
