@@ -208,6 +208,7 @@ mod tests {
         assert_eq!(length, 8);
         assert_eq!(tour.first(), Some(&0));
         assert_eq!(tour.last(), Some(&0));
-        assert_eq!(walk(&block, (0, 0), (1, 0), 100).map(|w| w.len()), Some(5));
+        // Round the wall: (0,0) (0,1) (1,1) (1,0).
+        assert_eq!(walk(&block, (0, 0), (1, 0), 100).map(|w| w.len()), Some(4));
     }
 }
