@@ -1,0 +1,135 @@
+//! The competition's whole mission (spec §7.1) in closed loop on the embedded simulator: every
+//! target visited with VisitingLed, one intent per step, ReturningLed only once every target is
+//! visited, home, EndLed; and what the simulator scored for it.
+
+use ciberrato::agent::AgentConfig;
+use ciberrato::protocol::{Grid, Lab, Parameters};
+use ciberrato::sim::SimConfig;
+use ciberrato::tools::episode::{Episode, EpisodeResult, run_episode_observed};
+use ciberrato::tools::labgen::{LabGenConfig, generate};
+
+use crate::support::sim::home_area_lab;
+
+/// A generated lab with three beacons, target k at beacon k.
+fn three_beacon_lab() -> (Lab, Grid) {
+    let config = LabGenConfig {
+        beacon_targets: 2..=4,
+        ..LabGenConfig::default()
+    };
+    generate(7_721_212_289_817_167_897, &config).expect("lab")
+}
+
+/// A generated lab of the default kind: one beacon, one target.
+fn one_target_lab() -> (Lab, Grid) {
+    generate(6_900_380_309_316_060_429, &LabGenConfig::default()).expect("lab")
+}
+
+/// Run `positions` together to SimTime 1800 (default noise, beacon sensor on), checking every
+/// answer as it goes: never VisitingLed and ReturningLed switched on in one step, ReturningLed
+/// switched on only while the simulator has every target visited.
+fn run(lab: &(Lab, Grid), positions: Vec<u32>, seed: u64) -> EpisodeResult {
+    let episode = Episode {
+        sim: SimConfig {
+            lab: lab.0.clone(),
+            grid: lab.1.clone(),
+            params: Parameters {
+                beacon_sensor: true,
+                ..Parameters::default()
+            },
+            seed,
+            scoring: 0,
+        },
+        positions,
+        agent: AgentConfig {
+            seed,
+            ..AgentConfig::default()
+        },
+        record_trajectories: false,
+        stop_when_all_reached: false,
+    };
+    let mut leds: std::collections::HashMap<u32, (bool, bool)> = Default::default();
+    let result = run_episode_observed(&episode, &mut |answer| {
+        let (visiting, returning) = leds.entry(answer.pos).or_default();
+        let visiting_on = answer.actions.visiting_led == Some(true) && !*visiting;
+        let returning_on = answer.actions.returning_led == Some(true) && !*returning;
+        assert!(
+            !(visiting_on && returning_on),
+            "robot {} at {}: two intents in one step",
+            answer.pos,
+            answer.time
+        );
+        if returning_on {
+            assert!(
+                answer.visited_mask.bytes().all(|b| b == b'1'),
+                "robot {} at {}: ReturningLed with VisitedMask {}",
+                answer.pos,
+                answer.time,
+                answer.visited_mask
+            );
+        }
+        if let Some(on) = answer.actions.visiting_led {
+            *visiting = on;
+        }
+        if let Some(on) = answer.actions.returning_led {
+            *returning = on;
+        }
+    })
+    .expect("episode");
+    for robot in &result.robots {
+        assert!(!robot.refused, "robot {} refused", robot.pos);
+    }
+    result
+}
+
+/// The robot did the whole mission as the simulator scored it, and its score is what a perfect
+/// run gets: 0 plus its collision penalties plus the few points of the return term.
+fn assert_mission(result: &EpisodeResult, mask: &str) {
+    for robot in &result.robots {
+        let who = format!("robot {}: {robot:?}", robot.pos);
+        assert_eq!(robot.visited_mask, mask, "{who}");
+        assert!(robot.returned, "{who}");
+        assert!(robot.home_distance <= 0.5, "{who}");
+        assert!(robot.finished && robot.mission_complete, "{who}");
+        let penalties = 2 * i64::from(robot.collisions);
+        assert!(
+            (penalties..=penalties + 3).contains(&robot.score),
+            "{who}: score {} with {} collisions",
+            robot.score,
+            robot.collisions
+        );
+    }
+}
+
+#[test]
+fn robot_one_starts_in_the_home_area_visits_it_then_the_beacon_and_comes_home() {
+    let result = run(&home_area_lab(), vec![1], 11);
+    assert_mission(&result, "11");
+}
+
+#[test]
+fn a_lone_robot_outside_the_home_area_finds_it_round_its_start() {
+    for pos in [2, 4] {
+        let result = run(&home_area_lab(), vec![pos], 11);
+        assert_mission(&result, "11");
+    }
+}
+
+#[test]
+fn a_team_hears_of_the_home_area_from_robot_one_and_every_robot_completes() {
+    let result = run(&home_area_lab(), (1..=5).collect(), 3);
+    assert_mission(&result, "11");
+}
+
+#[test]
+fn a_lab_of_three_beacons_has_every_target_visited_before_the_return() {
+    let result = run(&three_beacon_lab(), vec![1], 5);
+    assert_mission(&result, "111");
+}
+
+#[test]
+fn a_one_target_lab_still_ends_with_the_return_home() {
+    for pos in [1, 3] {
+        let result = run(&one_target_lab(), vec![pos], 9);
+        assert_mission(&result, "1");
+    }
+}

@@ -1,0 +1,10 @@
+//! Reliability: the binary under failure, fuzzing of every decoder, lossy networks, and the
+//! server under bad input.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod cli;
+mod fuzz;
+mod lossy;
+mod server;

@@ -1,0 +1,12 @@
+//! The tools on top: evaluation, lab generation, variants, the timing stress test, SVG pictures
+//! and the course judge.
+
+#[path = "../support/mod.rs"]
+mod support;
+
+mod eval;
+mod judge;
+mod labgen;
+mod stress;
+mod svg;
+mod variants;
