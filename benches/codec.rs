@@ -6,20 +6,14 @@ use std::path::PathBuf;
 use ciberrato::protocol::{Actions, decode_measures, encode_actions, encode_measures};
 use criterion::{Criterion, criterion_group, criterion_main};
 
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
+/// The project's test fixtures (`tests/fixtures/README.md`): real datagrams and labs.
+fn fixtures_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
 
 fn codec(c: &mut Criterion) {
-    let bytes = std::fs::read(shared_dir().join("wire/02-run-rx-measures-t1.bin"))
-        .expect("the shared wire directory is needed for this benchmark");
+    let bytes = std::fs::read(fixtures_dir().join("wire/02-run-rx-measures-t1.bin"))
+        .expect("tests/fixtures/wire/02-run-rx-measures-t1.bin");
     let measures = decode_measures(&bytes).expect("a valid Measures");
     let actions = Actions {
         left_motor: Some(0.1234),

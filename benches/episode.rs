@@ -21,19 +21,13 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 const CYCLES: u32 = 300;
 const DECIDE_CYCLES: usize = 300;
 
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.is_dir() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
+/// The project's test fixtures (`tests/fixtures/README.md`): real datagrams and labs.
+fn fixtures_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
 
 fn episode(c: &mut Criterion) {
-    let labs = shared_dir().join("labs/CiberRato2005");
+    let labs = fixtures_dir().join("labs/CiberRato2005");
     let lab = load_lab(&labs.join("Ciber2005_FinalLab.xml")).expect("lab");
     let grid = load_grid(&labs.join("Ciber2005_FinalGrid.xml")).expect("grid");
     let episode = Episode {
@@ -77,7 +71,7 @@ fn episode(c: &mut Criterion) {
 
 /// The Measures one agent-driven robot receives over `DECIDE_CYCLES` cycles.
 fn recorded_measures() -> (Parameters, Vec<Measures>) {
-    let labs = shared_dir().join("labs/CiberRato2005");
+    let labs = fixtures_dir().join("labs/CiberRato2005");
     let params = Parameters {
         beacon_sensor: true,
         ..Parameters::default()

@@ -16,19 +16,13 @@ use ciberrato::sim::{SimConfig, Simulator};
 use criterion::{Criterion, criterion_group};
 use std::path::PathBuf;
 
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.exists() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
+/// The project's test fixtures (`tests/fixtures/README.md`): real datagrams and labs.
+fn fixtures_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
 
 fn running_simulator() -> Simulator {
-    let path = shared_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml");
+    let path = fixtures_dir().join("labs/CiberRato2005/Ciber2005_FinalLab.xml");
     simulator_on(&path, final_lab_grid())
 }
 

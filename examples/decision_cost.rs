@@ -4,7 +4,7 @@
 //! the run did. Prints, per run and overall, the median, p90, p99, max and mean (= amortised) cost.
 //!
 //! `cargo run --release --example decision_cost [LAB.xml GRID.xml]...` (paths under
-//! `SHARED/labs`, `SHARED` default /work/shared; default: Ciber2005 final and CiberRTSS06 final).
+//! `tests/fixtures/labs`; default: Ciber2005 final and CiberRTSS06 final).
 
 use ciberrato::agent::{Agent, AgentConfig};
 use ciberrato::protocol::{Measures, Parameters};
@@ -20,8 +20,7 @@ fn record(
     position: u32,
     seed: u64,
 ) -> anyhow::Result<(Parameters, Vec<Measures>)> {
-    let labs = PathBuf::from(std::env::var("SHARED").unwrap_or_else(|_| "/work/shared".into()))
-        .join("labs");
+    let labs = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/labs");
     let config = WorldSpec {
         lab: Some(labs.join(lab)),
         grid: Some(labs.join(grid)),

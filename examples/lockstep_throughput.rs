@@ -2,9 +2,9 @@
 //! on the CiberRato 2005 final lab, each answering every Measures at once from its own socket.
 //!
 //! `cargo run --release --example lockstep_throughput -- [STEPS] [ROBOTS] [current|multi|engine]
-//! [MAP_DIR]` (the shared directory is `$CIBERRATO_SHARED`, else `../shared`, else
-//! `/work/shared`; a `MAP_DIR` such as `maps/default` replaces the lab and grid with its
-//! `lab.xml` and `grid.xml`). `engine` steps the simulator without any network.
+//! [MAP_DIR]` (the lab is `tests/fixtures/labs/CiberRato2005/Ciber2005_FinalLab.xml`; a
+//! `MAP_DIR` such as `maps/default` replaces the lab and grid with its `lab.xml` and
+//! `grid.xml`). `engine` steps the simulator without any network.
 
 use std::net::{SocketAddr, UdpSocket};
 use std::path::PathBuf;
@@ -15,15 +15,9 @@ use ciberrato::sim::server::{ServerConfig, StepMode, spawn};
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::sim::{SimConfig, Simulator};
 
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("CIBERRATO_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared");
-    if beside.exists() {
-        return beside;
-    }
-    PathBuf::from("/work/shared")
+/// The project's test fixtures (`tests/fixtures/README.md`): real datagrams and labs.
+fn fixtures_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
 
 fn world(robots: usize, steps: u32, map: Option<&str>) -> anyhow::Result<SimConfig> {
@@ -40,7 +34,7 @@ fn world(robots: usize, steps: u32, map: Option<&str>) -> anyhow::Result<SimConf
         anyhow::ensure!(config.grid.positions.len() >= robots, "grid too small");
         return Ok(config);
     }
-    let labs = shared_dir().join("labs/CiberRato2005");
+    let labs = fixtures_dir().join("labs/CiberRato2005");
     let mut config = WorldSpec {
         lab: Some(labs.join("Ciber2005_FinalLab.xml")),
         grid: Some(labs.join("Ciber2005_FinalGrid.xml")),

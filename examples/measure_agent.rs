@@ -4,10 +4,10 @@
 //!
 //! `cargo run --release --example measure_agent` — environment knobs:
 //! `SET=labs|maps|team` (default labs), `LABS=dir` (with `SET=labs`: the `INDEX.tsv` of `dir`,
-//! e.g. a `ciberrato labgen` set, instead of the shared labs), `BEACON=0` (beacon sensor off),
-//! `SEEDS=n` (default 3), `ONLY=substring` (labs to run), `DETAIL=1` (one line per run, with the
-//! robot's closest approach to a target's centre and its cycle),
-//! `THREADS=n` (default 2), `SIM_TIME=n` (default: the lab's, 1800), `SHARED=dir` (default /work/shared),
+//! e.g. a `ciberrato labgen` set, instead of the competition labs of `tests/fixtures/labs`),
+//! `BEACON=0` (beacon sensor off), `SEEDS=n` (default 3), `ONLY=substring` (labs to run),
+//! `DETAIL=1` (one line per run, with the robot's closest approach to a target's centre and its
+//! cycle), `THREADS=n` (default 2), `SIM_TIME=n` (default: the lab's, 1800),
 //! `BEHAVIOURS=list` (default: the default priority list). The last line is the time per
 //! robot-cycle (simulator step share + decision), for comparing agent costs with `THREADS=1`.
 
@@ -15,7 +15,7 @@ use ciberrato::agent::{AgentConfig, default_behaviours, parse_behaviours};
 use ciberrato::sim::geometry::{Point, WorldGeometry};
 use ciberrato::sim::setup::WorldSpec;
 use ciberrato::tools::episode::{Episode, EpisodeRobot, run_episode};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 
 struct World {
@@ -42,9 +42,12 @@ fn env_or<T: std::str::FromStr>(key: &str, default: T) -> T {
         .unwrap_or(default)
 }
 
-fn worlds(set: &str, shared: &Path) -> anyhow::Result<Vec<World>> {
+fn worlds(set: &str) -> anyhow::Result<Vec<World>> {
     if set == "labs" {
-        let labs = std::env::var("LABS").map_or_else(|_| shared.join("labs"), PathBuf::from);
+        let labs = std::env::var("LABS").map_or_else(
+            |_| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/labs"),
+            PathBuf::from,
+        );
         let index = std::fs::read_to_string(labs.join("INDEX.tsv"))?;
         Ok(index
             .lines()
@@ -208,12 +211,11 @@ fn main() -> anyhow::Result<()> {
     let detail = std::env::var("DETAIL").is_ok();
     let only = std::env::var("ONLY").ok();
     let sim_time: Option<u32> = std::env::var("SIM_TIME").ok().and_then(|v| v.parse().ok());
-    let shared = PathBuf::from(std::env::var("SHARED").unwrap_or_else(|_| "/work/shared".into()));
     let behaviours = match std::env::var("BEHAVIOURS") {
         Ok(list) => parse_behaviours(&list)?,
         Err(_) => default_behaviours(),
     };
-    let worlds: Vec<World> = worlds(&set, &shared)?
+    let worlds: Vec<World> = worlds(&set)?
         .into_iter()
         .filter(|w| only.as_ref().is_none_or(|o| w.name.contains(o.as_str())))
         .collect();

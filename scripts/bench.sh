@@ -1,24 +1,16 @@
 #!/usr/bin/env bash
 # Runs the criterion benches (codec, simulator step, decision step, in-process episode, recorded
 # decisions) and the throughput measurements: lockstep over UDP (`ciberrato stress --lockstep`)
-# and the acceptance eval (every shared lab x start x 3 seeds, 1 robot, in-process).
+# and the acceptance eval (every competition lab x start x 3 seeds, 1 robot, in-process).
 #
 #   scripts/bench.sh            all of it
 #   QUICK=1 scripts/bench.sh    shorter criterion runs (1 s warm-up, 3 s measurement)
 #
-# The shared material is found like the tests find it: $CIBERRATO_SHARED, else ../shared beside
-# the crate, else /work/shared.
+# Everything it reads is in the repository: the labs and datagrams of tests/fixtures/ and maps/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if [[ -n "${CIBERRATO_SHARED:-}" ]]; then
-    shared="$CIBERRATO_SHARED"
-elif [[ -d ../shared ]]; then
-    shared="$(cd ../shared && pwd)"
-else
-    shared=/work/shared
-fi
-export CIBERRATO_SHARED="$shared"
+labs=tests/fixtures/labs
 
 criterion_args=()
 if [[ -n "${QUICK:-}" ]]; then
@@ -38,5 +30,5 @@ if ! "$bin" stress --lockstep --robots 5 --cycles 2000 --agent full; then
     echo "(ciberrato stress --lockstep is not available in this build)"
 fi
 
-echo "== eval: $shared/labs/INDEX.tsv, 3 seeds, 1 robot, in-process"
-time "$bin" eval --labs "$shared/labs/INDEX.tsv" --seeds 3 --robots 1 --json target/eval-bench.json
+echo "== eval: $labs/INDEX.tsv, 3 seeds, 1 robot, in-process"
+time "$bin" eval --labs "$labs/INDEX.tsv" --seeds 3 --robots 1 --json target/eval-bench.json

@@ -1,4 +1,4 @@
-//! The ground-truth files of the course challenges (`../shared/challenges/README.md`):
+//! The ground-truth files of the course challenges (`tests/fixtures/challenges/README.md`):
 //! `mapping.out` (MAPPING, `--scoring 2`) and `planning.out` (PLANNING, `--scoring 3`), written at
 //! the first running step, byte for byte as the reference writes them.
 //!

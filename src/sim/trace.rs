@@ -1,6 +1,6 @@
-//! Golden traces (`shared/traces/`): reading scripts and traces, turning Measures and viewer
-//! Robot messages into the trace's JSON shape, comparing records with the README's tolerances,
-//! and replaying a script on the engine. Reusable by a replay over UDP.
+//! Golden traces (`tests/fixtures/traces/`): reading scripts and traces, turning Measures and
+//! viewer Robot messages into the trace's JSON shape, comparing records with the README's
+//! tolerances, and replaying a script on the engine. Reusable by a replay over UDP.
 
 use super::engine::{RegistrationOutcome, Simulator};
 use crate::protocol::{

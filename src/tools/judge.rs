@@ -1,7 +1,7 @@
-//! The course judge (`../shared/challenges/README.md`): the map score of `mapping_score.awk` and
-//! the path score of `planning_score.awk`, giving the same numbers as the course's scripts, and
-//! an account of why: which cells and walls are wrong or missing, which step of a path is
-//! illegal, the optimal tour beside the candidate's.
+//! The course judge (the course challenges: `tests/fixtures/challenges/README.md`): the map score
+//! of `mapping_score.awk` and the path score of `planning_score.awk`, giving the same numbers as
+//! the course's scripts, and an account of why: which cells and walls are wrong or missing,
+//! which step of a path is illegal, the optimal tour beside the candidate's.
 //!
 //! Map files are 27 lines of 55 characters centred on the start cell: a cell dx cells east and
 //! dy north of the start is at column 28 + 2·dx, line 14 − 2·dy (1-based). Path files are one
