@@ -10,7 +10,7 @@
 //! first NUL (ignored, as the reference does), CRLF, attributes in any order.
 //!
 //! * [`sim`]: Reply, viewer Robot and the dispatch of everything the simulator sends;
-//! * [`measures`]: Measures;
+//! * [`measures`]: the Measures datagram;
 //! * [`client`]: registrations, Actions and viewer commands.
 
 mod client;
