@@ -3,17 +3,14 @@
 
 use ciberrato::protocol::Parameters;
 use ciberrato::protocol::files::{load_grid, load_lab, load_parameters};
-use ciberrato::sim::trace::{Script, Trace, first_mismatch, replay_on_engine};
+use ciberrato::sim::trace::{first_mismatch, replay_on_engine};
 use ciberrato::sim::{SimConfig, Simulator};
 
-use crate::support::fixtures::fixtures_dir;
+use crate::support::fixtures::{golden_trace, traces_dir};
 
 fn check(name: &str) {
-    let traces = fixtures_dir().join("traces");
-    let trace_text = std::fs::read_to_string(traces.join(format!("{name}.jsonl"))).unwrap();
-    let trace = Trace::from_jsonl(&trace_text).unwrap();
-    let script_text = std::fs::read_to_string(traces.join(format!("scripts/{name}.json"))).unwrap();
-    let script = Script::from_json(&script_text).unwrap();
+    let traces = traces_dir();
+    let (trace, script) = golden_trace(name);
     let header = &trace.header;
     let lab_path = traces.join(header["lab"].as_str().unwrap());
     let grid_path = traces.join(header["grid"].as_str().unwrap());

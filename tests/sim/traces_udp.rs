@@ -16,7 +16,7 @@ use ciberrato::sim::{SimConfig, Simulator};
 use serde_json::{Value, json};
 use std::sync::atomic::Ordering;
 
-use crate::support::fixtures::fixtures_dir;
+use crate::support::fixtures::{golden_trace, traces_dir};
 use crate::support::udp::{Peer, drain, lockstep};
 
 /// The recorder's text for an answer (traces README, "Script schema").
@@ -123,11 +123,8 @@ async fn replay_udp(
 }
 
 fn load(name: &str) -> (Trace, Script, SimConfig) {
-    let traces = fixtures_dir().join("traces");
-    let trace_text = std::fs::read_to_string(traces.join(format!("{name}.jsonl"))).unwrap();
-    let trace = Trace::from_jsonl(&trace_text).unwrap();
-    let script_text = std::fs::read_to_string(traces.join(format!("scripts/{name}.json"))).unwrap();
-    let script = Script::from_json(&script_text).unwrap();
+    let traces = traces_dir();
+    let (trace, script) = golden_trace(name);
     let path = |key: &str| Some(traces.join(trace.header[key].as_str().unwrap()));
     let config = WorldSpec {
         lab: path("lab"),

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use ciberrato::sim::setup::WorldSpec;
+use ciberrato::sim::trace::{Script, Trace};
 
 /// The test fixtures: real datagrams, labs and golden traces (`tests/fixtures/README.md`).
 pub fn fixtures_dir() -> PathBuf {
@@ -19,6 +20,21 @@ pub fn wire(name: &str) -> Vec<u8> {
 /// The course challenges of 2024/25 (`tests/fixtures/challenges/README.md`).
 pub fn challenges_dir() -> PathBuf {
     fixtures_dir().join("challenges")
+}
+
+/// The golden traces, the scripts that drove them and their inputs (`tests/fixtures/traces/`).
+pub fn traces_dir() -> PathBuf {
+    fixtures_dir().join("traces")
+}
+
+/// Golden trace `NAME` (`NAME.jsonl`) and the script that drove it (`scripts/NAME.json`).
+pub fn golden_trace(name: &str) -> (Trace, Script) {
+    let traces = traces_dir();
+    let trace_text = std::fs::read_to_string(traces.join(format!("{name}.jsonl"))).unwrap();
+    let trace = Trace::from_jsonl(&trace_text).unwrap();
+    let script_text = std::fs::read_to_string(traces.join(format!("scripts/{name}.json"))).unwrap();
+    let script = Script::from_json(&script_text).unwrap();
+    (trace, script)
 }
 
 /// One of our own maps, `maps/NAME` (`lab.xml`, `grid.xml`, `params.xml`).
