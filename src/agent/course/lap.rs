@@ -179,15 +179,17 @@ fn correct(t: &CourseTuning, estimator: &mut PoseEstimator, dir: Dir, ir: &Ir) {
     let mut side = Vec::new();
     if along.abs() < 0.6 {
         if let Some(v) = reading(LEFT).filter(|&v| v > t.wall_threshold) {
-            side.push(0.4 - 1.0 / v);
+            side.push((0.4 - 1.0 / v, v));
         }
         if let Some(v) = reading(RIGHT).filter(|&v| v > t.wall_threshold) {
-            side.push(1.0 / v - 0.4);
+            side.push((1.0 / v - 0.4, v));
         }
     }
-    for measured in side {
+    for (measured, value) in side {
         let innovation = measured - lateral;
-        if innovation.abs() < 0.25 {
+        // A wall this close is no stray ray: believe it even far from the estimate.
+        let gate = if value > t.close_wall { 0.5 } else { 0.25 };
+        if innovation.abs() < gate {
             let gain = 0.25;
             estimator.shift(
                 gain * innovation * nx,

@@ -96,6 +96,9 @@ pub struct CourseTuning {
     /// ...and a side value above this a wall beside it (2–3.3; the walls of the cells beyond
     /// read under 1.3).
     pub side_threshold: f64,
+    /// C1: a side value above this (a wall under 0.4 from the sensor) corrects the pose even
+    /// far from the estimate.
+    pub close_wall: f64,
     /// Readings count within this distance of a cell centre...
     pub sense_radius: f64,
     /// ...and this heading error (radians) from the grid.
@@ -119,6 +122,7 @@ impl Default for CourseTuning {
             wall_threshold: 1.2,
             ahead_threshold: 1.0,
             side_threshold: 1.6,
+            close_wall: 2.5,
             sense_radius: 0.25,
             sense_heading: 0.17,
             votes_needed: 2,
