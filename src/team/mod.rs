@@ -90,6 +90,49 @@ pub async fn run_team(
 ) -> TeamReport {
     let stop_robots = shutdown.child_token();
     let (events_tx, mut events) = mpsc::unbounded_channel::<(u32, RobotStatus)>();
+    let tasks = spawn_robots(simulator, &config, &stop_robots, &progress, events_tx);
+    let mut statuses: Statuses = config
+        .positions
+        .iter()
+        .map(|&pos| (pos, RobotStatus::Registering))
+        .collect();
+    let (viewer, view_error) = if config.send_start {
+        start_viewer(simulator, &config, &mut statuses, &mut events).await
+    } else {
+        (None, None)
+    };
+    let supervisor = Supervisor {
+        tasks,
+        viewer,
+        events,
+        statuses,
+        stop_robots,
+        timeout: config.timeout,
+    };
+    let (mut robots, views, interrupted) = supervisor.run(&shutdown).await;
+    robots.sort_by_key(|r| r.pos);
+    for robot in &mut robots {
+        if let Some(view) = views.get(&robot.pos) {
+            view.apply(robot);
+        }
+    }
+    if let ScoreSource::Embedded(watch) = &scores {
+        let snapshot = watch.borrow().clone();
+        apply_snapshot(&mut robots, &snapshot);
+    }
+    report::assemble(robots, interrupted, view_error)
+}
+
+type Statuses = std::collections::HashMap<u32, RobotStatus>;
+
+/// One task per position, each with its agent's seed and file base.
+fn spawn_robots(
+    simulator: SocketAddr,
+    config: &TeamConfig,
+    stop: &CancellationToken,
+    progress: &Option<mpsc::UnboundedSender<RobotProgress>>,
+    events: mpsc::UnboundedSender<(u32, RobotStatus)>,
+) -> JoinSet<RobotReport> {
     let mut tasks = JoinSet::new();
     for &pos in &config.positions {
         let robot = RobotTask {
@@ -102,92 +145,102 @@ pub async fn run_team(
                 id: Some(pos),
                 challenge: config.challenge,
             },
-            files_base: files_base(&config, pos),
+            files_base: files_base(config, pos),
             timeout: config.timeout,
             link: config.link.clone(),
-            stop: stop_robots.clone(),
+            stop: stop.clone(),
             progress: progress.clone(),
-            events: events_tx.clone(),
+            events: events.clone(),
         };
         tasks.spawn(robot.run(simulator));
     }
-    drop(events_tx);
+    tasks
+}
 
-    let mut statuses: std::collections::HashMap<u32, RobotStatus> = config
-        .positions
-        .iter()
-        .map(|&pos| (pos, RobotStatus::Registering))
-        .collect();
-    // A View, when asked to, sends Start once every robot has an answer to its registration,
-    // and then stays registered for the scores of the viewer stream.
-    let mut viewer: Option<Link> = None;
-    let mut view_error = None;
-    if config.send_start {
-        while statuses.values().any(|s| *s == RobotStatus::Registering) {
-            match events.recv().await {
-                Some((pos, status)) => {
-                    statuses.insert(pos, status);
-                }
-                None => break,
-            }
-        }
-        if statuses.values().any(|s| *s == RobotStatus::Running) {
-            match Link::register(simulator, &Registration::View, &config.link).await {
-                Ok(mut link) => match link.send_view_command(ViewCommand::Start).await {
-                    Ok(()) => viewer = Some(link),
-                    Err(e) => view_error = Some(e.to_string()),
-                },
-                Err(e) => view_error = Some(e.to_string()),
-            }
-        }
-    }
-    let mut views: std::collections::HashMap<u32, ViewTrack> = Default::default();
-
-    let mut robots = Vec::new();
-    let mut interrupted = false;
-    loop {
-        tokio::select! {
-            joined = tasks.join_next() => {
-                match joined {
-                    Some(Ok(report)) => robots.push(report),
-                    Some(Err(e)) => tracing::error!(error = %e, "robot task failed"),
-                    None => break,
-                }
-            }
-            message = async {
-                match viewer.as_mut() {
-                    Some(link) => link.recv(config.timeout).await.ok(),
-                    None => std::future::pending().await,
-                }
-            } => {
-                if let Some(SimMessage::ViewRobot(robot)) = message {
-                    views.entry(robot.id).or_insert_with(|| ViewTrack::new(&robot)).update(*robot);
-                }
-            }
-            Some((pos, status)) = events.recv() => {
+/// A View that sends Start once every robot has an answer to its registration, and then stays
+/// registered for the scores of the viewer stream; or why it could not.
+async fn start_viewer(
+    simulator: SocketAddr,
+    config: &TeamConfig,
+    statuses: &mut Statuses,
+    events: &mut mpsc::UnboundedReceiver<(u32, RobotStatus)>,
+) -> (Option<Link>, Option<String>) {
+    while statuses.values().any(|s| *s == RobotStatus::Registering) {
+        match events.recv().await {
+            Some((pos, status)) => {
                 statuses.insert(pos, status);
-                if statuses.values().all(|s| s.is_final()) {
-                    stop_robots.cancel();
+            }
+            None => break,
+        }
+    }
+    if !statuses.values().any(|s| *s == RobotStatus::Running) {
+        return (None, None);
+    }
+    match Link::register(simulator, &Registration::View, &config.link).await {
+        Ok(mut link) => match link.send_view_command(ViewCommand::Start).await {
+            Ok(()) => (Some(link), None),
+            Err(e) => (None, Some(e.to_string())),
+        },
+        Err(e) => (None, Some(e.to_string())),
+    }
+}
+
+/// The robot tasks while they run: their reports, what the View saw, and the stop signal once
+/// every robot is done or the user interrupts.
+struct Supervisor {
+    tasks: JoinSet<RobotReport>,
+    viewer: Option<Link>,
+    events: mpsc::UnboundedReceiver<(u32, RobotStatus)>,
+    statuses: Statuses,
+    stop_robots: CancellationToken,
+    timeout: Duration,
+}
+
+impl Supervisor {
+    async fn run(
+        mut self,
+        shutdown: &CancellationToken,
+    ) -> (
+        Vec<RobotReport>,
+        std::collections::HashMap<u32, ViewTrack>,
+        bool,
+    ) {
+        let mut views: std::collections::HashMap<u32, ViewTrack> = Default::default();
+        let mut robots = Vec::new();
+        let mut interrupted = false;
+        loop {
+            tokio::select! {
+                joined = self.tasks.join_next() => {
+                    match joined {
+                        Some(Ok(report)) => robots.push(report),
+                        Some(Err(e)) => tracing::error!(error = %e, "robot task failed"),
+                        None => break,
+                    }
+                }
+                message = async {
+                    match self.viewer.as_mut() {
+                        Some(link) => link.recv(self.timeout).await.ok(),
+                        None => std::future::pending().await,
+                    }
+                } => {
+                    if let Some(SimMessage::ViewRobot(robot)) = message {
+                        views.entry(robot.id).or_insert_with(|| ViewTrack::new(&robot)).update(*robot);
+                    }
+                }
+                Some((pos, status)) = self.events.recv() => {
+                    self.statuses.insert(pos, status);
+                    if self.statuses.values().all(|s| s.is_final()) {
+                        self.stop_robots.cancel();
+                    }
+                }
+                _ = shutdown.cancelled(), if !interrupted => {
+                    interrupted = true;
+                    self.stop_robots.cancel();
                 }
             }
-            _ = shutdown.cancelled(), if !interrupted => {
-                interrupted = true;
-                stop_robots.cancel();
-            }
         }
+        (robots, views, interrupted)
     }
-
-    robots.sort_by_key(|r| r.pos);
-    for robot in &mut robots {
-        if let Some(view) = views.get(&robot.pos) {
-            view.apply(robot);
-        }
-    }
-    if let ScoreSource::Embedded(watch) = &scores {
-        let snapshot = watch.borrow().clone();
-        apply_snapshot(&mut robots, &snapshot);
-    }
-    report::assemble(robots, interrupted, view_error)
 }
 
 /// What the View stream showed of one robot: where it stood first (its start), whether it was
@@ -350,6 +403,16 @@ fn files_base(config: &TeamConfig, pos: u32) -> std::path::PathBuf {
     }
 }
 
+/// A robot task's state between Measures.
+#[derive(Default)]
+struct Play {
+    cache: SensorCache,
+    started: bool,
+    last_collision: bool,
+    observed: Observed,
+    files_written: u64,
+}
+
 struct RobotTask {
     pos: u32,
     name: String,
@@ -376,6 +439,29 @@ impl RobotTask {
 
     async fn run(self, simulator: SocketAddr) -> RobotReport {
         let mut report = RobotReport::new(self.pos, &self.name);
+        let Some(mut link) = self.register(simulator, &mut report).await else {
+            return report;
+        };
+        let _ = self.events.send((self.pos, RobotStatus::Running));
+        let params = link.parameters().clone();
+        report.sim_time = params.sim_time;
+        let mut agent = pilot::build(self.agent_config.clone(), &params);
+        report.status = RobotStatus::Running;
+        let mut play = Play::default();
+        self.play(&mut link, agent.as_mut(), &params, &mut play, &mut report)
+            .await;
+        if report.status != RobotStatus::Finished {
+            report.behaviours = agent.behaviour_cycles();
+        }
+        report.link = link.stats();
+        report.collisions = report.collisions_seen;
+        play.observed.apply(&mut report, agent.as_ref());
+        report
+    }
+
+    /// The robot's link once registered; `None` (and the report says why) when cancelled,
+    /// refused or unanswered.
+    async fn register(&self, simulator: SocketAddr, report: &mut RobotReport) -> Option<Link> {
         let registration = pilot::registration(&self.agent_config, self.name.clone(), self.pos);
         let registering = tokio::select! {
             r = Link::register(simulator, &registration, &self.link) => r,
@@ -383,11 +469,11 @@ impl RobotTask {
                 report.status = RobotStatus::Lost;
                 report.error = Some("cancelled before registration".into());
                 let _ = self.events.send((self.pos, report.status));
-                return report;
+                return None;
             }
         };
-        let mut link = match registering {
-            Ok(link) => link,
+        match registering {
+            Ok(link) => Some(link),
             Err(e) => {
                 report.status = match e {
                     LinkError::RobotRefused { .. } => RobotStatus::Refused,
@@ -396,26 +482,27 @@ impl RobotTask {
                 report.error = Some(e.to_string());
                 let _ = self.events.send((self.pos, report.status));
                 self.tell(0, None, report.status);
-                return report;
+                None
             }
-        };
-        let _ = self.events.send((self.pos, RobotStatus::Running));
-        let params = link.parameters().clone();
-        report.sim_time = params.sim_time;
-        let mut agent = pilot::build(self.agent_config.clone(), &params);
-        let mut files_written = 0;
-        let mut cache = SensorCache::new();
-        let mut started = false;
-        let mut last_collision = false;
-        let mut observed = Observed::default();
-        report.status = RobotStatus::Running;
+        }
+    }
+
+    /// Measures in, Actions out, until the run ends, the link is lost or the task is stopped.
+    async fn play(
+        &self,
+        link: &mut Link,
+        agent: &mut dyn Pilot,
+        params: &crate::protocol::Parameters,
+        play: &mut Play,
+        report: &mut RobotReport,
+    ) {
         loop {
             let received = tokio::select! {
                 r = link.recv(self.timeout) => r,
                 _ = self.stop.cancelled() => {
                     // Interrupted: motors to zero, then report what we have.
                     let _ = link.send_actions(&Actions { left_motor: Some(0.0), right_motor: Some(0.0), ..Actions::default() }).await;
-                    break;
+                    return;
                 }
             };
             let measures = match received {
@@ -429,60 +516,69 @@ impl RobotTask {
                     report.status = RobotStatus::Lost;
                     report.error = Some(e.to_string());
                     let _ = self.events.send((self.pos, report.status));
-                    break;
+                    return;
                 }
             };
-            let freshness = cache.update(&measures);
+            let freshness = play.cache.update(&measures);
             if freshness == Freshness::Stale {
                 continue;
             }
-            started |= cache.started();
-            let actions = agent.decide(&cache, freshness);
+            play.started |= play.cache.started();
+            let actions = agent.decide(&play.cache, freshness);
             if let Err(e) = link.send_actions(&actions).await {
                 report.status = RobotStatus::Lost;
                 report.error = Some(e.to_string());
-                break;
+                return;
             }
-            // A finished robot keeps answering until the whole team is done, but its report
-            // stops at its own end, so the report does not depend on when the others end.
-            if report.status == RobotStatus::Running {
-                report.cycles = measures.time;
-            }
-            if freshness == Freshness::NewCycle {
-                let collision = measures.collision.unwrap_or(false);
-                if collision && !last_collision {
-                    report.collisions_seen += 1;
-                }
-                last_collision = collision;
-            }
-            observed.update(&measures);
-            files_written = self.write_files(agent.as_ref(), files_written, &mut report);
-            if report.arrival_cycle.is_none() {
-                report.arrival_cycle = agent.reached_beacon();
-            }
-            if agent.finished() && report.status == RobotStatus::Running {
-                report.status = RobotStatus::Finished;
-                report.behaviours = agent.behaviour_cycles();
-                let _ = self.events.send((self.pos, report.status));
-            }
-            self.tell(measures.time, agent.active_behaviour(), report.status);
-            // The run is over at SimTime (Time then freezes and both buttons go Off).
-            let both_off = measures.buttons.is_some_and(|b| !b.start && !b.stop);
-            if params.sim_time > 0 && measures.time >= params.sim_time && (both_off || started) {
-                if report.status == RobotStatus::Running {
-                    report.status = RobotStatus::TimedOut;
-                }
-                let _ = self.events.send((self.pos, report.status));
-                break;
+            if self.record(&measures, freshness, agent, params, play, report) {
+                return;
             }
         }
-        if report.status != RobotStatus::Finished {
+    }
+
+    /// What one answered Measures adds to the report; whether the run is over (SimTime).
+    fn record(
+        &self,
+        measures: &crate::protocol::Measures,
+        freshness: Freshness,
+        agent: &dyn Pilot,
+        params: &crate::protocol::Parameters,
+        play: &mut Play,
+        report: &mut RobotReport,
+    ) -> bool {
+        // A finished robot keeps answering until the whole team is done, but its report
+        // stops at its own end, so the report does not depend on when the others end.
+        if report.status == RobotStatus::Running {
+            report.cycles = measures.time;
+        }
+        if freshness == Freshness::NewCycle {
+            let collision = measures.collision.unwrap_or(false);
+            if collision && !play.last_collision {
+                report.collisions_seen += 1;
+            }
+            play.last_collision = collision;
+        }
+        play.observed.update(measures);
+        play.files_written = self.write_files(agent, play.files_written, report);
+        if report.arrival_cycle.is_none() {
+            report.arrival_cycle = agent.reached_beacon();
+        }
+        if agent.finished() && report.status == RobotStatus::Running {
+            report.status = RobotStatus::Finished;
             report.behaviours = agent.behaviour_cycles();
+            let _ = self.events.send((self.pos, report.status));
         }
-        report.link = link.stats();
-        report.collisions = report.collisions_seen;
-        observed.apply(&mut report, agent.as_ref());
-        report
+        self.tell(measures.time, agent.active_behaviour(), report.status);
+        // The run is over at SimTime (Time then freezes and both buttons go Off).
+        let both_off = measures.buttons.is_some_and(|b| !b.start && !b.stop);
+        if params.sim_time > 0 && measures.time >= params.sim_time && (both_off || play.started) {
+            if report.status == RobotStatus::Running {
+                report.status = RobotStatus::TimedOut;
+            }
+            let _ = self.events.send((self.pos, report.status));
+            return true;
+        }
+        false
     }
 
     /// Writes the agent's files when their revision moved past `written`; the new revision.
