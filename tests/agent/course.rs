@@ -83,14 +83,14 @@ fn c1_laps_the_shipped_loop_without_collisions() {
     let run = play(&shipped(1), Challenge::C1, 1);
     assert_eq!(run.collisions, 0);
     assert!(!run.finished, "a C1 robot never ends");
-    // 52 loop cells at 10 points: more than five laps in 5000 cycles.
+    // 52 loop cells at 10 points: more than five laps in 5000 cycles, 80 % of the bound.
     assert!(run.score >= 5 * 520, "score {}", run.score);
-    assert!(run.share() > 0.7);
+    assert!(run.share() >= 0.8, "share {}", run.share());
 }
 
 #[test]
 fn c1_laps_a_generated_loop() {
     let run = play(&generated(CourseKind::C1, 5), Challenge::C1, 4);
     assert_eq!(run.collisions, 0);
-    assert!(run.share() > 0.6, "share {}", run.share());
+    assert!(run.share() > 0.65, "share {}", run.share());
 }

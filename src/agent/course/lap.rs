@@ -46,7 +46,6 @@ pub struct Lapper {
     at: usize,
     /// Votes on the front, left and right sides of the cell ahead (first lap).
     ahead: [Votes; 3],
-    laps: u32,
 }
 
 impl Lapper {
@@ -57,13 +56,7 @@ impl Lapper {
             closed: false,
             at: 0,
             ahead: [Votes::default(); 3],
-            laps: 0,
         }
-    }
-
-    /// Laps completed (back in the start cell).
-    pub fn laps(&self) -> u32 {
-        self.laps
     }
 
     /// The loop found, once the first lap closed it.
@@ -107,9 +100,6 @@ impl Lapper {
         if self.closed && self.at == self.cells.len() {
             self.at = 0;
         }
-        if self.at == 0 || (!self.closed && self.at == self.cells.len()) {
-            self.laps += 1;
-        }
     }
 
     /// First lap, approaching `next` along `dir`: vote on its sides and, once close, choose the
@@ -146,6 +136,9 @@ impl Lapper {
         self.ahead = [Votes::default(); 3];
         if after == self.cells[0] {
             self.closed = true;
+            // The loop is known: turn a little before each corner's centre.
+            self.tuning.drive.stop_radius = self.tuning.lap_stop_radius;
+            self.tuning.drive.turn_in_place = self.tuning.lap_turn_in_place;
         } else {
             self.cells.push(after);
         }
@@ -177,7 +170,7 @@ fn correct(t: &CourseTuning, estimator: &mut PoseEstimator, dir: Dir, ir: &Ir) {
     let reading = |slot: usize| ir[slot].filter(|&v| v > 0.0);
     // Side walls: faces 0.9 from the centre line, the sensors 0.5 out from the robot's centre.
     let mut side = Vec::new();
-    if along.abs() < 0.6 {
+    if along.abs() < t.side_span {
         if let Some(v) = reading(LEFT).filter(|&v| v > t.wall_threshold) {
             side.push((0.4 - 1.0 / v, v));
         }

@@ -113,6 +113,14 @@ pub struct CourseTuning {
     pub linger_turn: f64,
     /// The course labs' size in cells (bounds the hopeful tour of C3).
     pub lab_cells: (i32, i32),
+    /// C1, once the loop is known: a corner counts as reached this close to its centre (the
+    /// first lap stops nearer, to read the cell before choosing), and the robot drives on once
+    /// its heading is this close (radians) to the next run's.
+    pub lap_stop_radius: f64,
+    pub lap_turn_in_place: f64,
+    /// C1 holds the pose to a side wall only within this distance of the cell centre along the
+    /// corridor: farther, the sensor's outer rays catch the posts and walls beyond an opening.
+    pub side_span: f64,
 }
 
 impl Default for CourseTuning {
@@ -131,6 +139,9 @@ impl Default for CourseTuning {
             linger_cycles: 60,
             linger_turn: 0.04,
             lab_cells: (14, 7),
+            side_span: 0.35,
+            lap_stop_radius: 0.3,
+            lap_turn_in_place: 0.6,
         }
     }
 }
