@@ -6,14 +6,23 @@ use std::fmt::Write;
 use std::path::Path;
 
 use ciberrato::agent::Challenge;
+use ciberrato::protocol::Parameters;
+use ciberrato::protocol::files::{load_grid, load_lab, load_parameters};
+use ciberrato::sim::geometry::{Point, WorldGeometry};
+use ciberrato::sim::scoring::control_loop;
 use ciberrato::team::{RobotStatus, TeamReport};
 use ciberrato::tools::judge::{awk_number, judge_map, judge_path, parse_path};
+
+use super::world::WorldArgs;
 
 /// Top speed in units per cycle; a loop cell is 2 units and scores 10.
 const TOP_SPEED: f64 = 0.15;
 
-/// The lines after the table.
-pub fn summary(challenge: Challenge, report: &TeamReport) -> String {
+/// The lines after the table; `world` gives C1's loop and collision penalty (for the laps).
+pub fn summary(challenge: Challenge, report: &TeamReport, world: &WorldArgs) -> String {
+    let control = (challenge == Challenge::C1)
+        .then(|| control_loop_of(world))
+        .flatten();
     let mut out = String::new();
     let reference_name = match challenge {
         Challenge::C1 => None,
@@ -29,6 +38,11 @@ pub fn summary(challenge: Challenge, report: &TeamReport) -> String {
                 Some(score) if bound > 0.0 => {
                     let share = 100.0 * score as f64 / bound;
                     let _ = write!(out, " control score {score} ({share:.1} % of {bound:.0})");
+                    if let Some((cells, penalty)) = control {
+                        let entered = score as f64 + penalty * f64::from(robot.collisions);
+                        let laps = entered / 10.0 / cells as f64;
+                        let _ = write!(out, ", {laps:.2} laps of the {cells}-cell loop");
+                    }
                 }
                 _ => out.push_str(" control score not observed"),
             }
@@ -76,4 +90,18 @@ fn judged(challenge: Challenge, reference: &str, file: &Path) -> String {
         }
         _ => String::new(),
     }
+}
+
+/// The cells of the loop CONTROL scores from grid position 1, and the wall collision penalty,
+/// when the world's files load.
+fn control_loop_of(world: &WorldArgs) -> Option<(usize, f64)> {
+    let lab = load_lab(world.lab.as_deref()?).ok()?;
+    let grid = load_grid(world.grid.as_deref()?).ok()?;
+    let mut params = Parameters::default();
+    if let Some(path) = &world.param {
+        load_parameters(path, &mut params).ok()?;
+    }
+    let start = grid.positions.first()?;
+    let cells = control_loop(&WorldGeometry::from_lab(&lab), Point::new(start.x, start.y))?;
+    Some((cells.len(), params.collision_wall_penalty))
 }

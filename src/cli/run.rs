@@ -103,7 +103,8 @@ pub async fn run(args: RunArgs) -> Result<ExitCode> {
     if !args.quiet {
         print!("{}", report.table());
         if let Some(challenge) = args.challenge {
-            print!("{}", challenge::summary(challenge, &report));
+            let world = args.world.or_course_map(challenge);
+            print!("{}", challenge::summary(challenge, &report, &world));
         }
     }
     Ok(if report.completed() {

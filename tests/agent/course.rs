@@ -86,6 +86,8 @@ fn c1_laps_the_shipped_loop_without_collisions() {
     // 52 loop cells at 10 points: more than five laps in 5000 cycles, 80 % of the bound.
     assert!(run.score >= 5 * 520, "score {}", run.score);
     assert!(run.share() >= 0.8, "share {}", run.share());
+    assert_eq!(run.loop_cells, Some(52));
+    assert!(run.laps.is_some_and(|laps| laps > 5.0), "{:?}", run.laps);
 }
 
 #[test]

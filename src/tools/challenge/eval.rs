@@ -33,6 +33,8 @@ pub struct ChallengeRow {
     /// C1: score / top-speed bound; C2: map score / perfect map's; C3: path score.
     pub share: f64,
     pub score: i64,
+    /// C1: laps of the scored loop.
+    pub laps: Option<f64>,
     pub cycles_used: u32,
     pub finished: bool,
     pub collisions: u32,
@@ -47,6 +49,8 @@ pub struct ChallengeSummary {
     pub mean_share: f64,
     pub worst_share: f64,
     pub perfect_runs: usize,
+    /// C1: the mean laps of the scored loop.
+    pub mean_laps: Option<f64>,
     pub mean_cycles: f64,
     pub collisions: u32,
     pub errors: usize,
@@ -101,6 +105,7 @@ fn run_one(config: &ChallengeEvalConfig, lab: usize, k: usize) -> ChallengeRow {
             seed,
             share: run.share(),
             score: run.score,
+            laps: run.laps,
             cycles_used: run.cycles_used,
             finished: run.finished,
             collisions: run.collisions,
@@ -116,6 +121,7 @@ fn failed(case: &LabCase, seed: u64, e: &ChallengeError) -> ChallengeRow {
         seed,
         share: 0.0,
         score: 0,
+        laps: None,
         cycles_used: 0,
         finished: false,
         collisions: 0,
@@ -136,6 +142,11 @@ fn summarise<'a>(name: &str, rows: impl Iterator<Item = &'a ChallengeRow>) -> Ch
             .fold(f64::INFINITY, f64::min)
             .min(1.0),
         perfect_runs: rows.iter().filter(|r| r.share >= PERFECT).count(),
+        mean_laps: rows
+            .iter()
+            .map(|r| r.laps)
+            .sum::<Option<f64>>()
+            .map(|total| total / n),
         mean_cycles: rows.iter().map(|r| f64::from(r.cycles_used)).sum::<f64>() / n,
         collisions: rows.iter().map(|r| r.collisions).sum(),
         errors: rows.iter().filter(|r| r.error.is_some()).count(),
@@ -151,18 +162,19 @@ impl ChallengeEval {
             _ => "path",
         };
         let mut out = format!(
-            "{:<28} {:>4} {:>10} {:>7} {:>7} {:>8} {:>5} {:>4}\n",
-            "lab", "runs", share, "worst", "perfect", "cycles", "coll", "err"
+            "{:<28} {:>4} {:>10} {:>7} {:>7} {:>5} {:>8} {:>5} {:>4}\n",
+            "lab", "runs", share, "worst", "perfect", "laps", "cycles", "coll", "err"
         );
         for s in self.labs.iter().chain(std::iter::once(&self.total)) {
             let _ = writeln!(
                 out,
-                "{:<28} {:>4} {:>9.1}% {:>6.1}% {:>7} {:>8.0} {:>5} {:>4}",
+                "{:<28} {:>4} {:>9.1}% {:>6.1}% {:>7} {:>5} {:>8.0} {:>5} {:>4}",
                 s.name,
                 s.runs,
                 100.0 * s.mean_share,
                 100.0 * s.worst_share,
                 format!("{}/{}", s.perfect_runs, s.runs),
+                s.mean_laps.map_or("-".to_string(), |l| format!("{l:.2}")),
                 s.mean_cycles,
                 s.collisions,
                 s.errors

@@ -7,6 +7,8 @@ pub mod eval;
 use crate::agent::{AgentConfig, Challenge, OutputFile};
 use crate::protocol::{Grid, Lab, Parameters};
 use crate::sim::SimConfig;
+use crate::sim::geometry::{Point, WorldGeometry};
+use crate::sim::scoring::control_loop;
 
 use crate::tools::episode::{Episode, EpisodeError, EpisodeRobot, run_episode};
 use crate::tools::judge::{self, JudgeError, MapJudgement, PathJudgement};
@@ -22,6 +24,9 @@ pub struct ChallengeRun {
     pub score: i64,
     /// C1: the score a robot at top speed all the time would reach (10 per 2 units).
     pub control_bound: f64,
+    /// C1: the cells of the scored loop, and the laps driven (loop cells entered / cells).
+    pub loop_cells: Option<usize>,
+    pub laps: Option<f64>,
     /// C2: the map file judged against `mapping.out`.
     pub map: Option<MapJudgement>,
     /// C3: the path file judged against `planning.out`.
@@ -128,9 +133,15 @@ pub fn run_challenge(
             )
         }
     };
+    let loop_cells = (challenge == Challenge::C1)
+        .then(|| scored_loop(lab, grid))
+        .flatten();
+    let entered = score as f64 + params.collision_wall_penalty * f64::from(collisions);
     Ok(ChallengeRun {
         challenge,
         score,
+        loop_cells,
+        laps: loop_cells.map(|n| entered / 10.0 / n as f64),
         control_bound: 10.0 * TOP_SPEED * f64::from(result.sim_time) / 2.0,
         map,
         path,
@@ -139,4 +150,11 @@ pub fn run_challenge(
         collisions,
         files,
     })
+}
+
+/// The number of cells of the loop the simulator scores in CONTROL mode from grid position 1.
+fn scored_loop(lab: &Lab, grid: &Grid) -> Option<usize> {
+    let start = grid.positions.first()?;
+    let geometry = WorldGeometry::from_lab(lab);
+    control_loop(&geometry, Point::new(start.x, start.y)).map(|cells| cells.len())
 }
