@@ -33,7 +33,11 @@ impl Votes {
 
     /// Open when the mean reading is under `threshold` (no reading: closed).
     fn open(&self, threshold: f64) -> bool {
-        self.count > 0 && self.sum / f64::from(self.count) < threshold
+        self.count > 0 && self.mean() < threshold
+    }
+
+    fn mean(&self) -> f64 {
+        self.sum / f64::from(self.count.max(1))
     }
 }
 
@@ -46,6 +50,8 @@ pub struct Lapper {
     at: usize,
     /// Votes on the front, left and right sides of the cell ahead (first lap).
     ahead: [Votes; 3],
+    /// Creeping towards the cell ahead's centre, the wall ahead still unsure.
+    creeping: bool,
 }
 
 impl Lapper {
@@ -56,6 +62,7 @@ impl Lapper {
             closed: false,
             at: 0,
             ahead: [Votes::default(); 3],
+            creeping: false,
         }
     }
 
@@ -86,13 +93,31 @@ impl Lapper {
         let dir = direction(self.from(), next);
         correct(&self.tuning, estimator, dir, ir);
         let pose = estimator.pose();
-        if !self.closed && self.at + 1 == self.cells.len() - 1 {
+        let undecided = |lap: &Lapper| !lap.closed && lap.at + 1 == lap.cells.len() - 1;
+        if undecided(self) {
             self.read_ahead(&pose, dir, next, ir);
         }
-        while drive::reached(&self.tuning.drive, &pose, self.from(), &self.route()) {
+        if undecided(self) && self.creeping {
+            // Unsure of the wall ahead: on along the corridor, slowly, until the front says.
+            let w = 0.5 * crate::agent::percept::wrap_angle(dir.angle() - pose.heading);
+            let v = self.tuning.creep_power;
+            return (v - w, v + w);
+        }
+        while !undecided(self)
+            && drive::reached(&self.tuning.drive, &pose, self.from(), &self.route())
+        {
             self.advance();
         }
-        drive::wheels(&self.tuning.drive, &pose, self.from(), &self.route())
+        let (l, r) = drive::wheels(&self.tuning.drive, &pose, self.from(), &self.route());
+        // Known laps: ask for what undoes the motor lag (out = (in + out_prev) / 2), so the
+        // wheels reach the driver's power in one cycle where the limit allows.
+        if self.closed {
+            let (ol, or) = estimator.outputs();
+            let max = self.tuning.drive.max_power;
+            let undo = |want: f64, out: f64| (2.0 * want - out).clamp(-max, max);
+            return (undo(l, ol), undo(r, or));
+        }
+        (l, r)
     }
 
     fn advance(&mut self) {
@@ -127,9 +152,34 @@ impl Lapper {
         if along < -0.25 {
             return;
         }
+        // Between the readings of a wall and of an opening the front is unsure (the distance
+        // along may be off): come closer, creeping on until the reading says wall or open.
+        let front = ir[FRONT].unwrap_or(0.0);
+        let (low, high) = self.tuning.ahead_unsure;
+        if !self.creeping && (low..high).contains(&self.ahead[FRONT].mean()) {
+            if along < -0.16 {
+                return;
+            }
+            self.creeping = true;
+        }
+        if self.creeping && (low..high).contains(&front) && along < self.tuning.creep_limit {
+            return;
+        }
+        let front_open = if self.creeping {
+            front < low
+        } else {
+            self.ahead[FRONT].open(threshold(FRONT))
+        };
+        self.creeping = false;
         let choice = [(FRONT, 0), (RIGHT, -1), (LEFT, 1)]
             .into_iter()
-            .find(|&(slot, _)| self.ahead[slot].open(threshold(slot)))
+            .find(|&(slot, _)| {
+                if slot == FRONT {
+                    front_open
+                } else {
+                    self.ahead[slot].open(threshold(slot))
+                }
+            })
             .map(|(_, quarters)| dir.turned(quarters))
             .unwrap_or(dir.turned(2));
         let after = neighbour(next, choice);
@@ -170,13 +220,13 @@ fn correct(t: &CourseTuning, estimator: &mut PoseEstimator, dir: Dir, ir: &Ir) {
     let reading = |slot: usize| ir[slot].filter(|&v| v > 0.0);
     // Side walls: faces 0.9 from the centre line, the sensors 0.5 out from the robot's centre.
     let mut side = Vec::new();
-    if along.abs() < t.side_span {
-        if let Some(v) = reading(LEFT).filter(|&v| v > t.wall_threshold) {
-            side.push((0.4 - 1.0 / v, v));
-        }
-        if let Some(v) = reading(RIGHT).filter(|&v| v > t.wall_threshold) {
-            side.push((1.0 / v - 0.4, v));
-        }
+    // A wall this close is no stray ray from beyond an opening, wherever along the cell.
+    let counts = |v: f64| v > t.wall_threshold && (along.abs() < t.side_span || v > t.close_wall);
+    if let Some(v) = reading(LEFT).filter(|&v| counts(v)) {
+        side.push((0.4 - 1.0 / v, v));
+    }
+    if let Some(v) = reading(RIGHT).filter(|&v| counts(v)) {
+        side.push((1.0 / v - 0.4, v));
     }
     for (measured, value) in side {
         let innovation = measured - lateral;

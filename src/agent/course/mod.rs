@@ -93,6 +93,12 @@ pub struct CourseTuning {
     /// C1, 0.25–0.4 before the centre of the cell ahead: a mean front value above this means a
     /// wall closes it (a wall reads 1.25–1.5 there, an open side under 0.7)...
     pub ahead_threshold: f64,
+    /// A mean front value in this range is unsure: 0.16 before the centre the robot creeps on
+    /// at `creep_power` until a reading leaves it (above: a wall, below: open) or it is
+    /// `creep_limit` past the centre (then open).
+    pub ahead_unsure: (f64, f64),
+    pub creep_power: f64,
+    pub creep_limit: f64,
     /// ...and a side value above this a wall beside it (2–3.3; the walls of the cells beyond
     /// read under 1.3).
     pub side_threshold: f64,
@@ -129,6 +135,9 @@ impl Default for CourseTuning {
             drive: DriveTuning::default(),
             wall_threshold: 1.2,
             ahead_threshold: 1.0,
+            ahead_unsure: (0.75, 1.6),
+            creep_power: 0.03,
+            creep_limit: 0.3,
             side_threshold: 1.6,
             close_wall: 2.5,
             sense_radius: 0.25,
@@ -140,7 +149,7 @@ impl Default for CourseTuning {
             linger_turn: 0.04,
             lab_cells: (14, 7),
             side_span: 0.35,
-            lap_stop_radius: 0.3,
+            lap_stop_radius: 0.5,
             lap_turn_in_place: 0.6,
         }
     }
