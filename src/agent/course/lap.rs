@@ -189,6 +189,7 @@ impl Lapper {
             // The loop is known: turn a little before each corner's centre.
             self.tuning.drive.stop_radius = self.tuning.lap_stop_radius;
             self.tuning.drive.turn_in_place = self.tuning.lap_turn_in_place;
+            self.tuning.drive.line_gain = self.tuning.lap_line_gain;
         } else {
             self.cells.push(after);
         }

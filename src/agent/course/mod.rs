@@ -121,9 +121,11 @@ pub struct CourseTuning {
     pub lab_cells: (i32, i32),
     /// C1, once the loop is known: a corner counts as reached this close to its centre (the
     /// first lap stops nearer, to read the cell before choosing), and the robot drives on once
-    /// its heading is this close (radians) to the next run's.
+    /// its heading is this close (radians) to the next run's, steering back to the centre line
+    /// with this gain (the early turn leaves it up to 0.5 off).
     pub lap_stop_radius: f64,
     pub lap_turn_in_place: f64,
+    pub lap_line_gain: f64,
     /// C1 holds the pose to a side wall only within this distance of the cell centre along the
     /// corridor: farther, the sensor's outer rays catch the posts and walls beyond an opening.
     pub side_span: f64,
@@ -151,6 +153,7 @@ impl Default for CourseTuning {
             side_span: 0.35,
             lap_stop_radius: 0.5,
             lap_turn_in_place: 0.6,
+            lap_line_gain: 1.2,
         }
     }
 }
