@@ -160,6 +160,14 @@ fn eval_challenge(args: &EvalArgs, challenge: Challenge) -> Result<ExitCode> {
     if let Some(t) = args.sim_time {
         params.sim_time = t;
     }
+    let missing = challenge.missing_sensors(&params);
+    if !missing.is_empty() {
+        eprintln!(
+            "ciberrato: warning: {}: the parameters switch off {}; dead reckoning stands in",
+            challenge.name(),
+            missing.join(", ")
+        );
+    }
     let config = ChallengeEvalConfig {
         challenge,
         labs,

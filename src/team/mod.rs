@@ -445,6 +445,17 @@ impl RobotTask {
         let _ = self.events.send((self.pos, RobotStatus::Running));
         let params = link.parameters().clone();
         report.sim_time = params.sim_time;
+        if let Some(challenge) = self.agent_config.challenge {
+            let missing = challenge.missing_sensors(&params);
+            if !missing.is_empty() {
+                tracing::warn!(
+                    pos = self.pos,
+                    "{}: the parameters switch off {}; dead reckoning stands in",
+                    challenge.name(),
+                    missing.join(", ")
+                );
+            }
+        }
         let mut agent = pilot::build(self.agent_config.clone(), &params);
         report.status = RobotStatus::Running;
         let mut play = Play::default();

@@ -96,3 +96,19 @@ fn c1_laps_a_generated_loop() {
     assert_eq!(run.collisions, 0);
     assert!(run.share() > 0.65, "share {}", run.share());
 }
+
+#[test]
+fn c2_without_gps_maps_the_shipped_lab_with_the_walls_holding_the_pose() {
+    // The C4 config: GPS off, compass noise 2, IR noise 0.1.
+    let (lab, grid, _) = shipped(2);
+    let (_, _, params) = shipped(4);
+    assert!(!params.gps);
+    let run = play(&(lab, grid, params), Challenge::C2, 1);
+    let map = run.map.as_ref().expect("a judged map");
+    assert_eq!(
+        map.score, map.perfect,
+        "wrong {:?} missing {:?}",
+        map.wrong, map.missing
+    );
+    assert_eq!(run.collisions, 0);
+}

@@ -207,7 +207,7 @@ fn direction(from: Cell, to: Cell) -> Dir {
 /// Holds the dead-reckoned pose to the walls while driving along `dir`: a side wall gives the
 /// offset from the corridor's centre line (and its drift the heading), a wall ahead the
 /// distance along it.
-fn correct(t: &CourseTuning, estimator: &mut PoseEstimator, dir: Dir, ir: &Ir) {
+pub(super) fn correct(t: &CourseTuning, estimator: &mut PoseEstimator, dir: Dir, ir: &Ir) {
     let pose = estimator.pose();
     let heading_off = crate::agent::percept::wrap_angle(pose.heading - dir.angle());
     if heading_off.abs() > 0.3 {

@@ -68,7 +68,7 @@ impl Challenge {
         }
     }
 
-    /// The sensors it needs that `params` switch off.
+    /// The sensors it needs that `params` switch off (dead reckoning then stands in).
     pub fn missing_sensors(self, params: &Parameters) -> Vec<&'static str> {
         let mut missing = Vec::new();
         if matches!(self, Challenge::C2 | Challenge::C3) {
@@ -126,6 +126,8 @@ pub struct CourseTuning {
     pub lap_stop_radius: f64,
     pub lap_turn_in_place: f64,
     pub lap_line_gain: f64,
+    /// Without GPS (C2, C3), the walls hold the pose only this close (radians) to the grid.
+    pub wall_fix_heading: f64,
     /// C1 holds the pose to a side wall only within this distance of the cell centre along the
     /// corridor: farther, the sensor's outer rays catch the posts and walls beyond an opening.
     pub side_span: f64,
@@ -151,6 +153,7 @@ impl Default for CourseTuning {
             linger_turn: 0.04,
             lab_cells: (14, 7),
             side_span: 0.35,
+            wall_fix_heading: 0.15,
             lap_stop_radius: 0.5,
             lap_turn_in_place: 0.6,
             lap_line_gain: 1.2,
@@ -166,6 +169,7 @@ enum Brain {
 /// One robot playing a course challenge.
 pub struct CourseAgent {
     challenge: Challenge,
+    tuning: CourseTuning,
     params: Parameters,
     brain: Brain,
     pose: PoseEstimator,
@@ -179,20 +183,13 @@ impl CourseAgent {
     pub fn new(challenge: Challenge, seed: u64, params: &Parameters) -> CourseAgent {
         let _ = seed;
         let tuning = CourseTuning::default();
-        let missing = challenge.missing_sensors(params);
-        if !missing.is_empty() {
-            tracing::warn!(
-                challenge = challenge.name(),
-                "the parameters switch off what this challenge needs: {}; dead reckoning stands in",
-                missing.join(", ")
-            );
-        }
         let brain = match challenge {
             Challenge::C1 => Brain::Lap(Lapper::new(tuning)),
             _ => Brain::Explore(Explorer::new(challenge, tuning, params.n_beacons as usize)),
         };
         CourseAgent {
             challenge,
+            tuning,
             params: params.clone(),
             brain,
             pose: PoseEstimator::new(),
@@ -261,8 +258,15 @@ impl CourseAgent {
 
     /// The wheel inputs of a running cycle, or `None` when the job is done.
     fn think(&mut self, cache: &SensorCache) -> Option<(f64, f64)> {
-        let pose = self.pose.pose();
         let ir = Self::ir(cache);
+        if !self.params.gps {
+            // No GPS: the walls hold the dead-reckoned pose, as in C1.
+            let (dir, off) = cells::Dir::nearest(self.pose.pose().heading);
+            if off.abs() < self.tuning.wall_fix_heading {
+                lap::correct(&self.tuning, &mut self.pose, dir, &ir);
+            }
+        }
+        let pose = self.pose.pose();
         match &mut self.brain {
             Brain::Explore(explorer) => {
                 explorer.sense(&pose, &ir, cache.current(&cache.ground));
