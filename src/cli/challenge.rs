@@ -27,7 +27,7 @@ pub fn summary(challenge: Challenge, report: &TeamReport, world: &WorldArgs) -> 
     let reference_name = match challenge {
         Challenge::C1 => None,
         Challenge::C2 => Some("mapping.out"),
-        Challenge::C3 => Some("planning.out"),
+        Challenge::C3 | Challenge::C4 => Some("planning.out"),
     };
     let reference = reference_name.and_then(|name| std::fs::read_to_string(name).ok());
     for robot in &report.robots {
@@ -48,6 +48,9 @@ pub fn summary(challenge: Challenge, report: &TeamReport, world: &WorldArgs) -> 
             }
         } else if robot.status == RobotStatus::Finished {
             let _ = write!(out, " ended at cycle {}", robot.cycles);
+            if let Some(d) = robot.home_distance.filter(|_| challenge == Challenge::C4) {
+                let _ = write!(out, ", {d:.2} from its start");
+            }
         } else {
             out.push_str(" did not end");
         }
@@ -74,7 +77,7 @@ fn judged(challenge: Challenge, reference: &str, file: &Path) -> String {
         return String::new();
     };
     match (challenge, file.extension().and_then(|e| e.to_str())) {
-        (Challenge::C2, Some("map")) => {
+        (Challenge::C2 | Challenge::C4, Some("map")) => {
             let j = judge_map(reference, &text);
             format!(
                 " (mapping score:{} of {})",
@@ -82,7 +85,7 @@ fn judged(challenge: Challenge, reference: &str, file: &Path) -> String {
                 awk_number(j.perfect)
             )
         }
-        (Challenge::C3, Some("path")) => {
+        (Challenge::C3 | Challenge::C4, Some("path")) => {
             match parse_path(&text).and_then(|points| judge_path(reference, &points)) {
                 Ok(j) => format!(" (Planning score: {})", awk_number(j.score)),
                 Err(e) => format!(" (not judged: {e})"),

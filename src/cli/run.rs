@@ -65,7 +65,8 @@ pub struct RunArgs {
     /// Write an SVG of the lab and every robot's true trajectory (embedded simulator only).
     #[arg(long, conflicts_with = "host")]
     svg: Option<PathBuf>,
-    /// Play a course challenge (c1 control, c2 mapping, c3 planning) instead of the
+    /// Play a course challenge (c1 control, c2 mapping, c3 planning, c4 both without GPS and
+    /// back home) instead of the
     /// competition: its agent, and on the embedded simulator its lab and scoring mode unless
     /// --lab / --scoring say otherwise.
     #[arg(long, value_parser = parse_challenge)]
@@ -79,7 +80,7 @@ pub struct RunArgs {
 }
 
 pub fn parse_challenge(text: &str) -> Result<Challenge, String> {
-    Challenge::parse(text).ok_or_else(|| format!("`{text}`: expected c1, c2 or c3"))
+    Challenge::parse(text).ok_or_else(|| format!("`{text}`: expected c1, c2, c3 or c4"))
 }
 
 /// Runs the team; exit code 1 when it did not complete, with the reason on stderr.

@@ -112,3 +112,27 @@ fn c2_without_gps_maps_the_shipped_lab_with_the_walls_holding_the_pose() {
     );
     assert_eq!(run.collisions, 0);
 }
+
+#[test]
+fn c4_maps_plans_and_comes_home_without_gps_on_a_generated_lab() {
+    let run = play(&generated(CourseKind::C4, 3), Challenge::C4, 1);
+    let map = run.map.as_ref().expect("a judged map");
+    let path = run.path.as_ref().expect("a judged path");
+    assert_eq!(
+        map.score, map.perfect,
+        "wrong {:?} missing {:?}",
+        map.wrong, map.missing
+    );
+    assert_eq!(path.score, 1.0, "{path:?}");
+    assert!(run.finished && run.home_distance <= 0.5, "{run:?}");
+    let map_file = &run
+        .files
+        .iter()
+        .find(|f| f.extension == "map")
+        .expect("map")
+        .text;
+    assert_eq!(
+        map_file.lines().nth(13).and_then(|l| l.chars().nth(27)),
+        Some('0')
+    );
+}

@@ -1,5 +1,6 @@
-//! C2 (mapping) and C3 (planning): visit cells until the map is complete (C2) or until every
-//! target is found and no unknown side could shorten the best tour (C3), then end.
+//! C2 (mapping), C3 (planning) and C4 (both, back home, without GPS): visit cells until the map
+//! is complete (C2) or until every target is found and no unknown side could shorten the best
+//! tour (C3, C4), then end (C4 at the start).
 //!
 //! Each cycle the pose comes from GPS (relative to its first reading) and the compass; near a
 //! cell centre, facing along the grid, each IR sensor votes on the side of the cell it faces.
@@ -94,7 +95,7 @@ impl Explorer {
             self.plan(pose);
         }
         if self.route.is_empty() {
-            if self.finished() {
+            if self.finished() && (self.challenge != Challenge::C4 || self.from == (0, 0)) {
                 return Step::Done;
             }
             // Here and still unsure of a side: turn slowly for more readings, then settle.
@@ -118,10 +119,16 @@ impl Explorer {
         let heading = Dir::nearest(pose.heading).0;
         // C3 also looks into every cell while a target is missing: a cell whose sides are all
         // known from its neighbours may still hold one.
-        let looking = self.challenge == Challenge::C3 && self.stops().is_none();
+        let looking =
+            matches!(self.challenge, Challenge::C3 | Challenge::C4) && self.stops().is_none();
         let visited = &self.visited;
         let goal = |cell: Cell| !map.complete(cell) || (looking && !visited.contains(&cell));
-        let route = if self.finished() {
+        let route = if self.finished() && self.challenge == Challenge::C4 {
+            // C4 ends where it started.
+            let home = |cell: Cell| cell == (0, 0);
+            let (step, turn) = (self.tuning.step_cost, self.tuning.turn_cost);
+            route::quickest(&known, self.from, heading, home, step, turn)
+        } else if self.finished() {
             Some(Vec::new())
         } else {
             route::quickest(
@@ -145,13 +152,18 @@ impl Explorer {
     }
 
     /// C2: every reachable cell complete. C3: every target found and the best tour on the
-    /// known sides as short as the best one with every unknown side open.
+    /// known sides as short as the best one with every unknown side open. C4: every target
+    /// found and every reachable cell complete.
     pub fn finished(&self) -> bool {
         let reachable = self.map.reachable();
         let complete = reachable.iter().all(|&c| self.map.complete(c));
         match self.challenge {
             Challenge::C3 if self.stops().is_some() => complete || self.tour_is_sure(&reachable),
-            Challenge::C3 => complete && reachable.iter().all(|c| self.visited.contains(c)),
+            // C4's map is judged too: it is complete before the robot heads home.
+            Challenge::C4 if self.stops().is_some() => complete,
+            Challenge::C3 | Challenge::C4 => {
+                complete && reachable.iter().all(|c| self.visited.contains(c))
+            }
             _ => complete,
         }
     }
@@ -219,6 +231,10 @@ impl Explorer {
     pub fn files(&self) -> Vec<(&'static str, String)> {
         match self.challenge {
             Challenge::C3 => vec![("path", self.path_text())],
+            Challenge::C4 => vec![
+                ("map", self.map.map_text('0', true)),
+                ("path", self.path_text()),
+            ],
             _ => vec![("map", self.map.map_text('I', false))],
         }
     }

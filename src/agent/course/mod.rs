@@ -38,15 +38,17 @@ pub enum Challenge {
     C1,
     C2,
     C3,
+    C4,
 }
 
 impl Challenge {
-    /// `c1`, `c2` or `c3` (any case).
+    /// `c1` … `c4` (any case).
     pub fn parse(text: &str) -> Option<Challenge> {
         match text.to_ascii_lowercase().as_str() {
             "c1" => Some(Challenge::C1),
             "c2" => Some(Challenge::C2),
             "c3" => Some(Challenge::C3),
+            "c4" => Some(Challenge::C4),
             _ => None,
         }
     }
@@ -56,6 +58,7 @@ impl Challenge {
             Challenge::C1 => "c1",
             Challenge::C2 => "c2",
             Challenge::C3 => "c3",
+            Challenge::C4 => "c4",
         }
     }
 
@@ -64,20 +67,18 @@ impl Challenge {
         match self {
             Challenge::C1 => 1,
             Challenge::C2 => 2,
-            Challenge::C3 => 3,
+            Challenge::C3 | Challenge::C4 => 3,
         }
     }
 
     /// The sensors it needs that `params` switch off (dead reckoning then stands in).
     pub fn missing_sensors(self, params: &Parameters) -> Vec<&'static str> {
         let mut missing = Vec::new();
-        if matches!(self, Challenge::C2 | Challenge::C3) {
-            if !params.gps {
-                missing.push("GPS");
-            }
-            if !params.compass_sensor {
-                missing.push("compass");
-            }
+        if matches!(self, Challenge::C2 | Challenge::C3) && !params.gps {
+            missing.push("GPS");
+        }
+        if self != Challenge::C1 && !params.compass_sensor {
+            missing.push("compass");
         }
         missing
     }

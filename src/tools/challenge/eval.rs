@@ -38,6 +38,8 @@ pub struct ChallengeRow {
     pub cycles_used: u32,
     pub finished: bool,
     pub collisions: u32,
+    /// Where it ended, from its start.
+    pub home_distance: f64,
     pub error: Option<String>,
 }
 
@@ -53,6 +55,8 @@ pub struct ChallengeSummary {
     pub mean_laps: Option<f64>,
     pub mean_cycles: f64,
     pub collisions: u32,
+    /// Runs that ended within 0.5 of the start (what C4 asks).
+    pub home_runs: usize,
     pub errors: usize,
 }
 
@@ -107,6 +111,7 @@ fn run_one(config: &ChallengeEvalConfig, lab: usize, k: usize) -> ChallengeRow {
             score: run.score,
             laps: run.laps,
             cycles_used: run.cycles_used,
+            home_distance: run.home_distance,
             finished: run.finished,
             collisions: run.collisions,
             error: None,
@@ -123,6 +128,7 @@ fn failed(case: &LabCase, seed: u64, e: &ChallengeError) -> ChallengeRow {
         score: 0,
         laps: None,
         cycles_used: 0,
+        home_distance: f64::INFINITY,
         finished: false,
         collisions: 0,
         error: Some(e.to_string()),
@@ -149,6 +155,7 @@ fn summarise<'a>(name: &str, rows: impl Iterator<Item = &'a ChallengeRow>) -> Ch
             .map(|total| total / n),
         mean_cycles: rows.iter().map(|r| f64::from(r.cycles_used)).sum::<f64>() / n,
         collisions: rows.iter().map(|r| r.collisions).sum(),
+        home_runs: rows.iter().filter(|r| r.home_distance <= 0.5).count(),
         errors: rows.iter().filter(|r| r.error.is_some()).count(),
     }
 }
@@ -159,6 +166,7 @@ impl ChallengeEval {
         let share = match self.challenge {
             "c1" => "of bound",
             "c2" => "of perfect",
+            "c4" => "map, path",
             _ => "path",
         };
         let mut out = format!(

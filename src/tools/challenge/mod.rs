@@ -27,12 +27,14 @@ pub struct ChallengeRun {
     /// C1: the cells of the scored loop, and the laps driven (loop cells entered / cells).
     pub loop_cells: Option<usize>,
     pub laps: Option<f64>,
-    /// C2: the map file judged against `mapping.out`.
+    /// C2: the map file judged against `mapping.out` (C4: against `planning.out`).
     pub map: Option<MapJudgement>,
-    /// C3: the path file judged against `planning.out`.
+    /// C3, C4: the path file judged against `planning.out`.
     pub path: Option<PathJudgement>,
     /// Cycles until EndLed (SimTime when it never ended).
     pub cycles_used: u32,
+    /// Where it ended, from its start (C4 must end there).
+    pub home_distance: f64,
     pub finished: bool,
     pub collisions: u32,
     /// The files the agent wrote, for a look at them.
@@ -41,7 +43,7 @@ pub struct ChallengeRun {
 
 impl ChallengeRun {
     /// C1: the score as a share of the bound. C2: the map score as a share of the perfect map's.
-    /// C3: the path score.
+    /// C3: the path score. C4: the lower of the map's share and the path score.
     pub fn share(&self) -> f64 {
         match self.challenge {
             Challenge::C1 if self.control_bound > 0.0 => self.score as f64 / self.control_bound,
@@ -51,6 +53,14 @@ impl ChallengeRun {
                 .filter(|m| m.perfect > 0.0)
                 .map_or(0.0, |m| m.score / m.perfect),
             Challenge::C3 => self.path.as_ref().map_or(0.0, |p| p.score),
+            Challenge::C4 => {
+                let map = self
+                    .map
+                    .as_ref()
+                    .filter(|m| m.perfect > 0.0)
+                    .map_or(0.0, |m| m.score / m.perfect);
+                map.min(self.path.as_ref().map_or(0.0, |p| p.score))
+            }
             _ => 0.0,
         }
     }
@@ -98,6 +108,7 @@ pub fn run_challenge(
     let robot = result.robots.into_iter().next();
     let Some(EpisodeRobot {
         score,
+        home_distance,
         collisions,
         finished,
         finished_cycle,
@@ -120,17 +131,17 @@ pub fn run_challenge(
             let reference = reference.ok_or(ChallengeError::NoReference("mapping.out"))?;
             (Some(judge::judge_map(reference, file("map"))), None)
         }
-        Challenge::C3 => {
+        Challenge::C3 | Challenge::C4 => {
             let reference = reference.ok_or(ChallengeError::NoReference("planning.out"))?;
             let judge_err = |source| ChallengeError::Judge {
                 file: "path file",
                 source,
             };
             let points = judge::parse_path(file("path")).map_err(judge_err)?;
-            (
-                None,
-                Some(judge::judge_path(reference, &points).map_err(judge_err)?),
-            )
+            let path = judge::judge_path(reference, &points).map_err(judge_err)?;
+            let map =
+                (challenge == Challenge::C4).then(|| judge::judge_map(reference, file("map")));
+            (map, Some(path))
         }
     };
     let loop_cells = (challenge == Challenge::C1)
@@ -146,6 +157,7 @@ pub fn run_challenge(
         map,
         path,
         cycles_used: finished_cycle.unwrap_or(result.cycles),
+        home_distance,
         finished,
         collisions,
         files,
