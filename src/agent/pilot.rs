@@ -28,6 +28,11 @@ pub trait Pilot: Send {
     fn active_behaviour(&self) -> Option<&'static str>;
     /// Cycles each behaviour was in control.
     fn behaviour_cycles(&self) -> Vec<(&'static str, u64)>;
+    /// Where it believes it is, relative to its start, in the lab's axes when it started facing
+    /// east (course agents); `None` when it does not say.
+    fn position_estimate(&self) -> Option<(f64, f64)> {
+        None
+    }
     /// The files to write now, and a number that changes whenever their text does.
     fn files(&self) -> (u64, Vec<OutputFile>) {
         (0, Vec::new())

@@ -49,6 +49,9 @@ pub struct EpisodeRobot {
     pub finished_cycle: Option<u32>,
     /// The challenge files its agent holds at the end (`BASE.map`, `BASE.path`).
     pub files: Vec<OutputFile>,
+    /// Each running cycle's distance between its agent's position estimate and the truth (for
+    /// agents that give one).
+    pub estimate_errors: Vec<f64>,
 }
 
 /// How the whole run went.
@@ -81,6 +84,17 @@ struct Player {
 }
 
 impl Player {
+    /// How far the agent's position estimate is from the truth, in a running, unfinished cycle.
+    fn measure_estimate(&mut self, robot: &RobotSnapshot, time: u32, started: bool) {
+        if !started || time == 0 || robot.state != RobotState::Running {
+            return;
+        }
+        if let Some((x, y)) = self.agent.position_estimate() {
+            let (tx, ty) = (robot.x - robot.start_x, robot.y - robot.start_y);
+            self.result.estimate_errors.push((x - tx).hypot(y - ty));
+        }
+    }
+
     /// The result so far from the simulator's view of the robot after the step of `time`, with
     /// its pose added to the trajectory if recorded.
     fn update(&mut self, robot: &RobotSnapshot, time: u32, record_trajectory: bool) {
@@ -186,6 +200,7 @@ fn run(
         for robot in sim.robots() {
             if let Some(player) = players.iter_mut().find(|p| p.pos == robot.id) {
                 player.update(&robot, time, episode.record_trajectories);
+                player.measure_estimate(&robot, time, started);
             }
         }
         if over(&sim, sim_time, episode, &players, started) {
@@ -249,6 +264,7 @@ fn register(sim: &mut Simulator, episode: &Episode) -> Vec<Player> {
                 refused: true,
                 finished_cycle: None,
                 files: Vec::new(),
+                estimate_errors: Vec::new(),
             },
         });
     }

@@ -333,6 +333,11 @@ impl Pilot for CourseAgent {
         Vec::new()
     }
 
+    fn position_estimate(&self) -> Option<(f64, f64)> {
+        let pose = self.pose.pose();
+        Some((pose.x, pose.y))
+    }
+
     fn files(&self) -> (u64, Vec<OutputFile>) {
         match &self.brain {
             Brain::Explore(explorer) => (

@@ -10,7 +10,7 @@ use crate::tools::eval::LabCase;
 use crate::tools::eval::runs::parallel_map;
 use crate::tools::seed::splitmix;
 
-use super::{ChallengeError, run_challenge};
+use super::{ChallengeError, EstimateError, run_challenge};
 
 /// A share at least this close to 1 counts as perfect (the judge prints six digits).
 const PERFECT: f64 = 1.0 - 1e-6;
@@ -40,6 +40,8 @@ pub struct ChallengeRow {
     pub collisions: u32,
     /// Where it ended, from its start.
     pub home_distance: f64,
+    /// The position estimate's error over the run.
+    pub estimate_error: Option<EstimateError>,
     pub error: Option<String>,
 }
 
@@ -57,6 +59,9 @@ pub struct ChallengeSummary {
     pub collisions: u32,
     /// Runs that ended within 0.5 of the start (what C4 asks).
     pub home_runs: usize,
+    /// The position estimate's error: the worst p99 and the worst maximum of the runs.
+    pub estimate_p99: Option<f64>,
+    pub estimate_max: Option<f64>,
     pub errors: usize,
 }
 
@@ -112,6 +117,7 @@ fn run_one(config: &ChallengeEvalConfig, lab: usize, k: usize) -> ChallengeRow {
             laps: run.laps,
             cycles_used: run.cycles_used,
             home_distance: run.home_distance,
+            estimate_error: run.estimate_error,
             finished: run.finished,
             collisions: run.collisions,
             error: None,
@@ -129,6 +135,7 @@ fn failed(case: &LabCase, seed: u64, e: &ChallengeError) -> ChallengeRow {
         laps: None,
         cycles_used: 0,
         home_distance: f64::INFINITY,
+        estimate_error: None,
         finished: false,
         collisions: 0,
         error: Some(e.to_string()),
@@ -156,8 +163,14 @@ fn summarise<'a>(name: &str, rows: impl Iterator<Item = &'a ChallengeRow>) -> Ch
         mean_cycles: rows.iter().map(|r| f64::from(r.cycles_used)).sum::<f64>() / n,
         collisions: rows.iter().map(|r| r.collisions).sum(),
         home_runs: rows.iter().filter(|r| r.home_distance <= 0.5).count(),
+        estimate_p99: worst(rows.iter().filter_map(|r| r.estimate_error.map(|e| e.p99))),
+        estimate_max: worst(rows.iter().filter_map(|r| r.estimate_error.map(|e| e.max))),
         errors: rows.iter().filter(|r| r.error.is_some()).count(),
     }
+}
+
+fn worst(values: impl Iterator<Item = f64>) -> Option<f64> {
+    values.reduce(f64::max)
 }
 
 impl ChallengeEval {
@@ -170,13 +183,13 @@ impl ChallengeEval {
             _ => "path",
         };
         let mut out = format!(
-            "{:<28} {:>4} {:>10} {:>7} {:>7} {:>5} {:>8} {:>5} {:>4}\n",
-            "lab", "runs", share, "worst", "perfect", "laps", "cycles", "coll", "err"
+            "{:<28} {:>4} {:>10} {:>7} {:>7} {:>5} {:>8} {:>5} {:>7} {:>4}\n",
+            "lab", "runs", share, "worst", "perfect", "laps", "cycles", "coll", "pos p99", "err"
         );
         for s in self.labs.iter().chain(std::iter::once(&self.total)) {
             let _ = writeln!(
                 out,
-                "{:<28} {:>4} {:>9.1}% {:>6.1}% {:>7} {:>5} {:>8.0} {:>5} {:>4}",
+                "{:<28} {:>4} {:>9.1}% {:>6.1}% {:>7} {:>5} {:>8.0} {:>5} {:>7} {:>4}",
                 s.name,
                 s.runs,
                 100.0 * s.mean_share,
@@ -185,6 +198,8 @@ impl ChallengeEval {
                 s.mean_laps.map_or("-".to_string(), |l| format!("{l:.2}")),
                 s.mean_cycles,
                 s.collisions,
+                s.estimate_p99
+                    .map_or("-".to_string(), |e| format!("{e:.2}")),
                 s.errors
             );
         }

@@ -12,6 +12,7 @@ use crate::sim::scoring::control_loop;
 
 use crate::tools::episode::{Episode, EpisodeError, EpisodeRobot, run_episode};
 use crate::tools::judge::{self, JudgeError, MapJudgement, PathJudgement};
+use crate::tools::stats::percentile;
 
 /// Top speed in units per cycle; a loop cell is 2 units and scores 10.
 const TOP_SPEED: f64 = 0.15;
@@ -39,6 +40,33 @@ pub struct ChallengeRun {
     pub collisions: u32,
     /// The files the agent wrote, for a look at them.
     pub files: Vec<OutputFile>,
+    /// How far its position estimate was from the truth over the run.
+    pub estimate_error: Option<EstimateError>,
+}
+
+/// Distances between the agent's position estimate and the true position, over running cycles.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct EstimateError {
+    pub p50: f64,
+    pub p99: f64,
+    pub max: f64,
+    /// At the last running cycle.
+    pub last: f64,
+}
+
+impl EstimateError {
+    /// From one error per cycle, in cycle order; `None` without any.
+    pub fn from_cycles(errors: &[f64]) -> Option<EstimateError> {
+        let last = *errors.last()?;
+        let mut sorted = errors.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        Some(EstimateError {
+            p50: percentile(&sorted, 50.0)?,
+            p99: percentile(&sorted, 99.0)?,
+            max: *sorted.last()?,
+            last,
+        })
+    }
 }
 
 impl ChallengeRun {
@@ -107,6 +135,7 @@ pub fn run_challenge(
     let result = run_episode(&episode)?;
     let robot = result.robots.into_iter().next();
     let Some(EpisodeRobot {
+        estimate_errors,
         score,
         home_distance,
         collisions,
@@ -161,6 +190,7 @@ pub fn run_challenge(
         finished,
         collisions,
         files,
+        estimate_error: EstimateError::from_cycles(&estimate_errors),
     })
 }
 
