@@ -126,7 +126,9 @@ fn c4_maps_plans_and_comes_home_without_gps_on_a_generated_lab() {
     assert_eq!(path.score, 1.0, "{path:?}");
     assert!(run.finished && run.home_distance <= 0.5, "{run:?}");
     // The simulator knows the true pose: the estimate stayed within 0.3 in 99 % of the cycles.
-    let error = run.estimate_error.expect("course agents give their estimate");
+    let error = run
+        .estimate_error
+        .expect("course agents give their estimate");
     assert!(error.p99 <= 0.3 && error.p50 <= error.p99, "{error:?}");
     let map_file = &run
         .files
