@@ -17,9 +17,10 @@ use super::{Challenge, CourseTuning, IR_ANGLES_DEG, Ir};
 
 /// Longest route considered, in steps (more than any 14 × 7 lab needs).
 const ROUTE_LIMIT: u32 = 400;
-/// A cell is visited once the robot's centre is this close to its centre: inside the target
-/// disc (radius 1) that a target there would have.
-const VISIT_RADIUS: f64 = 0.6;
+/// A cell is visited once the estimated centre is this close to its centre: the ground sensor
+/// shows a target only while the robot's whole disc (radius 0.5) lies in it (radius 1), and the
+/// estimate may be 0.2 off.
+const VISIT_RADIUS: f64 = 0.3;
 
 /// What the explorer does this cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
