@@ -7,4 +7,5 @@ mod support;
 mod closed_loop;
 mod course;
 mod labs;
+mod localisation;
 mod mission;

@@ -7,10 +7,11 @@
 //! dead reckoning, held to the grid by the side walls (the lateral offset and, through its drift,
 //! the heading) and by the wall ahead (the distance along the corridor).
 
-use crate::agent::pose::{Pose, PoseEstimator};
+use crate::agent::pose::Pose;
 
-use super::cells::{Cell, Dir, cell_at, centre, neighbour};
+use super::cells::{Cell, Dir, centre, neighbour};
 use super::drive;
+use super::localise::{GridOnly, Localiser};
 use super::{CourseTuning, Ir};
 
 /// IR slots of the course placement.
@@ -88,11 +89,11 @@ impl Lapper {
     }
 
     /// One cycle: corrects the pose against the walls, reads the cell ahead, returns the wheels.
-    pub fn step(&mut self, estimator: &mut PoseEstimator, ir: &Ir) -> (f64, f64) {
+    pub fn step(&mut self, localiser: &mut Localiser, ir: &Ir) -> (f64, f64) {
         let next = self.route().first().copied().unwrap_or((1, 0));
         let dir = direction(self.from(), next);
-        correct(&self.tuning, estimator, dir, ir);
-        let pose = estimator.pose();
+        localiser.hold_to_walls(&self.tuning, dir, ir, &GridOnly);
+        let pose = localiser.pose();
         let undecided = |lap: &Lapper| !lap.closed && lap.at + 1 == lap.cells.len() - 1;
         if undecided(self) {
             self.read_ahead(&pose, dir, next, ir);
@@ -112,7 +113,7 @@ impl Lapper {
         // Known laps: ask for what undoes the motor lag (out = (in + out_prev) / 2), so the
         // wheels reach the driver's power in one cycle where the limit allows.
         if self.closed {
-            let (ol, or) = estimator.outputs();
+            let (ol, or) = localiser.outputs();
             let max = self.tuning.drive.max_power;
             let undo = |want: f64, out: f64| (2.0 * want - out).clamp(-max, max);
             return (undo(l, ol), undo(r, or));
@@ -202,54 +203,4 @@ fn direction(from: Cell, to: Cell) -> Dir {
         .into_iter()
         .find(|d| d.step() == step)
         .unwrap_or(Dir::East)
-}
-
-/// Holds the dead-reckoned pose to the walls while driving along `dir`: a side wall gives the
-/// offset from the corridor's centre line (and its drift the heading), a wall ahead the
-/// distance along it.
-pub(super) fn correct(t: &CourseTuning, estimator: &mut PoseEstimator, dir: Dir, ir: &Ir) {
-    let pose = estimator.pose();
-    let heading_off = crate::agent::percept::wrap_angle(pose.heading - dir.angle());
-    if heading_off.abs() > 0.3 {
-        return;
-    }
-    let (cx, cy) = centre(cell_at(pose.x, pose.y));
-    let (ux, uy) = (dir.angle().cos(), dir.angle().sin());
-    let (nx, ny) = (-uy, ux);
-    let along = (pose.x - cx) * ux + (pose.y - cy) * uy;
-    let lateral = (pose.x - cx) * nx + (pose.y - cy) * ny;
-    let reading = |slot: usize| ir[slot].filter(|&v| v > 0.0);
-    // Side walls: faces 0.9 from the centre line, the sensors 0.5 out from the robot's centre.
-    let mut side = Vec::new();
-    // A wall this close is no stray ray from beyond an opening, wherever along the cell.
-    let counts = |v: f64| v > t.wall_threshold && (along.abs() < t.side_span || v > t.close_wall);
-    if let Some(v) = reading(LEFT).filter(|&v| counts(v)) {
-        side.push((0.4 - 1.0 / v, v));
-    }
-    if let Some(v) = reading(RIGHT).filter(|&v| counts(v)) {
-        side.push((1.0 / v - 0.4, v));
-    }
-    for (measured, value) in side {
-        let innovation = measured - lateral;
-        // A wall this close is no stray ray: believe it even far from the estimate.
-        let gate = if value > t.close_wall { 0.5 } else { 0.25 };
-        if innovation.abs() < gate {
-            let gain = 0.25;
-            estimator.shift(
-                gain * innovation * nx,
-                gain * innovation * ny,
-                0.08 * innovation,
-            );
-        }
-    }
-    // The wall ahead: its face 0.9 before the centre of the cell it closes.
-    if let Some(v) = reading(FRONT).filter(|&v| v > 0.9) {
-        let d = 1.0 / v;
-        let face = 0.9 + 2.0 * ((along + 0.5 + d - 0.9) / 2.0).round();
-        let innovation = (face - 0.5 - d) - along;
-        if innovation.abs() < 0.3 {
-            let gain = 0.3;
-            estimator.shift(gain * innovation * ux, gain * innovation * uy, 0.0);
-        }
-    }
 }

@@ -8,23 +8,23 @@
 //! | [`drive`] | straight runs at full speed, a stop and a turn in place at corners |
 //! | [`explore`] | C2 and C3: where to go next, when the job is done, the files |
 //! | [`lap`] | C1: the loop the simulator scores, lap after lap, without GPS or compass |
+//! | [`localise`] | the pose estimate: motor model, compass, GPS, the walls on the grid |
 
 pub mod cells;
 pub mod drive;
 pub mod explore;
 pub mod lap;
+pub mod localise;
 pub mod route;
-
-use std::f64::consts::PI;
 
 use crate::protocol::{Actions, Buttons, IrPlacement, Parameters, Registration, RobotRegistration};
 use crate::sensors::{Freshness, SensorCache};
 
 use super::pilot::{OutputFile, Pilot};
-use super::pose::PoseEstimator;
 use drive::DriveTuning;
 use explore::{Explorer, Step};
 use lap::Lapper;
+use localise::{GridOnly, LocaliseTuning, Localiser, Measurements};
 
 /// IR placement of the course agents: front, left, right, back (degrees).
 pub const IR_ANGLES_DEG: [f64; 4] = [0.0, 90.0, -90.0, 180.0];
@@ -88,6 +88,7 @@ impl Challenge {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CourseTuning {
     pub drive: DriveTuning,
+    pub localise: LocaliseTuning,
     /// An IR value above this means a wall on that side (a wall 0.9 from the centre reads 2.5,
     /// an open side under 0.7).
     pub wall_threshold: f64,
@@ -138,6 +139,7 @@ impl Default for CourseTuning {
     fn default() -> Self {
         CourseTuning {
             drive: DriveTuning::default(),
+            localise: LocaliseTuning::default(),
             wall_threshold: 1.2,
             ahead_threshold: 1.0,
             ahead_unsure: (0.75, 1.6),
@@ -173,7 +175,7 @@ pub struct CourseAgent {
     tuning: CourseTuning,
     params: Parameters,
     brain: Brain,
-    pose: PoseEstimator,
+    localiser: Localiser,
     last_inputs: (f64, f64),
     last_buttons: Option<Buttons>,
     last_actions: Option<Actions>,
@@ -193,7 +195,7 @@ impl CourseAgent {
             tuning,
             params: params.clone(),
             brain,
-            pose: PoseEstimator::new(),
+            localiser: Localiser::new(params, tuning.localise),
             last_inputs: (0.0, 0.0),
             last_buttons: None,
             last_actions: None,
@@ -227,29 +229,17 @@ impl CourseAgent {
     }
 
     fn update_pose(&mut self, cache: &SensorCache, time: u32) {
-        self.pose
-            .advance(time, self.last_inputs.0, self.last_inputs.1);
-        if cache.current(&cache.collision) == Some(true) {
-            self.pose.refuse_translation(time);
-        }
-        if let Some(deg) = cache.current(&cache.compass) {
-            let gain = if self.params.compass_noise > 0.0 {
-                0.2
-            } else {
-                1.0
-            };
+        let compass = cache.current(&cache.compass).map(|deg| {
             let measured_at = time.saturating_sub(self.params.compass_latency);
-            self.pose
-                .correct_heading(deg * PI / 180.0, measured_at, gain);
-        }
-        if let Some(gps) = cache.current(&cache.gps) {
-            let gain = if self.params.gps_lin_noise > 0.0 {
-                0.2
-            } else {
-                1.0
-            };
-            self.pose.correct_gps((gps.x, gps.y), gain);
-        }
+            (deg, measured_at)
+        });
+        self.localiser.predict(&Measurements {
+            time,
+            wheels: self.last_inputs,
+            collided: cache.current(&cache.collision) == Some(true),
+            compass,
+            gps: cache.current(&cache.gps).map(|g| (g.x, g.y)),
+        });
     }
 
     /// This cycle's IR values, in the order of [`IR_ANGLES_DEG`].
@@ -261,13 +251,17 @@ impl CourseAgent {
     fn think(&mut self, cache: &SensorCache) -> Option<(f64, f64)> {
         let ir = Self::ir(cache);
         if !self.params.gps {
-            // No GPS: the walls hold the dead-reckoned pose, as in C1.
-            let (dir, off) = cells::Dir::nearest(self.pose.pose().heading);
+            // No GPS: the walls hold the dead-reckoned pose.
+            let (dir, off) = cells::Dir::nearest(self.localiser.pose().heading);
             if off.abs() < self.tuning.wall_fix_heading {
-                lap::correct(&self.tuning, &mut self.pose, dir, &ir);
+                let walls: &dyn localise::WallBelief = match &self.brain {
+                    Brain::Explore(explorer) => &explorer.map,
+                    Brain::Lap(_) => &GridOnly,
+                };
+                self.localiser.hold_to_walls(&self.tuning, dir, &ir, walls);
             }
         }
-        let pose = self.pose.pose();
+        let pose = self.localiser.pose();
         match &mut self.brain {
             Brain::Explore(explorer) => {
                 explorer.sense(&pose, &ir, cache.current(&cache.ground));
@@ -276,7 +270,7 @@ impl CourseAgent {
                     Step::Done => None,
                 }
             }
-            Brain::Lap(lapper) => Some(lapper.step(&mut self.pose, &ir)),
+            Brain::Lap(lapper) => Some(lapper.step(&mut self.localiser, &ir)),
         }
     }
 }
@@ -334,7 +328,7 @@ impl Pilot for CourseAgent {
     }
 
     fn position_estimate(&self) -> Option<(f64, f64)> {
-        let pose = self.pose.pose();
+        let pose = self.localiser.pose();
         Some((pose.x, pose.y))
     }
 
