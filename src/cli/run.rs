@@ -138,6 +138,7 @@ fn team_config(args: &RunArgs) -> Result<TeamConfig> {
         send_start: args.start,
         challenge: args.challenge,
         files_base: args.out.clone(),
+        record_estimates: args.svg.is_some(),
         ..TeamConfig::default()
     })
 }
@@ -175,7 +176,7 @@ async fn run_embedded(
     )
     .await?;
     if let Some(path) = &args.svg {
-        write_run_svg(path, &pictured.0, &pictured.1, &trajectories)?;
+        write_run_svg(path, &pictured.0, &pictured.1, &trajectories, &report)?;
     }
     Ok(report)
 }
@@ -213,12 +214,13 @@ fn failure_line(report: &TeamReport) -> String {
     }
 }
 
-/// The lab with every robot's true trajectory, as an SVG file.
+/// The lab with every robot's true trajectory and its own estimate of it, as an SVG file.
 fn write_run_svg(
     path: &Path,
     lab: &Lab,
     grid: &Grid,
     trajectories: &[(u32, Vec<TrajectoryPoint>)],
+    report: &TeamReport,
 ) -> Result<()> {
     let tracks: Vec<svg::RobotTrack> = trajectories
         .iter()
@@ -226,8 +228,25 @@ fn write_run_svg(
             label: format!("pos {id}"),
             arrival_cycle: first_arrival(lab, points),
             points: points.clone(),
+            estimate: estimate_in_lab(grid, report, *id),
         })
         .collect();
     std::fs::write(path, svg::render(lab, grid, &tracks, &lab.name))
         .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Robot `pos`'s estimated path, moved from its start-relative frame to the lab's.
+fn estimate_in_lab(grid: &Grid, report: &TeamReport, pos: u32) -> Vec<(f64, f64)> {
+    let start = pos
+        .checked_sub(1)
+        .and_then(|i| grid.positions.get(i as usize));
+    let robot = report.robots.iter().find(|r| r.pos == pos);
+    match (start, robot) {
+        (Some(start), Some(robot)) => robot
+            .estimated_path
+            .iter()
+            .map(|&(x, y)| (x + start.x, y + start.y))
+            .collect(),
+        _ => Vec::new(),
+    }
 }

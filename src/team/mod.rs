@@ -42,6 +42,8 @@ pub struct TeamConfig {
     /// Where the robots write their challenge files: `BASE.map`, `BASE.path` (`BASE<pos>` when
     /// several robots share it). `None`: each robot's name, in the working directory.
     pub files_base: Option<std::path::PathBuf>,
+    /// Keep each robot's position estimate of every running cycle in its report (for pictures).
+    pub record_estimates: bool,
 }
 
 impl Default for TeamConfig {
@@ -56,6 +58,7 @@ impl Default for TeamConfig {
             link: LinkConfig::default(),
             challenge: None,
             files_base: None,
+            record_estimates: false,
         }
     }
 }
@@ -146,6 +149,7 @@ fn spawn_robots(
                 challenge: config.challenge,
             },
             files_base: files_base(config, pos),
+            record_estimates: config.record_estimates,
             timeout: config.timeout,
             link: config.link.clone(),
             stop: stop.clone(),
@@ -418,6 +422,7 @@ struct RobotTask {
     name: String,
     agent_config: AgentConfig,
     files_base: std::path::PathBuf,
+    record_estimates: bool,
     timeout: Duration,
     link: LinkConfig,
     stop: CancellationToken,
@@ -568,6 +573,13 @@ impl RobotTask {
                 report.collisions_seen += 1;
             }
             play.last_collision = collision;
+            if self.record_estimates
+                && play.started
+                && report.status == RobotStatus::Running
+                && let Some(estimate) = agent.position_estimate()
+            {
+                report.estimated_path.push(estimate);
+            }
         }
         play.observed.update(measures);
         play.files_written = self.write_files(agent, play.files_written, report);

@@ -141,6 +141,10 @@ pub struct RobotReport {
     pub collisions_seen: u32,
     #[serde(skip)]
     pub link: LinkStats,
+    /// The agent's position estimate (relative to its start) of every running cycle, when the
+    /// team was asked to record it.
+    #[serde(skip)]
+    pub estimated_path: Vec<(f64, f64)>,
 }
 
 fn shares_as_map<S: serde::Serializer>(
@@ -226,6 +230,7 @@ impl RobotReport {
             sim_time: 0,
             collisions_seen: 0,
             link: LinkStats::default(),
+            estimated_path: Vec::new(),
         }
     }
 }

@@ -52,6 +52,8 @@ pub struct EpisodeRobot {
     /// Each running cycle's distance between its agent's position estimate and the truth (for
     /// agents that give one).
     pub estimate_errors: Vec<f64>,
+    /// The position estimate in lab coordinates, cycle by cycle (recorded with trajectories).
+    pub estimate_path: Vec<(f64, f64)>,
 }
 
 /// How the whole run went.
@@ -85,13 +87,17 @@ struct Player {
 
 impl Player {
     /// How far the agent's position estimate is from the truth, in a running, unfinished cycle.
-    fn measure_estimate(&mut self, robot: &RobotSnapshot, time: u32, started: bool) {
+    fn measure_estimate(&mut self, robot: &RobotSnapshot, time: u32, started: bool, record: bool) {
         if !started || time == 0 || robot.state != RobotState::Running {
             return;
         }
         if let Some((x, y)) = self.agent.position_estimate() {
             let (tx, ty) = (robot.x - robot.start_x, robot.y - robot.start_y);
             self.result.estimate_errors.push((x - tx).hypot(y - ty));
+            if record {
+                let path = &mut self.result.estimate_path;
+                path.push((x + robot.start_x, y + robot.start_y));
+            }
         }
     }
 
@@ -200,7 +206,7 @@ fn run(
         for robot in sim.robots() {
             if let Some(player) = players.iter_mut().find(|p| p.pos == robot.id) {
                 player.update(&robot, time, episode.record_trajectories);
-                player.measure_estimate(&robot, time, started);
+                player.measure_estimate(&robot, time, started, episode.record_trajectories);
             }
         }
         if over(&sim, sim_time, episode, &players, started) {
@@ -265,6 +271,7 @@ fn register(sim: &mut Simulator, episode: &Episode) -> Vec<Player> {
                 finished_cycle: None,
                 files: Vec::new(),
                 estimate_errors: Vec::new(),
+                estimate_path: Vec::new(),
             },
         });
     }

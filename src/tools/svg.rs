@@ -30,6 +30,9 @@ pub struct RobotTrack {
     pub points: Vec<TrajectoryPoint>,
     /// The cycle it reached a target, labelled at the point of arrival.
     pub arrival_cycle: Option<u32>,
+    /// Where the robot believed it was, cycle by cycle (lab coordinates): drawn dashed beside
+    /// the true path. Empty: not drawn.
+    pub estimate: Vec<(f64, f64)>,
 }
 
 /// The colour of robot `index`.
@@ -215,6 +218,7 @@ fn write_track(s: &mut String, frame: &Frame, index: usize, robot: &RobotTrack) 
         s,
         r##"<g id="robot{index}"><path d="{d}" fill="none" stroke="{colour}" stroke-width="2" stroke-linejoin="round" stroke-opacity="0.85"/>"##
     );
+    write_estimate(s, frame, colour, &robot.estimate);
     // A collision lasting several cycles is marked once, where it began.
     let mut colliding = false;
     for p in &robot.points {
@@ -243,6 +247,27 @@ fn write_track(s: &mut String, frame: &Frame, index: usize, robot: &RobotTrack) 
     s.push_str("</g>\n");
 }
 
+/// The estimated path, dashed and thinner in the robot's colour.
+fn write_estimate(s: &mut String, frame: &Frame, colour: &str, estimate: &[(f64, f64)]) {
+    if estimate.is_empty() {
+        return;
+    }
+    let mut d = String::new();
+    for (k, &(x, y)) in estimate.iter().enumerate() {
+        let _ = write!(
+            d,
+            "{}{:.1} {:.1}",
+            if k == 0 { "M" } else { " L" },
+            frame.x(x),
+            frame.y(y)
+        );
+    }
+    let _ = writeln!(
+        s,
+        r##"<path class="estimate" d="{d}" fill="none" stroke="{colour}" stroke-width="1" stroke-dasharray="3 2" stroke-opacity="0.9"><title>estimated path</title></path>"##
+    );
+}
+
 /// Under the lab: the title and size, then one line per robot with its colour, arrival and
 /// collisions.
 fn write_legend(s: &mut String, frame: &Frame, robots: &[RobotTrack], title: &str) {
@@ -267,9 +292,14 @@ fn write_legend(s: &mut String, frame: &Frame, robots: &[RobotTrack], title: &st
             .filter(|w| w[1].collision && !w[0].collision)
             .count()
             + usize::from(robot.points.first().is_some_and(|p| p.collision));
+        let estimate = if robot.estimate.is_empty() {
+            ""
+        } else {
+            " (dashed: its estimate)"
+        };
         let _ = writeln!(
             s,
-            r##"<rect x="{MARGIN}" y="{:.1}" width="18" height="4" fill="{}"/><text x="{:.1}" y="{y:.1}">{}: {arrival}, {collisions} collision(s)</text>"##,
+            r##"<rect x="{MARGIN}" y="{:.1}" width="18" height="4" fill="{}"/><text x="{:.1}" y="{y:.1}">{}: {arrival}, {collisions} collision(s){estimate}</text>"##,
             y - 6.0,
             colour(index),
             MARGIN + 24.0,

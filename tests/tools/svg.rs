@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use ciberrato::agent::AgentConfig;
+use ciberrato::agent::{AgentConfig, Challenge};
 use ciberrato::protocol::files::{load_grid, load_lab};
 use ciberrato::protocol::{Beacon, Grid, GridPosition, Lab, Parameters, Target, Wall};
 use ciberrato::sim::{SimConfig, TrajectoryPoint, TrajectoryRecorder};
@@ -12,7 +12,7 @@ use ciberrato::tools::svg::{RobotTrack, SCALE, render};
 use quick_xml::Reader;
 use quick_xml::events::Event;
 
-use crate::support::fixtures::fixtures_dir;
+use crate::support::fixtures::{challenges_dir, fixtures_dir};
 
 /// Parse the whole document; count elements by name and keep every text.
 struct Parsed {
@@ -142,16 +142,19 @@ fn svg_is_well_formed_with_one_path_per_robot_and_every_lab_element() {
                 point(5, 8.0, 2.5, false),
             ],
             arrival_cycle: Some(5),
+            estimate: Vec::new(),
         },
         RobotTrack {
             label: "pos 2".into(),
             points: vec![point(1, 1.0, 4.0, false), point(2, 1.0, 3.0, false)],
             arrival_cycle: None,
+            estimate: Vec::new(),
         },
         RobotTrack {
             label: "pos 3 (refused)".into(),
             points: vec![],
             arrival_cycle: None,
+            estimate: Vec::new(),
         },
     ];
     let svg = render(&lab, &grid, &robots, &lab.name);
@@ -215,6 +218,7 @@ fn svg_of_a_real_episode_has_one_path_per_robot() {
             label: format!("pos {}", r.pos),
             points: r.trajectory.clone(),
             arrival_cycle: first_arrival(&lab, &r.trajectory),
+            estimate: Vec::new(),
         })
         .collect();
     assert!(tracks.iter().all(|t| t.points.len() == 60));
@@ -273,5 +277,67 @@ fn recorder_keeps_one_point_per_cycle_per_robot() {
         first_arrival(&lab, &[point(7, 14.2, 7.1, false)]),
         Some(7),
         "within radius - 0.5 of the 2005 target"
+    );
+}
+
+#[test]
+fn a_c4_run_draws_the_estimated_path_dashed_beside_the_true_one_in_lab_coordinates() {
+    let dir = challenges_dir().join("rmi-2425");
+    let lab = load_lab(&dir.join("C4-lab.xml")).expect("lab");
+    let grid = load_grid(&dir.join("C4-grid.xml")).expect("grid");
+    let mut params = Parameters::default();
+    ciberrato::protocol::files::load_parameters(&dir.join("C4-config.xml"), &mut params)
+        .expect("config");
+    params.sim_time = 400;
+    let result = run_episode(&Episode {
+        sim: SimConfig {
+            lab: lab.clone(),
+            grid: grid.clone(),
+            params,
+            seed: 5,
+            scoring: 0,
+        },
+        positions: vec![1],
+        agent: AgentConfig {
+            challenge: Some(Challenge::C4),
+            ..AgentConfig::default()
+        },
+        record_trajectories: true,
+        stop_when_all_reached: false,
+    })
+    .expect("episode");
+    let robot = &result.robots[0];
+    // One estimate per running cycle, each near the true position of that cycle.
+    assert!(
+        robot.estimate_path.len() > 390,
+        "{}",
+        robot.estimate_path.len()
+    );
+    let running = &robot.trajectory[robot.trajectory.len() - robot.estimate_path.len()..];
+    for (&(x, y), truth) in robot.estimate_path.iter().zip(running) {
+        assert!(
+            (x - truth.x).hypot(y - truth.y) < 0.3,
+            "({x}, {y}) vs {truth:?}"
+        );
+    }
+    let track = RobotTrack {
+        label: "pos 1".into(),
+        points: robot.trajectory.clone(),
+        arrival_cycle: None,
+        estimate: robot.estimate_path.clone(),
+    };
+    let svg = render(&lab, &grid, &[track], "C4");
+    let parsed = parse(&svg);
+    assert_eq!(parsed.counts["path"], 2, "the true path and the estimate");
+    assert_eq!(
+        parsed.path_ds[1].matches(" L").count() + 1,
+        robot.estimate_path.len()
+    );
+    assert!(svg.contains(r#"class="estimate""#) && svg.contains("stroke-dasharray=\"3 2\""));
+    assert!(
+        parsed
+            .texts
+            .iter()
+            .any(|t| t.contains("dashed: its estimate"))
     );
 }

@@ -280,6 +280,7 @@ fn write_svg(
             label: format!("pos {}", r.pos),
             points: r.trajectory.clone(),
             arrival_cycle: r.reached_cycle,
+            estimate: r.estimate_path.clone(),
         })
         .collect();
     std::fs::write(&path, svg::render(&case.lab, &case.grid, &tracks, &title))
