@@ -141,3 +141,21 @@ fn c4_maps_plans_and_comes_home_without_gps_on_a_generated_lab() {
         Some('0')
     );
 }
+
+#[test]
+fn c4_on_the_shipped_lab_with_the_beacon_sensor_off_finds_every_target() {
+    // Some years switch the beacon sensor off: the targets show only on the ground.
+    let (lab, grid, mut params) = shipped(4);
+    params.beacon_sensor = false;
+    let run = play(&(lab, grid, params), Challenge::C4, 3);
+    let map = run.map.as_ref().expect("a judged map");
+    let path = run.path.as_ref().expect("a judged path");
+    assert_eq!(
+        map.score, map.perfect,
+        "wrong {:?} missing {:?}",
+        map.wrong, map.missing
+    );
+    assert_eq!(path.score, 1.0, "{path:?}");
+    assert!(run.finished && run.home_distance <= 0.5, "{run:?}");
+    assert_eq!(run.collisions, 0);
+}
