@@ -4,7 +4,7 @@
 //! The robot is not told how many targets a lab has. Targets 0..B−1 sit at the B beacons of the
 //! Reply (`NBeacons`); a lab may have more, without a beacon: in the 2011–2014 labs a *home area*
 //! centred on grid position 1. So the count is a lower bound raised by what the robot learns: the
-//! indices the ground sensor shows, a team-mate's word (`ciberrato:start:`, see [`start_message`]),
+//! indices the ground sensor shows, a team-mate's word (`Word::Start`, see [`crate::agent::words`]),
 //! and the Score sensor's VisitedMask (its length is the exact count) when the parameters switch
 //! it on. ReturningLed while a target is unvisited ends the run, so the return waits until the
 //! home area is settled: seen, or ruled out by robot 1 (whose start it would be centred on) or by
@@ -14,30 +14,6 @@ use super::pose::Pose;
 
 /// Home areas are centred on this grid position (spec §7.1).
 pub const HOME_POSITION: u32 = 1;
-
-/// The prefix of what a robot says about the ground at its start.
-const START_PREFIX: &str = "ciberrato:start:";
-
-/// What robot `id` says about its start: the target its start lies on, or none.
-pub fn start_message(target: Option<usize>) -> String {
-    match target {
-        Some(k) => format!("{START_PREFIX}{k}"),
-        None => format!("{START_PREFIX}-"),
-    }
-}
-
-/// The target a start message names: `Some(Some(k))` on target k, `Some(None)` on none, `None`
-/// for any other text (a stranger's words, another message, garbage).
-pub fn parse_start_message(text: &str) -> Option<Option<usize>> {
-    let rest = text.strip_prefix(START_PREFIX)?;
-    if rest == "-" {
-        return Some(None);
-    }
-    if rest.is_empty() || rest.len() > 3 || !rest.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    rest.parse().ok().map(Some)
-}
 
 /// What is known of a home area (a target without a beacon).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -333,20 +309,7 @@ mod tests {
     }
 
     #[test]
-    fn start_messages_round_trip_and_strangers_are_ignored() {
-        for target in [None, Some(0), Some(1), Some(12)] {
-            assert_eq!(parse_start_message(&start_message(target)), Some(target));
-        }
-        for text in [
-            "ciberrato:start:",
-            "ciberrato:start:x",
-            "ciberrato:start:99999",
-            "ciberrato:start:-1",
-            "hello",
-            "ciberrato:jam",
-        ] {
-            assert_eq!(parse_start_message(text), None, "{text}");
-        }
+    fn out_of_range_target_indices_are_dropped() {
         let mut m = Mission::new(1);
         m.saw(1000, at(0.0, 0.0));
         m.visited(1000, 5);

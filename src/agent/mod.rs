@@ -19,6 +19,7 @@ pub mod pose;
 pub mod sweep;
 pub mod triangulation;
 pub mod tuning;
+pub mod words;
 
 use crate::protocol::{
     Actions, Buttons, IR_SENSOR_COUNT, IrPlacement, Leds, Parameters, Registration,
@@ -27,7 +28,6 @@ use crate::protocol::{
 use crate::sensors::{Freshness, SensorCache};
 
 use arbiter::Arbiter;
-use behaviours::finish::FINISHED_MESSAGE;
 use behaviours::make_way;
 pub use behaviours::{BehaviourKind, default_behaviours, parse_behaviours};
 pub use course::Challenge;
@@ -38,6 +38,7 @@ use planner::Covered;
 use pose::PoseEstimator;
 use triangulation::BearingRay;
 pub use tuning::Tuning;
+use words::{Heard, TeamTag, Word};
 
 /// Robots say what lies under their start until this cycle (team-mates in the start area hear
 /// it in the first cycles; later it would only crowd out other words).
@@ -65,6 +66,8 @@ pub struct AgentConfig {
     pub id: Option<u32>,
     /// A course challenge to play instead of the classic competition.
     pub challenge: Option<Challenge>,
+    /// Whose words count as a team-mate's ([`words`]).
+    pub team: TeamTag,
 }
 
 impl AgentConfig {
@@ -96,6 +99,7 @@ impl Default for AgentConfig {
             tuning: Tuning::default(),
             id: None,
             challenge: None,
+            team: TeamTag::default(),
         }
     }
 }
@@ -119,6 +123,9 @@ pub struct Agent {
     /// The target the ground showed at the start (`Some(None)`: none), once read.
     start_target: Option<Option<usize>>,
     finished: bool,
+    team: TeamTag,
+    /// Texts heard that were no team-mate's word (other teams, other clients, garbage).
+    words_ignored: u64,
 }
 
 impl Agent {
@@ -152,6 +159,8 @@ impl Agent {
             active: None,
             start_target: None,
             finished: false,
+            team: config.team,
+            words_ignored: 0,
         }
     }
 
@@ -176,9 +185,21 @@ impl Agent {
             self.memory.goal_beacon(),
         );
         let cycle = percept.cycle;
+        let heard = Heard::from_texts(
+            self.team,
+            percept.heard.iter().map(|h| (h.from, h.text.as_str())),
+        );
+        if heard.ignored > 0 {
+            self.words_ignored += u64::from(heard.ignored);
+            tracing::debug!(
+                cycle,
+                ignored = heard.ignored,
+                "texts that are no team-mate's word"
+            );
+        }
         self.update_pose(&percept);
-        self.update_memory(&percept);
-        self.update_mission(&percept);
+        self.update_memory(&percept, &heard);
+        self.update_mission(&percept, &heard);
 
         let timed_out = self.params.sim_time > 0 && cycle >= self.params.sim_time;
         let command = if percept.started && !timed_out {
@@ -216,11 +237,15 @@ impl Agent {
                 .then_some(self.leds.returning),
             visiting_led: Some(self.leds.visiting),
             sensor_requests: self.sensor_requests(cycle),
-            say: command.say.or_else(|| {
-                (percept.started && self.memory.jammed())
-                    .then(|| make_way::jam_message(self.memory.homing()).to_string())
-                    .or_else(|| self.start_news(cycle))
-            }),
+            say: command
+                .say
+                .or_else(|| {
+                    (percept.started && self.memory.jammed()).then_some(Word::Jam {
+                        homing: self.memory.homing(),
+                    })
+                })
+                .or_else(|| self.start_news(cycle))
+                .map(|word| words::encode(self.team, word)),
         };
         self.last_actions = Some(actions.clone());
         actions
@@ -257,7 +282,7 @@ impl Agent {
 
     /// What this cycle's percept tells the shared memory: pose, beacons, ground, what was heard,
     /// the visited grid, the map and where a collision touched.
-    fn update_memory(&mut self, p: &Percept) {
+    fn update_memory(&mut self, p: &Percept, heard: &Heard) {
         let (m, pose) = (&mut self.memory, &self.pose);
         m.cycle = p.cycle;
         m.pose = pose.pose();
@@ -270,7 +295,7 @@ impl Agent {
                 .include(m.pose.x, m.pose.y);
         }
         note_beacons(m, pose, p);
-        note_ground_and_words(m, pose, p);
+        note_ground_and_words(m, pose, p, heard);
         if self.run_started {
             behaviours::escape_loop::note_visit(m);
         }
@@ -282,7 +307,7 @@ impl Agent {
 
     /// What the ground, the LED echo, the Score sensor and team-mates tell of the mission; then
     /// the mission's next step.
-    fn update_mission(&mut self, p: &Percept) {
+    fn update_mission(&mut self, p: &Percept, heard: &Heard) {
         let m = &mut self.memory;
         let visiting = p.leds.is_some_and(|l| l.visiting);
         m.visiting_echo_since = if visiting {
@@ -312,9 +337,9 @@ impl Agent {
         if let Some(mask) = p.visited_mask {
             m.mission.score_mask(mask, p.cycle);
         }
-        for heard in p.heard {
-            if let Some(target) = mission::parse_start_message(&heard.text) {
-                m.mission.heard_start(heard.from, target);
+        for &(from, word) in &heard.words {
+            if let Word::Start(target) = word {
+                m.mission.heard_start(from, target);
             }
         }
         m.sweep
@@ -342,12 +367,12 @@ impl Agent {
     /// What this robot says of its start while the team sets out: robot 1 always (the home
     /// area would be centred on its start), any other robot only when it starts on a target
     /// without a beacon.
-    fn start_news(&self, cycle: u32) -> Option<String> {
+    fn start_news(&self, cycle: u32) -> Option<Word> {
         let target = self.start_target?;
         let beacons = self.memory.mission.beacons();
         let worth =
             self.memory.id == Some(mission::HOME_POSITION) || target.is_some_and(|k| k >= beacons);
-        (worth && cycle <= START_NEWS_CYCLES).then(|| mission::start_message(target))
+        (worth && cycle <= START_NEWS_CYCLES).then_some(Word::Start(target))
     }
 
     fn sensor_requests(&self, cycle: u32) -> Vec<SensorId> {
@@ -405,6 +430,11 @@ impl Agent {
     }
 
     /// The shared memory (pose estimate, beacon estimate, ...), for reports and tests.
+    /// Texts heard so far that were no team-mate's word (counted, never acted on).
+    pub fn words_ignored(&self) -> u64 {
+        self.words_ignored
+    }
+
     pub fn memory(&self) -> &Memory {
         &self.memory
     }
@@ -460,7 +490,7 @@ fn note_beacons(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
 
 /// Where the ground showed a target, a finished robot heard, a close call, a jam heard from a
 /// team-mate that outranks this robot.
-fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
+fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept, heard: &Heard) {
     if let Some(g) = p.ground
         && g.fresh
         && g.value >= 0
@@ -471,7 +501,7 @@ fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
         }
         m.target_pose = Some(then);
     }
-    if p.heard.iter().any(|h| h.text == FINISHED_MESSAGE) {
+    if heard.any(Word::Finished) {
         m.finished_heard_at = Some(p.cycle);
     }
     if p.colliding() || p.front() < m.tuning.avoid.front_distance {
@@ -479,9 +509,10 @@ fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept) {
     }
     let homing = m.homing();
     if let Some(id) = m.id
-        && p.heard
+        && heard
+            .words
             .iter()
-            .any(|h| make_way::outranks(&h.text, h.from, id, homing))
+            .any(|&(from, word)| make_way::outranks(word, from, id, homing))
     {
         m.jam_heard_at = Some(p.cycle);
     }

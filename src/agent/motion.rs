@@ -21,7 +21,7 @@ pub struct Command {
     pub visiting_led: Option<bool>,
     pub returning_led: Option<bool>,
     pub end_led: Option<bool>,
-    pub say: Option<String>,
+    pub say: Option<super::words::Word>,
 }
 
 impl Command {
@@ -85,8 +85,8 @@ impl Command {
         self
     }
 
-    pub fn with_say(mut self, text: impl Into<String>) -> Command {
-        self.say = Some(text.into());
+    pub fn with_say(mut self, word: super::words::Word) -> Command {
+        self.say = Some(word);
         self
     }
 

@@ -34,6 +34,10 @@ pub trait Pilot: Send {
         None
     }
     /// The files to write now, and a number that changes whenever their text does.
+    /// Texts heard that were no team-mate's word (other teams, other clients, garbage).
+    fn words_ignored(&self) -> u64 {
+        0
+    }
     fn files(&self) -> (u64, Vec<OutputFile>) {
         (0, Vec::new())
     }
@@ -73,5 +77,9 @@ impl Pilot for Agent {
     }
     fn behaviour_cycles(&self) -> Vec<(&'static str, u64)> {
         Agent::behaviour_cycles(self)
+    }
+
+    fn words_ignored(&self) -> u64 {
+        Agent::words_ignored(self)
     }
 }

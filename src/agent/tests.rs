@@ -61,7 +61,10 @@ fn parse_behaviours_accepts_names_and_lists_valid_ones_on_error() {
 
 #[test]
 fn a_close_call_is_said_and_only_jams_that_outrank_it_make_it_give_way() {
-    use behaviours::make_way::{HOMING_JAM_MESSAGE, JAM_MESSAGE};
+    let team = words::TeamTag::default();
+    let jam = words::encode(team, Word::Jam { homing: false });
+    let homing_jam = words::encode(team, Word::Jam { homing: true });
+    let (jam, homing_jam) = (jam.as_str(), homing_jam.as_str());
     let params = Parameters::default();
     let config = AgentConfig {
         id: Some(3),
@@ -85,23 +88,23 @@ fn a_close_call_is_said_and_only_jams_that_outrank_it_make_it_give_way() {
     // Free ahead: nothing to say.
     assert_eq!(step(&mut agent, 1, 3.0, &[]).say, None);
     // A team-mate with a higher id is jammed too: this robot says so and keeps going.
-    let a = step(&mut agent, 2, 0.1, &[(4, JAM_MESSAGE), (3, JAM_MESSAGE)]);
-    assert_eq!(a.say.as_deref(), Some(JAM_MESSAGE));
+    let a = step(&mut agent, 2, 0.1, &[(4, jam), (3, jam)]);
+    assert_eq!(a.say.as_deref(), Some(jam));
     assert_ne!(agent.active_behaviour(), Some("make-way"));
     // Its own echo (id 3) does not count either.
-    step(&mut agent, 3, 0.1, &[(3, JAM_MESSAGE)]);
+    step(&mut agent, 3, 0.1, &[(3, jam)]);
     assert_ne!(agent.active_behaviour(), Some("make-way"));
     // A lower id is jammed within hearing: this one gives way, backing off.
-    let a = step(&mut agent, 4, 0.1, &[(1, JAM_MESSAGE), (3, JAM_MESSAGE)]);
+    let a = step(&mut agent, 4, 0.1, &[(1, jam), (3, jam)]);
     assert_eq!(agent.active_behaviour(), Some("make-way"));
     assert!(a.left_motor.is_some_and(|l| l < 0.0) && a.right_motor.is_some_and(|r| r < 0.0));
     // The close call is remembered for `make_way.jam_memory` cycles, then the robot says nothing.
     let quiet_from = 4 + agent.memory().tuning.make_way.jam_memory + 1;
     assert_eq!(step(&mut agent, quiet_from, 3.0, &[]).say, None);
     // Long after: a higher id that explores does not make it give way, one driving home does.
-    step(&mut agent, 100, 0.1, &[(4, JAM_MESSAGE)]);
+    step(&mut agent, 100, 0.1, &[(4, jam)]);
     assert_ne!(agent.active_behaviour(), Some("make-way"));
-    step(&mut agent, 101, 0.1, &[(4, HOMING_JAM_MESSAGE)]);
+    step(&mut agent, 101, 0.1, &[(4, homing_jam)]);
     assert_eq!(agent.active_behaviour(), Some("make-way"));
 }
 
@@ -207,7 +210,10 @@ fn robot_one_says_what_lies_under_its_start_and_the_others_settle_the_home_area_
     let mut one = Agent::new(with_id(1), &params);
     let mut cache = SensorCache::new();
     let a = one.decide(cache_with(&mut cache, &running(1)), Freshness::NewCycle);
-    assert_eq!(a.say.as_deref(), Some("ciberrato:start:-"));
+    assert_eq!(
+        a.say.as_deref(),
+        Some(words::encode(words::TeamTag::default(), Word::Start(None)).as_str())
+    );
     assert_eq!(one.memory().mission.home(), Home::Absent);
     assert_eq!(one.memory().errand, Errand::Beacon(0));
     // Robot 3, not told: it searches round its start; told by robot 1, it goes for the beacon.
@@ -222,7 +228,7 @@ fn robot_one_says_what_lies_under_its_start_and_the_others_settle_the_home_area_
     let mut told = running(2);
     told.messages = vec![HeardMessage {
         from: 1,
-        text: "ciberrato:start:-".into(),
+        text: words::encode(words::TeamTag::default(), Word::Start(None)),
     }];
     three.decide(cache_with(&mut cache, &told), Freshness::NewCycle);
     assert_eq!(three.memory().mission.home(), Home::Absent);
@@ -234,7 +240,7 @@ fn robot_one_says_what_lies_under_its_start_and_the_others_settle_the_home_area_
     let mut told = running(1);
     told.messages = vec![HeardMessage {
         from: 1,
-        text: "ciberrato:start:1".into(),
+        text: words::encode(words::TeamTag::default(), Word::Start(Some(1))),
     }];
     four.decide(cache_with(&mut cache, &told), Freshness::NewCycle);
     assert_eq!(four.memory().mission.home(), Home::Present(1));
@@ -243,15 +249,23 @@ fn robot_one_says_what_lies_under_its_start_and_the_others_settle_the_home_area_
     let mut five = Agent::new(with_id(5), &params);
     let mut cache = SensorCache::new();
     let mut noise = running(1);
-    noise.messages = ["ciberrato:start:", "start:-", "ciberrato:start:9999", "]]>"]
-        .iter()
-        .map(|text| HeardMessage {
-            from: 1,
-            text: (*text).into(),
-        })
-        .collect();
+    let stranger = words::encode(words::TeamTag::of("rivals"), Word::Start(Some(1)));
+    noise.messages = [
+        "ciberrato:start:",
+        "start:-",
+        "cr1:1a2b:start:9999",
+        "]]>",
+        &stranger,
+    ]
+    .iter()
+    .map(|text| HeardMessage {
+        from: 1,
+        text: (*text).into(),
+    })
+    .collect();
     five.decide(cache_with(&mut cache, &noise), Freshness::NewCycle);
     assert_eq!(five.memory().mission.home(), Home::Unknown);
+    assert_eq!(five.words_ignored(), 5, "counted, not acted on");
 }
 
 #[test]
@@ -435,7 +449,7 @@ fn hearing_a_finished_robot_is_remembered_and_collisions_refuse_translation() {
     let mut m = running(2);
     m.messages.push(crate::protocol::HeardMessage {
         from: 3,
-        text: FINISHED_MESSAGE.into(),
+        text: words::encode(words::TeamTag::default(), Word::Finished),
     });
     agent.decide(cache_with(&mut cache, &m), Freshness::NewCycle);
     assert_eq!(agent.memory().finished_heard_at, Some(2));

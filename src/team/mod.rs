@@ -13,6 +13,7 @@ use tokio::sync::{mpsc, watch};
 use tokio::task::JoinSet;
 use tokio_util::sync::CancellationToken;
 
+use crate::agent::words::TeamTag;
 use crate::agent::{AgentConfig, BehaviourKind, Challenge, Pilot, pilot};
 use crate::link::{Link, LinkConfig, LinkError};
 use crate::protocol::{Actions, Registration, RobotState, SimMessage, ViewCommand};
@@ -147,6 +148,7 @@ fn spawn_robots(
                 tuning: Default::default(),
                 id: Some(pos),
                 challenge: config.challenge,
+                team: TeamTag::of(&config.name_prefix),
             },
             files_base: files_base(config, pos),
             record_estimates: config.record_estimates,
@@ -582,6 +584,7 @@ impl RobotTask {
             }
         }
         play.observed.update(measures);
+        report.words_ignored = agent.words_ignored();
         play.files_written = self.write_files(agent, play.files_written, report);
         if report.arrival_cycle.is_none() {
             report.arrival_cycle = agent.reached_beacon();

@@ -126,6 +126,8 @@ pub struct RobotReport {
     pub score: Option<i64>,
     pub collisions: u32,
     pub sources: Sources,
+    /// Texts heard that were no team-mate's word (another team, another client, garbage).
+    pub words_ignored: u64,
     /// Share of the decided cycles each behaviour acted, in priority order.
     #[serde(serialize_with = "shares_as_map")]
     pub behaviours: Vec<(&'static str, u64)>,
@@ -223,6 +225,7 @@ impl RobotReport {
             score: None,
             collisions: 0,
             sources: Sources::default(),
+            words_ignored: 0,
             behaviours: Vec::new(),
             error: None,
             files: Vec::new(),

@@ -318,6 +318,7 @@ fn closed_loop_ground_latency_backs_onto_the_target() {
             },
             id: None,
             challenge: None,
+            ..AgentConfig::default()
         };
         let sim = SimConfig {
             lab: arena.lab(),

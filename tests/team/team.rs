@@ -354,3 +354,42 @@ async fn one_robot_remotely(params: ciberrato::protocol::Parameters) -> TeamRepo
     handle.shutdown().await.unwrap();
     report
 }
+
+#[tokio::test]
+async fn two_teams_in_one_simulator_do_not_act_on_each_others_words() {
+    // Team "alpha" holds position 1, inside the home area: it tells its team-mates so. Team
+    // "beta" at positions 2 and 3 hears it (all starts lie within 8 units) and must not take it:
+    // its robots settle the home area by their own search.
+    // Once alpha is done its robot stops answering: each later step waits out the 50 ms cap.
+    let handle = embedded(home_area_world(beacon_on(), 3), 50, 3).await;
+    let addr = handle.addr();
+    let side = |prefix: &str, positions: Vec<u32>| {
+        let config = TeamConfig {
+            name_prefix: prefix.into(),
+            ..team(positions, 2000)
+        };
+        tokio::spawn(team::run_team(
+            addr,
+            config,
+            ScoreSource::Embedded(handle.watch()),
+            CancellationToken::new(),
+            None,
+        ))
+    };
+    let (alpha, beta) = (side("alpha", vec![1]), side("beta", vec![2, 3]));
+    let (alpha, beta) = (alpha.await.unwrap(), beta.await.unwrap());
+    handle.shutdown().await.unwrap();
+    let table = format!("{}\n{}", alpha.table(), beta.table());
+    for robot in beta.robots.iter().chain(&alpha.robots) {
+        assert_eq!(robot.visited_mask.as_deref(), Some("11"), "{table}");
+        assert_eq!(robot.mission_complete, Some(true), "{table}");
+    }
+    // Beta heard alpha's start news and ignored every word of it.
+    for robot in &beta.robots {
+        assert!(
+            robot.words_ignored >= 10,
+            "{}: {table}",
+            robot.words_ignored
+        );
+    }
+}

@@ -9,7 +9,7 @@
 //! way it came until `finish.vacate_clear_cycles` after the ground sensor reads no target (at most
 //! `finish.vacate_cycles`), and then sends EndLed. Without `finish.vacate_target`, it parks where it entered
 //! (braking at once, so at the edge of the valid disc). Either way it then says
-//! `FINISHED_MESSAGE` every cycle, which GiveWay listens for.
+//! `Word::Finished` every cycle, which GiveWay listens for.
 //!
 //! A FINISHED robot never moves again and is an obstacle to the others, and a target of radius
 //! 1 holds one robot: leaving room is why the return drives home.
@@ -18,9 +18,7 @@ use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::{FinishPhase, Memory};
 use crate::agent::motion::Command;
 use crate::agent::percept::{Percept, wrap_angle};
-
-/// What a finished robot says (heard within 8 units).
-pub const FINISHED_MESSAGE: &str = "ciberrato:finished";
+use crate::agent::words::Word;
 
 #[derive(Debug, Default)]
 pub struct Finish;
@@ -95,7 +93,7 @@ fn returning_target(m: &Memory) -> Option<(f64, f64)> {
 
 fn done(m: &mut Memory) -> Command {
     m.finish = FinishPhase::Done;
-    Command::brake().with_end(true).with_say(FINISHED_MESSAGE)
+    Command::brake().with_end(true).with_say(Word::Finished)
 }
 
 impl Behaviour for Finish {
@@ -130,7 +128,7 @@ impl Behaviour for Finish {
                 go_to(m, 0.0, 0.0)
             }
             FinishPhase::Arriving { since, braking } => arriving(m, now, since, braking),
-            FinishPhase::Done => Command::idle().with_end(true).with_say(FINISHED_MESSAGE),
+            FinishPhase::Done => Command::idle().with_end(true).with_say(Word::Finished),
         }
     }
 }

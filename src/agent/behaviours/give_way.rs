@@ -68,9 +68,9 @@ impl Behaviour for GiveWay {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::behaviours::finish::FINISHED_MESSAGE;
     use crate::agent::behaviours::testkit::{Scene, wheels};
     use crate::agent::motion::Drive;
+    use crate::agent::words::{TeamTag, Word, encode};
 
     #[test]
     fn goes_round_a_parked_robot_only_after_hearing_it_finished() {
@@ -97,7 +97,7 @@ mod tests {
         let scene = Scene::new(50)
             .beacon_deg(0.0)
             .distances([0.5, 3.0, 3.0, 3.0])
-            .heard(3, FINISHED_MESSAGE)
+            .heard(3, &encode(TeamTag::default(), Word::Finished))
             .build();
         let mut g = GiveWay::new();
         let mut m = scene.memory();

@@ -1,8 +1,8 @@
 //! MakeWay: two team-mates jammed against each other (in a doorway, head on in a corridor)
 //! each see an obstacle where their map is free, back off, replan the same way and meet again,
 //! over and over. Every robot with a close call (an obstacle within `avoid.front_distance` ahead,
-//! or a collision) says so for `make_way.jam_memory` cycles (`JAM_MESSAGE`, or `HOMING_JAM_MESSAGE`
-//! while it drives home after its visit); one that is jammed itself and hears it from a
+//! or a collision) says so for `make_way.jam_memory` cycles (`Word::Jam`, marked `homing` while it
+//! drives home after its visit); one that is jammed itself and hears it from a
 //! team-mate that outranks it (within the simulator's 8 units, see `outranks`) gives way: it
 //! backs away while its back is clear and holds still, `make_way.cycles` in all. Ids are
 //! distinct, so of two jammed robots exactly one gives way.
@@ -14,30 +14,17 @@ use crate::agent::arbiter::Behaviour;
 use crate::agent::memory::Memory;
 use crate::agent::motion::Command;
 use crate::agent::percept::Percept;
+use crate::agent::words::Word;
 
-/// What a robot with a close call says (heard within 8 units, with its id).
-pub const JAM_MESSAGE: &str = "ciberrato:jam";
-
-/// What a robot driving home after its visit says on a close call.
-pub const HOMING_JAM_MESSAGE: &str = "ciberrato:jam:home";
-
-/// The message for a close call of a robot that is (or is not) driving home.
-pub fn jam_message(homing: bool) -> &'static str {
-    if homing {
-        HOMING_JAM_MESSAGE
-    } else {
-        JAM_MESSAGE
-    }
-}
-
-/// Whether a jam message `text` from robot `from` outranks robot `id` (driving home or not):
-/// driving home goes before exploring, and among equals the lower id goes first. Any other text
-/// outranks nothing.
-pub fn outranks(text: &str, from: u32, id: u32, homing: bool) -> bool {
-    let theirs_homing = match text {
-        HOMING_JAM_MESSAGE => true,
-        JAM_MESSAGE => false,
-        _ => return false,
+/// Whether a jam from robot `from` outranks robot `id` (driving home or not): driving home
+/// goes before exploring, and among equals the lower id goes first. Any other word outranks
+/// nothing.
+pub fn outranks(word: Word, from: u32, id: u32, homing: bool) -> bool {
+    let Word::Jam {
+        homing: theirs_homing,
+    } = word
+    else {
+        return false;
     };
     (theirs_homing && !homing) || (theirs_homing == homing && from < id)
 }
@@ -102,21 +89,17 @@ mod tests {
     #[test]
     fn driving_home_outranks_exploring_and_the_lower_id_goes_first_among_equals() {
         // Robot 3 exploring.
-        assert!(outranks(JAM_MESSAGE, 1, 3, false));
-        assert!(!outranks(JAM_MESSAGE, 4, 3, false));
-        assert!(
-            outranks(HOMING_JAM_MESSAGE, 4, 3, false),
-            "any robot driving home"
-        );
+        let (jam, homing_jam) = (Word::Jam { homing: false }, Word::Jam { homing: true });
+        assert!(outranks(jam, 1, 3, false));
+        assert!(!outranks(jam, 4, 3, false));
+        assert!(outranks(homing_jam, 4, 3, false), "any robot driving home");
         // Robot 3 driving home.
-        assert!(!outranks(JAM_MESSAGE, 1, 3, true), "explorers wait for it");
-        assert!(outranks(HOMING_JAM_MESSAGE, 1, 3, true));
-        assert!(!outranks(HOMING_JAM_MESSAGE, 4, 3, true));
-        // Its own echo and other texts.
-        assert!(!outranks(JAM_MESSAGE, 3, 3, false));
-        assert!(!outranks("ciberrato:finished", 1, 3, false));
-        assert_eq!(jam_message(true), HOMING_JAM_MESSAGE);
-        assert_eq!(jam_message(false), JAM_MESSAGE);
+        assert!(!outranks(jam, 1, 3, true), "explorers wait for it");
+        assert!(outranks(homing_jam, 1, 3, true));
+        assert!(!outranks(homing_jam, 4, 3, true));
+        // Its own echo and other words.
+        assert!(!outranks(jam, 3, 3, false));
+        assert!(!outranks(Word::Finished, 1, 3, false));
     }
 
     /// Robot 3, jammed at `cycle` and hearing a lower id jammed at the same time.
