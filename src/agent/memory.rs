@@ -205,6 +205,11 @@ pub struct HomeSearch {
     pub again: bool,
     /// Given up: not found after the beacons either.
     pub abandoned: bool,
+    /// No one told of a home area and the first search ran out of time with candidates left
+    /// (at this cycle): the question stays open until a second search after the beacons.
+    pub unsettled_at: Option<u32>,
+    /// The cycle the search after the beacons began.
+    pub again_since: Option<u32>,
 }
 
 /// Where the goal (beacon) is, relative to the robot, this cycle.
@@ -466,6 +471,12 @@ impl Memory {
         if self.search_home_last() {
             return Errand::SearchHome;
         }
+        if self.mission.all_visited()
+            && let Some((x, y)) = self.mission.nearest_place(here)
+        {
+            // The last search settled it: every target is visited after all.
+            return Errand::Announce { x, y };
+        }
         Errand::Home
     }
 
@@ -483,6 +494,10 @@ impl Memory {
         if !(over_budget || exhausted) {
             return true;
         }
+        if unknown && !exhausted {
+            self.home_search.unsettled_at.get_or_insert(self.cycle);
+            return false;
+        }
         if unknown {
             // Nothing round the start: no home area.
             self.mission.searched_home_in_vain();
@@ -495,7 +510,15 @@ impl Memory {
     /// The search round the start once the beacons are done, for a home area heard of but not
     /// found first; given up after two fruitless sweeps.
     fn search_home_last(&mut self) -> bool {
-        if !self.mission.home_unplaced() || self.home_search.abandoned {
+        let unsettled =
+            self.home_search.unsettled_at.is_some() && self.mission.home() == Home::Unknown;
+        if !(self.mission.home_unplaced() || unsettled) || self.home_search.abandoned {
+            return false;
+        }
+        if unsettled && !self.time_for_a_second_search() {
+            // Out of time (or it ran out of it): take it there is none.
+            self.home_search.abandoned = true;
+            self.mission.searched_home_in_vain();
             return false;
         }
         if !self.home_search.again {
@@ -506,9 +529,32 @@ impl Memory {
         }
         if self.home_search.exhausted >= 2 {
             self.home_search.abandoned = true;
+            if unsettled {
+                // Nothing round the start this time either: no home area.
+                self.mission.searched_home_in_vain();
+            }
             return false;
         }
         true
+    }
+
+    /// For an unsettled first search: whether a second one still fits (decided when it would
+    /// begin), and then whether its budget lasts.
+    fn time_for_a_second_search(&mut self) -> bool {
+        let t = &self.tuning.home_search;
+        let Some(since) = self.home_search.again_since else {
+            let out = self
+                .cycle
+                .saturating_sub(self.home_search.unsettled_at.unwrap_or(0));
+            let left = self.params.sim_time.saturating_sub(self.cycle);
+            let needed = f64::from(t.again_cycles) + t.again_time_factor * f64::from(out);
+            if self.params.sim_time > 0 && f64::from(left) < needed {
+                return false;
+            }
+            self.home_search.again_since = Some(self.cycle);
+            return true;
+        };
+        self.cycle.saturating_sub(since) < t.again_cycles
     }
 
     /// Where to go: the visible beacon first, else the estimate.
@@ -601,5 +647,64 @@ mod tests {
         }
         // From cell (0,0): neighbours (1,0) and (-1,0) were entered; (-1,-1) is first unvisited.
         assert_eq!(g.least_visited_neighbour(0.5, 0.5), (-1.0, -1.0));
+    }
+
+    /// Robot 3, alone (no word from robot 1), on a one-beacon lab with SimTime `sim_time`.
+    fn lone_robot(sim_time: u32) -> Memory {
+        let params = Parameters {
+            sim_time,
+            ..Parameters::default()
+        };
+        let mut m = Memory::new(Tuning::default(), params);
+        m.id = Some(3);
+        m
+    }
+
+    /// Cycles on until the errand changes from `from`; the new errand and its cycle.
+    fn errand_after(m: &mut Memory, from: Errand, limit: u32) -> (Errand, u32) {
+        for _ in 0..limit {
+            m.cycle += 1;
+            let errand = m.decide_errand();
+            if errand != from {
+                return (errand, m.cycle);
+            }
+        }
+        (from, m.cycle)
+    }
+
+    #[test]
+    fn an_unsettled_home_search_is_taken_up_again_after_the_beacon_when_time_allows() {
+        let mut m = lone_robot(1800);
+        assert_eq!(m.decide_errand(), Errand::SearchHome);
+        // Candidates never run out here: the first search ends on its budget, settling nothing.
+        let (errand, at) = errand_after(&mut m, Errand::SearchHome, 1000);
+        assert_eq!(errand, Errand::Beacon(0));
+        assert_eq!(at, m.tuning.home_search.cycles);
+        assert_eq!(m.mission.home(), Home::Unknown);
+        // At the beacon 100 cycles later: 1500 left, more than 300 + 2 × 100.
+        m.cycle += 100;
+        m.mission.saw(0, Pose::default());
+        m.mission.visited(0, m.cycle);
+        assert_eq!(m.decide_errand(), Errand::SearchHome);
+        let (errand, _) = errand_after(&mut m, Errand::SearchHome, 1000);
+        assert_eq!(
+            m.mission.home(),
+            Home::Absent,
+            "nothing found the second time either"
+        );
+        assert!(matches!(errand, Errand::Announce { .. }), "{errand:?}");
+    }
+
+    #[test]
+    fn without_time_for_a_second_search_the_robot_announces_at_the_beacon() {
+        let mut m = lone_robot(1800);
+        m.decide_errand();
+        errand_after(&mut m, Errand::SearchHome, 1000);
+        // At the beacon at 1200: 600 left, less than 300 + 2 × 900.
+        m.cycle = 1200;
+        m.mission.saw(0, Pose::default());
+        m.mission.visited(0, m.cycle);
+        assert!(matches!(m.decide_errand(), Errand::Announce { .. }));
+        assert_eq!(m.mission.home(), Home::Absent);
     }
 }

@@ -425,6 +425,12 @@ pub struct HomeSearchTuning {
     /// A candidate headed for this many cycles without reaching it is ruled out (it lies
     /// beyond a wall the map has not shown, or outside the lab).
     pub give_up_cycles: u32,
+    /// A lone robot's first search that ran out of `cycles` with candidates left settles
+    /// nothing: after the beacons it searches again for at most `again_cycles`, if the cycles
+    /// left exceed that plus `again_time_factor` times the cycles from the first search to the
+    /// beacons (the way back to the start, then to a target to light ReturningLed if none).
+    pub again_cycles: u32,
+    pub again_time_factor: f64,
 }
 
 impl Default for HomeSearchTuning {
@@ -435,6 +441,8 @@ impl Default for HomeSearchTuning {
             clearance: 1.7,
             cycles: 300,
             give_up_cycles: 25,
+            again_cycles: 300,
+            again_time_factor: 2.0,
         }
     }
 }
