@@ -1,4 +1,4 @@
-//! The binary's subcommands, one module each, and what they share: the world files, the Ctrl-C
+//! The binary's subcommands, one module each, and what they share: the world files, the signal
 //! token, the live progress line and the one-line error message.
 
 pub mod challenge;

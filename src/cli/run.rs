@@ -83,10 +83,11 @@ pub fn parse_challenge(text: &str) -> Result<Challenge, String> {
     Challenge::parse(text).ok_or_else(|| format!("`{text}`: expected c1, c2, c3 or c4"))
 }
 
-/// Runs the team; exit code 1 when it did not complete, with the reason on stderr.
+/// Runs the team; exit code 1 when it did not complete and 3 when SIGINT or SIGTERM cut it
+/// short, with the reason on stderr.
 pub async fn run(args: RunArgs) -> Result<ExitCode> {
     let config = team_config(&args)?;
-    let shutdown = shutdown::ctrl_c_token();
+    let shutdown = shutdown::signal_token()?;
     let (progress_tx, display) = progress::start(args.quiet);
     let report = match &args.host {
         Some(host) => {
@@ -108,7 +109,13 @@ pub async fn run(args: RunArgs) -> Result<ExitCode> {
             print!("{}", challenge::summary(challenge, &report, &world));
         }
     }
-    Ok(if report.completed() {
+    Ok(if report.end_reason == team::EndReason::Interrupted {
+        eprintln!(
+            "ciberrato: interrupted at cycle {}; the report covers the run until then",
+            report.cycles
+        );
+        shutdown::interrupted()
+    } else if report.completed() {
         ExitCode::SUCCESS
     } else {
         eprintln!("ciberrato: {}", failure_line(&report));

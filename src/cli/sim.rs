@@ -1,4 +1,5 @@
-//! `ciberrato sim`: the embedded simulator as a drop-in for the reference one, until Ctrl-C.
+//! `ciberrato sim`: the embedded simulator as a drop-in for the reference one, until SIGINT
+//! (Ctrl-C) or SIGTERM.
 
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
@@ -63,7 +64,7 @@ pub struct SimArgs {
     cycle_ms: Option<u32>,
 }
 
-/// Serves the world until Ctrl-C, then shuts the server down.
+/// Serves the world until SIGINT or SIGTERM, then shuts the server down (exit code 0).
 pub async fn sim(args: SimArgs) -> Result<ExitCode> {
     let spec = WorldSpec {
         lab: args.world.lab.clone(),
@@ -98,12 +99,13 @@ pub async fn sim(args: SimArgs) -> Result<ExitCode> {
         },
     )
     .await?;
-    // Printed once the reception socket is bound, so a script may wait for it.
+    // Printed once the reception socket is bound and the signals handled, so a script may wait
+    // for it.
+    let stop = shutdown::signal_token()?;
     println!(
         " CiberRato embedded simulator (ciberrato {})",
         env!("CARGO_PKG_VERSION")
     );
-    let stop = shutdown::ctrl_c_token();
     stop.cancelled().await;
     handle.shutdown().await?;
     Ok(ExitCode::SUCCESS)

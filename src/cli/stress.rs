@@ -57,7 +57,8 @@ pub struct StressArgs {
     json: Option<PathBuf>,
 }
 
-/// Runs the stress test and prints its table; exit code 1 when a robot stopped with an error.
+/// Runs the stress test and prints its table; exit code 3 when SIGINT or SIGTERM cut it short,
+/// else 1 when a robot stopped with an error.
 pub async fn stress(args: StressArgs) -> Result<ExitCode> {
     let config = StressConfig {
         positions: (1..=args.robots).collect(),
@@ -69,22 +70,24 @@ pub async fn stress(args: StressArgs) -> Result<ExitCode> {
         silence: Duration::from_millis(args.timeout_ms),
         ..StressConfig::default()
     };
-    let stop = shutdown::ctrl_c_token();
+    let stop = shutdown::signal_token()?;
     let report = match &args.host {
         Some(host) => {
             if args.cycle_ms.is_some() {
                 tracing::warn!("--cycle-ms is ignored: a remote simulator's CycleTime is its own");
             }
             let addr = resolve(host, args.port).await?;
-            st::run_remote(addr, &config, stop).await?
+            st::run_remote(addr, &config, stop.clone()).await?
         }
-        None => run_embedded(&args, &config, stop).await?,
+        None => run_embedded(&args, &config, stop.clone()).await?,
     };
     if let Some(path) = &args.json {
         write_json(path, report.to_json())?;
     }
     print!("{}", report.table());
-    Ok(if report.robots.iter().any(|r| r.error.is_some()) {
+    Ok(if stop.is_cancelled() {
+        shutdown::interrupted()
+    } else if report.robots.iter().any(|r| r.error.is_some()) {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS

@@ -2,7 +2,8 @@
 //! sensor cache and agent; the supervisor registers them, watches timeouts and reports.
 //!
 //! The run ends when every robot has finished or is lost, when Time reaches SimTime (from the
-//! Reply), or when the shutdown token is cancelled (Ctrl-C): motors go to zero, then the report.
+//! Reply), or when the shutdown token is cancelled (SIGINT or SIGTERM in the binary): motors go
+//! to zero, then the report.
 
 pub mod report;
 

@@ -12,19 +12,19 @@ use ciberrato::protocol::{ClientMessage, Registration, SimMessage, decode_sim, e
 use crate::support::fixtures::map_dir;
 use crate::support::process::{Reaped, free_udp_port};
 
-fn binary() -> Command {
+pub(crate) fn binary() -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_ciberrato"));
     command.env_remove("RUST_LOG");
     command
 }
 
-fn maps() -> PathBuf {
+pub(crate) fn maps() -> PathBuf {
     map_dir("default")
 }
 
 /// Start `ciberrato sim` on `port` and wait for its first line (it has bound its socket then...
 /// or is about to: the client's registration retries cover the rest).
-fn start_sim(port: u16) -> (Reaped, BufReader<std::process::ChildStdout>) {
+pub(crate) fn start_sim(port: u16) -> (Reaped, BufReader<std::process::ChildStdout>) {
     let mut child = binary()
         .args(["sim", "--port", &port.to_string(), "--autostart", "1"])
         .arg("--lab")
@@ -41,7 +41,7 @@ fn start_sim(port: u16) -> (Reaped, BufReader<std::process::ChildStdout>) {
     (Reaped(child), stdout)
 }
 
-fn wait_for_line(stdout: &mut BufReader<std::process::ChildStdout>, needle: &str) {
+pub(crate) fn wait_for_line(stdout: &mut BufReader<std::process::ChildStdout>, needle: &str) {
     let mut line = String::new();
     loop {
         line.clear();
@@ -54,7 +54,7 @@ fn wait_for_line(stdout: &mut BufReader<std::process::ChildStdout>, needle: &str
 }
 
 /// Register a View (a raw socket) and wait until the viewer stream shows Time ≥ `time`.
-fn watch_until(sim: SocketAddr, time: u32) {
+pub(crate) fn watch_until(sim: SocketAddr, time: u32) {
     let viewer = UdpSocket::bind("127.0.0.1:0").unwrap();
     viewer
         .set_read_timeout(Some(Duration::from_secs(10)))
@@ -76,7 +76,7 @@ fn watch_until(sim: SocketAddr, time: u32) {
 /// Wait for `child` (spawned with piped stdout and stderr) to end, at most `deadline`: both
 /// pipes are read to their end on threads of their own, which happens when the child exits.
 /// Returns the output and how long the wait took.
-fn finish(mut child: Child, deadline: Duration) -> (Output, Duration) {
+pub(crate) fn finish(mut child: Child, deadline: Duration) -> (Output, Duration) {
     let started = Instant::now();
     let (tx, rx) = std::sync::mpsc::channel();
     let mut stdout = child.stdout.take().unwrap();

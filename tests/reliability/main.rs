@@ -1,4 +1,4 @@
-//! Reliability: the binary under failure, fuzzing of every decoder, lossy networks, and the
+//! Reliability: the binary under failure and under signals, fuzzing of every decoder, lossy networks, and the
 //! server under bad input.
 
 #[path = "../support/mod.rs"]
@@ -8,3 +8,4 @@ mod cli;
 mod fuzz;
 mod lossy;
 mod server;
+mod signals;

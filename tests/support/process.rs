@@ -1,4 +1,4 @@
-//! Running the `ciberrato` binary: a free port for it and a guard that ends it.
+//! Running the `ciberrato` binary: a free port for it, a guard that ends it, and signals to it.
 
 use std::process::Child;
 
@@ -16,4 +16,13 @@ impl Drop for Reaped {
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
+}
+
+/// Sends signal `name` (`TERM`, `INT`, ...) to `child` with kill(1).
+pub fn send_signal(child: &Child, name: &str) {
+    let status = std::process::Command::new("kill")
+        .args(["-s", name, &child.id().to_string()])
+        .status()
+        .expect("kill(1) runs");
+    assert!(status.success(), "kill -s {name} {}", child.id());
 }

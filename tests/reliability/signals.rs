@@ -1,0 +1,69 @@
+//! SIGTERM and SIGINT end a run as Ctrl-C does: motors to zero, the table and the JSON of the
+//! run so far, and exit code 3; they end `ciberrato sim` with exit code 0.
+
+use std::net::SocketAddr;
+use std::process::Stdio;
+use std::time::Duration;
+
+use super::cli::{binary, finish, start_sim, wait_for_line, watch_until};
+use crate::support::process::{free_udp_port, send_signal};
+
+/// A one-robot run against `ciberrato sim`, sent `signal` once the viewer stream shows Time 20:
+/// it ends with exit code 3, an "interrupted" report and one line on stderr.
+fn interrupted_run_writes_its_report(signal: &str) {
+    let port = free_udp_port();
+    let (_sim, mut sim_out) = start_sim(port);
+    let json = std::env::temp_dir().join(format!("ciberrato-{signal}-{port}.json"));
+    let client = binary()
+        .args(["run", "--host", "127.0.0.1", "--port", &port.to_string()])
+        .args(["--robots", "1", "--json"])
+        .arg(&json)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_line(&mut sim_out, "has been registered");
+    watch_until(SocketAddr::from(([127, 0, 0, 1], port)), 20);
+    send_signal(&client, signal);
+    let (output, _) = finish(client, Duration::from_secs(10));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{stdout}\n{stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "{stderr}");
+    assert!(
+        lines[0].starts_with("ciberrato: interrupted at cycle "),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("end: Interrupted at cycle"),
+        "the table: {stdout}"
+    );
+    let text = std::fs::read_to_string(&json).unwrap();
+    let _ = std::fs::remove_file(&json);
+    let report: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(report["end_reason"], "interrupted");
+    assert!(report["cycles"].as_u64().unwrap() >= 19, "{report}");
+    assert_eq!(report["robots"][0]["status"], "running");
+    assert_eq!(report["sim_time"], 1800);
+}
+
+#[test]
+fn sigterm_ends_a_run_with_its_report_and_exit_code_3() {
+    interrupted_run_writes_its_report("TERM");
+}
+
+#[test]
+fn sigint_ends_a_run_with_its_report_and_exit_code_3() {
+    interrupted_run_writes_its_report("INT");
+}
+
+#[test]
+fn sigterm_ends_the_simulator_cleanly() {
+    let port = free_udp_port();
+    let (mut sim, mut sim_out) = start_sim(port);
+    wait_for_line(&mut sim_out, "CiberRato embedded simulator");
+    send_signal(&sim.0, "TERM");
+    let status = sim.0.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "{status:?}");
+}
