@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -13,14 +13,15 @@ use ciberrato::agent::{Challenge, parse_behaviours};
 use ciberrato::tools::eval::{
     EvalConfig, LabCase, eval_parameters, load_cases, run_count, run_eval,
 };
+use ciberrato::tools::shard::{Shard, read_json};
 
 use super::write_json;
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
     /// An index (INDEX.tsv: lab<TAB>grid[<TAB>notes] lines), a directory of labs, or one lab file.
-    #[arg(long)]
-    labs: PathBuf,
+    #[arg(long, required_unless_present = "merge")]
+    labs: Option<PathBuf>,
     /// Start grid for every lab (overrides the index).
     #[arg(long)]
     grid: Option<PathBuf>,
@@ -64,19 +65,33 @@ pub struct EvalArgs {
     /// to the index).
     #[arg(long, value_parser = super::run::parse_challenge)]
     challenge: Option<Challenge>,
+    /// Make only the K-th of N disjoint parts of the runs (1 <= K <= N); `--merge` puts the
+    /// parts' JSON reports back together.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+    /// Merge the JSON reports of every shard of one sweep into the report of the whole sweep
+    /// (written with --json, its table printed unless --quiet); nothing is run.
+    #[arg(long, num_args = 1.., value_name = "SHARD.json", conflicts_with_all = ["labs", "shard"])]
+    merge: Vec<PathBuf>,
 }
 
 /// Runs the evaluation, writes its JSON, prints its table and timing unless quiet.
 pub fn eval(args: EvalArgs) -> Result<ExitCode> {
+    if !args.merge.is_empty() {
+        return merge(&args);
+    }
+    let Some(labs_path) = &args.labs else {
+        bail!("--labs is required");
+    };
     if let Some(challenge) = args.challenge {
-        return eval_challenge(&args, challenge);
+        return eval_challenge(&args, labs_path, challenge);
     }
     let behaviours = match &args.behaviours {
         Some(list) => parse_behaviours(list)?,
         None => ciberrato::agent::default_behaviours(),
     };
-    let labs = load_cases(&args.labs, args.grid.as_deref())?;
-    warn_missing_keys(&args, &labs);
+    let labs = load_cases(labs_path, args.grid.as_deref())?;
+    warn_missing_keys(labs_path, &args.group_by, &labs);
     let config = EvalConfig {
         labs,
         params: eval_parameters(args.param.as_deref(), args.sim_time)?,
@@ -89,6 +104,7 @@ pub fn eval(args: EvalArgs) -> Result<ExitCode> {
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
         svg_dir: args.svg_dir.clone(),
         group_by: args.group_by.clone(),
+        shard: args.shard,
     };
     let bar = progress_bar(args.quiet, run_count(&config) as u64);
     let started = std::time::Instant::now();
@@ -100,8 +116,14 @@ pub fn eval(args: EvalArgs) -> Result<ExitCode> {
     }
     if !args.quiet {
         print!("{}", report.table());
+        let part = report.shard.as_ref().map_or(String::new(), |s| {
+            format!(
+                " (shard {}/{} of a sweep of {})",
+                s.index, s.count, s.sweep_runs
+            )
+        });
         println!(
-            "{} runs in {:.1} s on {} thread(s)",
+            "{} runs{part} in {:.1} s on {} thread(s)",
             report.runs.len(),
             elapsed.as_secs_f64(),
             config.jobs
@@ -111,17 +133,12 @@ pub fn eval(args: EvalArgs) -> Result<ExitCode> {
 }
 
 /// Warns of each `--group-by` key no lab's notes have: every lab would group as `key=-`.
-fn warn_missing_keys(args: &EvalArgs, labs: &[LabCase]) {
-    for key in args
-        .group_by
-        .iter()
-        .map(|k| k.trim())
-        .filter(|k| !k.is_empty())
-    {
+fn warn_missing_keys(index: &std::path::Path, group_by: &[String], labs: &[LabCase]) {
+    for key in group_by.iter().map(|k| k.trim()).filter(|k| !k.is_empty()) {
         if !labs.iter().any(|c| c.notes.contains_key(key)) {
             eprintln!(
                 "warning: no lab of {} has a note `{key}=...`; they all group as `{key}=-`",
-                args.labs.display()
+                index.display()
             );
         }
     }
@@ -142,12 +159,18 @@ fn progress_bar(quiet: bool, runs: u64) -> ProgressBar {
 }
 
 /// `eval --challenge`: every lab × seed judged as the course judges it.
-fn eval_challenge(args: &EvalArgs, challenge: Challenge) -> Result<ExitCode> {
-    use ciberrato::tools::challenge::eval::{ChallengeEvalConfig, eval_challenge};
-    let labs = load_cases(&args.labs, args.grid.as_deref())?;
+fn eval_challenge(
+    args: &EvalArgs,
+    labs_path: &std::path::Path,
+    challenge: Challenge,
+) -> Result<ExitCode> {
+    use ciberrato::tools::challenge::eval::{
+        ChallengeEvalConfig, challenge_run_count, eval_challenge,
+    };
+    let labs = load_cases(labs_path, args.grid.as_deref())?;
     let param = args.param.clone().or_else(|| {
-        let beside = args.labs.parent().map(|d| d.join("config.xml"));
-        beside.filter(|p| args.labs.is_file() && p.is_file())
+        let beside = labs_path.parent().map(|d| d.join("config.xml"));
+        beside.filter(|p| labs_path.is_file() && p.is_file())
     });
     let mut world = super::world::WorldArgs::default().or_course_map(challenge);
     if param.is_some() {
@@ -177,11 +200,9 @@ fn eval_challenge(args: &EvalArgs, challenge: Challenge) -> Result<ExitCode> {
         jobs: args.jobs.unwrap_or_else(|| {
             std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
         }),
+        shard: args.shard,
     };
-    let bar = progress_bar(
-        args.quiet,
-        (config.labs.len() * config.seeds.max(1) as usize) as u64,
-    );
+    let bar = progress_bar(args.quiet, challenge_run_count(&config) as u64);
     let report = eval_challenge(&config, |n| bar.set_position(n as u64));
     bar.finish_and_clear();
     if let Some(path) = &args.json {
@@ -189,6 +210,35 @@ fn eval_challenge(args: &EvalArgs, challenge: Challenge) -> Result<ExitCode> {
     }
     if !args.quiet {
         print!("{}", report.table());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `eval --merge`: the shards' reports of one sweep (of `eval` or of `eval --challenge`) as the
+/// report of the whole sweep.
+fn merge(args: &EvalArgs) -> Result<ExitCode> {
+    let mut files = Vec::with_capacity(args.merge.len());
+    for path in &args.merge {
+        files.push((path.clone(), read_json(path)?));
+    }
+    let challenges = files
+        .iter()
+        .filter(|(_, json)| json.get("challenge").is_some())
+        .count();
+    let (json, table) = if challenges == 0 {
+        let report = ciberrato::tools::eval::merge(files)?;
+        (report.to_json(), report.table())
+    } else if challenges == files.len() {
+        let report = ciberrato::tools::challenge::merge::merge(files)?;
+        (serde_json::to_string_pretty(&report)?, report.table())
+    } else {
+        bail!("--merge: reports of eval and of eval --challenge cannot be merged together");
+    };
+    if let Some(path) = &args.json {
+        write_json(path, json)?;
+    }
+    if !args.quiet {
+        print!("{table}");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -337,6 +337,7 @@ fn tiny_config(jobs: usize, base_seed: u64) -> EvalConfig {
         jobs,
         svg_dir: None,
         group_by: Vec::new(),
+        shard: None,
     }
 }
 

@@ -536,6 +536,7 @@ fn write_set_files_and_index_feed_eval() {
         jobs: 2,
         svg_dir: None,
         group_by: Vec::new(),
+        shard: None,
     };
     let report = run_eval(&eval, &|_, _| {}).expect("eval");
     assert_eq!(report.runs.len(), starts);

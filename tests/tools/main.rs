@@ -1,5 +1,5 @@
-//! The tools on top: evaluation, lab generation, variants, the timing stress test, SVG pictures
-//! and the course judge.
+//! The tools on top: evaluation (sharded and merged), lab generation, variants, the timing
+//! stress test, SVG pictures and the course judge.
 
 #[path = "../support/mod.rs"]
 mod support;
@@ -8,6 +8,7 @@ mod eval;
 mod judge;
 mod labgen;
 mod score_cli;
+mod shard;
 mod stress;
 mod svg;
 mod variants;

@@ -153,6 +153,7 @@ fn a_set_is_reproducible_and_feeds_eval() {
         jobs: 1,
         svg_dir: None,
         group_by: vec!["mirror".into()],
+        shard: None,
     };
     let report = run_eval(&eval, &|_, _| {}).expect("eval");
     assert_eq!(report.runs.len(), 3, "one run per start of the 2005 final");

@@ -2,13 +2,14 @@
 
 use std::fmt::Write;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::agent::Challenge;
 use crate::protocol::Parameters;
 use crate::tools::eval::LabCase;
 use crate::tools::eval::runs::parallel_map;
 use crate::tools::seed::splitmix;
+use crate::tools::shard::{Shard, ShardInfo, fingerprint};
 
 use super::{ChallengeError, EstimateError, run_challenge};
 
@@ -23,10 +24,12 @@ pub struct ChallengeEvalConfig {
     pub seeds: u32,
     pub base_seed: u64,
     pub jobs: usize,
+    /// Make only this part of the runs (`None`: all of them).
+    pub shard: Option<Shard>,
 }
 
 /// One run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ChallengeRow {
     pub lab: String,
     pub seed: u64,
@@ -38,7 +41,8 @@ pub struct ChallengeRow {
     pub cycles_used: u32,
     pub finished: bool,
     pub collisions: u32,
-    /// Where it ended, from its start.
+    /// Where it ended, from its start (infinite, `null` in JSON, when the run failed).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub home_distance: f64,
     /// The position estimate's error over the run.
     pub estimate_error: Option<EstimateError>,
@@ -69,33 +73,79 @@ pub struct ChallengeSummary {
 #[derive(Debug, Clone, Serialize)]
 pub struct ChallengeEval {
     pub challenge: &'static str,
+    /// Which part of the sweep this is (`--shard`; absent from a whole sweep's report).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardInfo>,
     pub runs: Vec<ChallengeRow>,
     pub labs: Vec<ChallengeSummary>,
     pub total: ChallengeSummary,
 }
 
-/// Every lab × seed, in parallel; `done` hears the count of finished runs.
+/// The number of runs `eval_challenge` will make (of its shard, with one).
+pub fn challenge_run_count(config: &ChallengeEvalConfig) -> usize {
+    sweep_runs(config).len()
+}
+
+/// The runs of the shard (all of them without one): index `i` is seed `i mod seeds` of lab
+/// `i / seeds`.
+fn sweep_runs(config: &ChallengeEvalConfig) -> Vec<usize> {
+    let count = config.labs.len() * config.seeds.max(1) as usize;
+    (0..count)
+        .filter(|&i| config.shard.is_none_or(|shard| shard.holds(i)))
+        .collect()
+}
+
+/// Every lab × seed (of the shard), in parallel; `done` hears the count of finished runs.
 pub fn eval_challenge(config: &ChallengeEvalConfig, done: impl Fn(usize) + Sync) -> ChallengeEval {
     let seeds = config.seeds.max(1) as usize;
-    let count = config.labs.len() * seeds;
+    let runs_of_shard = sweep_runs(config);
     let runs = parallel_map(
-        count,
+        runs_of_shard.len(),
         config.jobs.max(1),
-        |i| run_one(config, i / seeds, i % seeds),
+        |k| {
+            let i = runs_of_shard[k];
+            run_one(config, i / seeds, i % seeds)
+        },
         done,
     );
-    let labs = config
-        .labs
+    let names: Vec<String> = config.labs.iter().map(|c| c.name.clone()).collect();
+    let mut report = assemble(config.challenge, &names, runs);
+    report.shard = config.shard.map(|shard| ShardInfo {
+        index: shard.index,
+        count: shard.count,
+        sweep_runs: config.labs.len() * seeds,
+        sweep: fingerprint(&format!(
+            "{:?}|{:?}|{:?}|{}|{}",
+            config.challenge, config.labs, config.params, config.seeds, config.base_seed
+        )),
+        group_labs: Vec::new(),
+    });
+    report
+}
+
+/// The runs summed up per lab (by name) and in total.
+pub(super) fn assemble(
+    challenge: Challenge,
+    labs: &[String],
+    runs: Vec<ChallengeRow>,
+) -> ChallengeEval {
+    let labs = labs
         .iter()
-        .map(|case| summarise(&case.name, runs.iter().filter(|r| r.lab == case.name)))
+        .map(|name| summarise(name, runs.iter().filter(|r| &r.lab == name)))
         .collect();
     let total = summarise("total", runs.iter());
     ChallengeEval {
-        challenge: config.challenge.name(),
+        challenge: challenge.name(),
+        shard: None,
         runs,
         labs,
         total,
     }
+}
+
+/// A non-finite distance is written as `null`; read it back as infinite.
+fn null_as_infinity<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 fn run_one(config: &ChallengeEvalConfig, lab: usize, k: usize) -> ChallengeRow {

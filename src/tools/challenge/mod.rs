@@ -3,6 +3,7 @@
 //! the path file against `planning.out` (C3).
 
 pub mod eval;
+pub mod merge;
 
 use crate::agent::{AgentConfig, Challenge, OutputFile};
 use crate::protocol::{Grid, Lab, Parameters};
@@ -45,7 +46,7 @@ pub struct ChallengeRun {
 }
 
 /// Distances between the agent's position estimate and the true position, over running cycles.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EstimateError {
     pub p50: f64,
     pub p99: f64,

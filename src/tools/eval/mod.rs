@@ -25,6 +25,9 @@
 //!   "config": { "labs": [String], "seeds": u32, "robots": u32, "base_seed": u64,
 //!               "sim_time": u32, "beacon_sensor": bool, "behaviours": [String],
 //!               "group_by": [String] },
+//!   "shard": { "index": u32, "count": u32,      // only in a part's report (--shard K/N)
+//!              "sweep_runs": usize, "sweep": String,   // the sweep's runs and fingerprint
+//!              "group_labs": [[usize]] },       // each group's labs (absent without groups)
 //!   "labs":  [Summary],          // one per lab, in input order
 //!   "groups": [Summary],         // one per combination of the group_by keys' values (see below)
 //!   "total": Summary,            // every robot-run together ("lab": "total")
@@ -52,6 +55,12 @@
 //! Medians are the mean of the two middle values; p90 is the nearest rank (⌈0.9 n⌉-th value).
 //! The JSON holds no timing, so the same seeds give byte-identical JSON.
 //!
+//! # Shards (`--shard K/N`, `--merge`)
+//! Part K of N makes the runs whose index in the sweep's order is K − 1 modulo N
+//! ([`crate::tools::shard`]); its summaries cover its own runs, and its `shard` object lets
+//! [`merge`] check that all N parts of one sweep are there and rebuild the whole report from
+//! their runs, byte for byte what one machine writes.
+//!
 //! # Groups (`--group-by`)
 //! An index's third column holds notes: whitespace-separated tokens, of which the `key=value`
 //! ones are kept ([`parse_notes`]; `labgen` writes `high=yes radius=1.5 ...`). Grouping by keys
@@ -61,21 +70,24 @@
 //! there are no groups.
 
 mod cases;
+mod merge;
 pub(crate) mod runs;
 mod summary;
 mod table;
 
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::agent::BehaviourKind;
 use crate::protocol::Parameters;
 use crate::protocol::files::{FileError, load_parameters};
 use crate::tools::seed::splitmix;
+use crate::tools::shard::{Shard, ShardInfo, fingerprint};
 
 pub use crate::tools::stats::{median, percentile};
 pub use cases::{LabCase, Notes, load_cases, parse_notes};
+pub use merge::merge;
 pub use runs::{barely_moved, svg_name};
 pub use summary::{Failures, Summary, lab_groups, summarise};
 
@@ -128,6 +140,8 @@ pub struct EvalConfig {
     pub svg_dir: Option<PathBuf>,
     /// Note keys to sum the labs up by (empty: no groups).
     pub group_by: Vec<String>,
+    /// Make only this part of the runs (`None`: all of them).
+    pub shard: Option<Shard>,
 }
 
 /// The parameters eval uses unless told otherwise: the reference defaults with the beacon sensor
@@ -160,7 +174,7 @@ pub fn run_seed(domain: u64, base: u64, lab_index: usize, position: u32, seed_in
 }
 
 /// How one robot of one run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Outcome {
     Reached,
@@ -171,7 +185,7 @@ pub enum Outcome {
 }
 
 /// One robot of one run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RobotRun {
     pub pos: u32,
     pub outcome: Outcome,
@@ -188,7 +202,7 @@ pub struct RobotRun {
 }
 
 /// One run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunRecord {
     pub lab: String,
     pub lab_index: usize,
@@ -200,7 +214,7 @@ pub struct RunRecord {
     pub robots: Vec<RobotRun>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct ConfigEcho {
     labs: Vec<String>,
     seeds: u32,
@@ -216,6 +230,9 @@ struct ConfigEcho {
 #[derive(Debug, Clone, Serialize)]
 pub struct EvalReport {
     config: ConfigEcho,
+    /// Which part of the sweep this is (`--shard`; absent from a whole sweep's report).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardInfo>,
     pub labs: Vec<Summary>,
     /// One per combination of the `group_by` keys' values, in order (empty without keys).
     pub groups: Vec<Summary>,
@@ -223,9 +240,23 @@ pub struct EvalReport {
     pub runs: Vec<RunRecord>,
 }
 
-/// The number of runs `run_eval` will make.
+/// The number of runs `run_eval` will make (of its shard, with one).
 pub fn run_count(config: &EvalConfig) -> usize {
     runs::jobs_of(config).len()
+}
+
+/// The fingerprint of everything an evaluation's runs depend on.
+fn sweep_fingerprint(config: &EvalConfig) -> String {
+    fingerprint(&format!(
+        "{:?}|{:?}|{}|{}|{:?}|{}|{:?}",
+        config.labs,
+        config.params,
+        config.seeds,
+        config.robots,
+        config.behaviours,
+        config.base_seed,
+        config.group_by
+    ))
 }
 
 /// Run the evaluation; `progress(done, total)` is called after every run, from any thread.
@@ -244,43 +275,65 @@ pub fn run_eval(
     }
     let jobs = runs::jobs_of(config);
     let threads = config.jobs.max(1).min(jobs.len().max(1));
-    let bounds = runs::lower_bounds(config, threads);
+    let bounds = runs::lower_bounds(config, &jobs, threads);
     let runs = runs::run_jobs(config, &bounds, &jobs, threads, progress)?;
-    Ok(report(config, runs))
+    let groups = lab_groups(&config.labs, &config.group_by);
+    let shard = config.shard.map(|shard| ShardInfo {
+        index: shard.index,
+        count: shard.count,
+        sweep_runs: runs::sweep_len(config),
+        sweep: sweep_fingerprint(config),
+        group_labs: groups.iter().map(|(_, labs)| labs.clone()).collect(),
+    });
+    let names: Vec<String> = config.labs.iter().map(|c| c.name.clone()).collect();
+    let mut report = report(config_echo(config), &names, groups, runs);
+    report.shard = shard;
+    Ok(report)
 }
 
-/// The runs summed up per lab, per group and in total, with the configuration they ran under.
-fn report(config: &EvalConfig, runs: Vec<RunRecord>) -> EvalReport {
-    let labs = config
-        .labs
+/// The runs summed up per lab (`labs`: their names), per group (name, labs) and in total, with
+/// the configuration they ran under.
+fn report(
+    config: ConfigEcho,
+    labs: &[String],
+    groups: Vec<(String, Vec<usize>)>,
+    runs: Vec<RunRecord>,
+) -> EvalReport {
+    let labs = labs
         .iter()
         .enumerate()
-        .map(|(i, case)| summarise(&case.name, robots_of(&runs, |lab| lab == i)))
+        .map(|(i, name)| summarise(name, robots_of(&runs, |lab| lab == i)))
         .collect();
-    let groups = lab_groups(&config.labs, &config.group_by)
+    let groups = groups
         .into_iter()
         .map(|(name, members)| summarise(&name, robots_of(&runs, |lab| members.contains(&lab))))
         .collect();
     let total = summarise("total", robots_of(&runs, |_| true));
     EvalReport {
-        config: ConfigEcho {
-            labs: config.labs.iter().map(|c| c.name.clone()).collect(),
-            seeds: config.seeds,
-            robots: config.robots,
-            base_seed: config.base_seed,
-            sim_time: config.params.sim_time,
-            beacon_sensor: config.params.beacon_sensor,
-            behaviours: config
-                .behaviours
-                .iter()
-                .map(|b| b.name().to_string())
-                .collect(),
-            group_by: config.group_by.clone(),
-        },
+        config,
+        shard: None,
         labs,
         groups,
         total,
         runs,
+    }
+}
+
+/// What the report says of the configuration.
+fn config_echo(config: &EvalConfig) -> ConfigEcho {
+    ConfigEcho {
+        labs: config.labs.iter().map(|c| c.name.clone()).collect(),
+        seeds: config.seeds,
+        robots: config.robots,
+        base_seed: config.base_seed,
+        sim_time: config.params.sim_time,
+        beacon_sensor: config.params.beacon_sensor,
+        behaviours: config
+            .behaviours
+            .iter()
+            .map(|b| b.name().to_string())
+            .collect(),
+        group_by: config.group_by.clone(),
     }
 }
 

@@ -27,9 +27,28 @@ pub(super) struct Job {
     seed_index: u32,
 }
 
-/// Every run of the evaluation, lab by lab: each start × seed with one robot per run, or each
-/// seed with positions 1..N together.
+/// The runs of the evaluation's shard (all of them without one), in the sweep's order.
 pub(super) fn jobs_of(config: &EvalConfig) -> Vec<Job> {
+    let jobs = sweep_of(config);
+    match config.shard {
+        Some(shard) => jobs
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| shard.holds(*i))
+            .map(|(_, job)| job)
+            .collect(),
+        None => jobs,
+    }
+}
+
+/// The number of runs of the whole sweep, whatever the shard.
+pub(super) fn sweep_len(config: &EvalConfig) -> usize {
+    sweep_of(config).len()
+}
+
+/// Every run of the sweep, lab by lab: each start × seed with one robot per run, or each seed
+/// with positions 1..N together.
+fn sweep_of(config: &EvalConfig) -> Vec<Job> {
     let mut jobs = Vec::new();
     for (lab_index, case) in config.labs.iter().enumerate() {
         let starts = case.grid.positions.len() as u32;
@@ -92,12 +111,20 @@ pub(crate) fn parallel_map<R: Send>(
     results.into_iter().map(|(_, r)| r).collect()
 }
 
-/// The path lower bound of every start position of every lab (one lab per claim).
-pub(super) fn lower_bounds(config: &EvalConfig, threads: usize) -> Vec<Vec<Option<f64>>> {
+/// The path lower bound of every start position of every lab some job runs on (one lab per
+/// claim); none for the other labs.
+pub(super) fn lower_bounds(
+    config: &EvalConfig,
+    jobs: &[Job],
+    threads: usize,
+) -> Vec<Vec<Option<f64>>> {
     parallel_map(
         config.labs.len(),
         threads,
         |i| {
+            if !jobs.iter().any(|job| job.lab_index == i) {
+                return Vec::new();
+            }
             let case = &config.labs[i];
             let search = LowerBound::new(&case.lab);
             case.grid
