@@ -10,14 +10,15 @@
 //! duplicate (the reference behaves this way; there is no way to ask for the lost Reply).
 
 use std::net::SocketAddr;
+use std::pin::Pin;
 use std::time::Duration;
 
 use tokio::net::UdpSocket;
-use tokio::time::{Instant, timeout_at};
+use tokio::time::{Instant, Sleep, sleep_until, timeout_at};
 
 use crate::protocol::{
     Actions, ClientMessage, DEFAULT_PORT, DecodeError, MAX_SIM_DATAGRAM, Measures, Parameters,
-    Registration, Reply, SimMessage, ViewCommand, decode_sim, encode_client,
+    Registration, Reply, SimMessage, ViewCommand, decode_sim, encode_actions, encode_client,
 };
 
 /// How a link registers and how long it waits.
@@ -103,6 +104,9 @@ pub struct Link {
     stats: LinkStats,
     buf: Vec<u8>,
     out: Vec<u8>,
+    /// The silence timer of [`Link::recv`], kept registered from one receive to the next:
+    /// moving a registered timer's deadline later is lock-free, registering a new one is not.
+    silence: Pin<Box<Sleep>>,
 }
 
 impl Link {
@@ -125,6 +129,7 @@ impl Link {
             stats: LinkStats::default(),
             buf: vec![0; MAX_SIM_DATAGRAM],
             out: Vec::with_capacity(256),
+            silence: Box::pin(sleep_until(Instant::now())),
         };
         link.out.clear();
         encode_client(
@@ -191,13 +196,13 @@ impl Link {
     /// `Silent` means nothing arrived from the simulator; `BadDatagram` means something arrived
     /// but did not decode (counted; the caller may simply call again).
     pub async fn recv(&mut self, silence: Duration) -> Result<SimMessage, LinkError> {
-        let deadline = Instant::now() + silence;
+        self.silence.as_mut().reset(Instant::now() + silence);
         loop {
-            let Ok(received) = timeout_at(deadline, self.socket.recv_from(&mut self.buf)).await
-            else {
-                return Err(LinkError::Silent(silence));
+            let (len, from) = tokio::select! {
+                biased;
+                received = self.socket.recv_from(&mut self.buf) => received?,
+                () = self.silence.as_mut() => return Err(LinkError::Silent(silence)),
             };
-            let (len, from) = received?;
             if from != self.peer {
                 self.stats.strangers_ignored += 1;
                 continue;
@@ -225,18 +230,20 @@ impl Link {
 
     /// Send one Actions datagram to the simulator.
     pub async fn send_actions(&mut self, actions: &Actions) -> Result<(), LinkError> {
-        self.send(&ClientMessage::Actions(Box::new(actions.clone())))
-            .await
+        self.out.clear();
+        encode_actions(actions, &mut self.out);
+        self.send_out().await
     }
 
     /// Send one viewer command to the simulator.
     pub async fn send_view_command(&mut self, command: ViewCommand) -> Result<(), LinkError> {
-        self.send(&ClientMessage::View(command)).await
+        self.out.clear();
+        encode_client(&ClientMessage::View(command), &mut self.out);
+        self.send_out().await
     }
 
-    async fn send(&mut self, message: &ClientMessage) -> Result<(), LinkError> {
-        self.out.clear();
-        encode_client(message, &mut self.out);
+    /// Send the encoded datagram in `out`.
+    async fn send_out(&mut self) -> Result<(), LinkError> {
         self.socket.send_to(&self.out, self.peer).await?;
         self.stats.sent += 1;
         Ok(())

@@ -52,7 +52,12 @@ fn main() -> ExitCode {
         )
         .with_writer(std::io::stderr)
         .init();
-    let runtime = match tokio::runtime::Runtime::new() {
+    // One thread for the team, the embedded simulator and the signals: the robots' tasks hand
+    // datagrams to each other without waking another thread (eval makes threads of its own).
+    let runtime = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
         Ok(rt) => rt,
         Err(e) => {
             eprintln!("ciberrato: cannot start the runtime: {e}");

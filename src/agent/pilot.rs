@@ -33,9 +33,14 @@ pub trait Pilot: Send {
     fn position_estimate(&self) -> Option<(f64, f64)> {
         None
     }
-    /// The files to write now, and a number that changes whenever their text does.
-    fn files(&self) -> (u64, Vec<OutputFile>) {
-        (0, Vec::new())
+    /// A number that changes whenever the text of [`Pilot::files`] does (asked every cycle,
+    /// so that the files are made only when there is something new to write).
+    fn files_revision(&self) -> u64 {
+        0
+    }
+    /// The files to write now.
+    fn files(&self) -> Vec<OutputFile> {
+        Vec::new()
     }
 }
 

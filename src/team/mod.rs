@@ -508,10 +508,13 @@ impl RobotTask {
         play: &mut Play,
         report: &mut RobotReport,
     ) {
+        // Waited on across cycles: a wait made afresh every cycle takes the token's lock twice.
+        let stopped = self.stop.cancelled();
+        tokio::pin!(stopped);
         loop {
             let received = tokio::select! {
                 r = link.recv(self.timeout) => r,
-                _ = self.stop.cancelled() => {
+                () = &mut stopped => {
                     // Interrupted: motors to zero, then report what we have.
                     let _ = link.send_actions(&Actions { left_motor: Some(0.0), right_motor: Some(0.0), ..Actions::default() }).await;
                     return;
@@ -595,8 +598,12 @@ impl RobotTask {
 
     /// Writes the agent's files when their revision moved past `written`; the new revision.
     fn write_files(&self, agent: &dyn Pilot, written: u64, report: &mut RobotReport) -> u64 {
-        let (revision, files) = agent.files();
-        if revision == written || files.is_empty() {
+        let revision = agent.files_revision();
+        if revision == written {
+            return written;
+        }
+        let files = agent.files();
+        if files.is_empty() {
             return written;
         }
         for file in files {

@@ -221,7 +221,7 @@ fn run(
             .into_iter()
             .map(|mut p| {
                 p.result.behaviours = p.agent.behaviour_cycles();
-                p.result.files = p.agent.files().1;
+                p.result.files = p.agent.files();
                 p.result
             })
             .collect(),

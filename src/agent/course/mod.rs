@@ -338,17 +338,21 @@ impl Pilot for CourseAgent {
         Some((pose.x, pose.y))
     }
 
-    fn files(&self) -> (u64, Vec<OutputFile>) {
+    fn files_revision(&self) -> u64 {
         match &self.brain {
-            Brain::Explore(explorer) => (
-                explorer.map.revision(),
-                explorer
-                    .files()
-                    .into_iter()
-                    .map(|(extension, text)| OutputFile { extension, text })
-                    .collect(),
-            ),
-            Brain::Lap(_) => (0, Vec::new()),
+            Brain::Explore(explorer) => explorer.map.revision(),
+            Brain::Lap(_) => 0,
+        }
+    }
+
+    fn files(&self) -> Vec<OutputFile> {
+        match &self.brain {
+            Brain::Explore(explorer) => explorer
+                .files()
+                .into_iter()
+                .map(|(extension, text)| OutputFile { extension, text })
+                .collect(),
+            Brain::Lap(_) => Vec::new(),
         }
     }
 }

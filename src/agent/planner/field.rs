@@ -1,10 +1,21 @@
 //! The cost field: one clearance cost factor per grid cell, kept up to date with the map's change
 //! log (recomputed only around cells whose class changed), and copied into each search's window.
+//!
+//! A factor of 1 (no obstacle within reach: most of the grid) is stored as 0, so a new field is
+//! zeroed memory, which the system hands out untouched: only the rows near obstacles take room.
 
 use super::search::NO_PARENT;
 use super::window::Window;
 use super::{PlanTuning, Planner};
 use crate::agent::map::{Cell, OccupancyMap};
+
+/// How the field stores a factor of 1 (every factor is at least 1).
+const FREE: f32 = 0.0;
+
+/// The factor a field cell stores.
+fn factor_of(stored: f32) -> f32 {
+    if stored == FREE { 1.0 } else { stored }
+}
 
 /// What the cost field was computed for.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,7 +47,7 @@ impl Planner {
             let row = (window.lo.1 + y + half) * side + window.lo.0 + half;
             let row = row as usize;
             match self.field.get(row..row + window.width as usize) {
-                Some(cells) => self.factor.extend_from_slice(cells),
+                Some(cells) => self.factor.extend(cells.iter().map(|&v| factor_of(v))),
                 None => self
                     .factor
                     .resize(self.factor.len() + window.width as usize, 1.0),
@@ -67,8 +78,7 @@ impl Planner {
             self.field_key.as_ref() == Some(&key) && self.field.len() == (side * side) as usize;
         if !same {
             self.build_kernel(map, t);
-            self.field.clear();
-            self.field.resize((side * side) as usize, 1.0);
+            self.field = vec![FREE; (side * side) as usize];
             self.field_key = Some(key);
             self.field_version = map.version();
             if let Some(bounds) = map.bounds() {
@@ -143,7 +153,7 @@ impl Planner {
         for y in lo.1..=hi.1 {
             let (a, b) = (slot((lo.0, y)), slot((hi.0, y)));
             if let Some(row) = self.field.get_mut(a..=b) {
-                row.fill(1.0);
+                row.fill(FREE);
             }
         }
         let r = self.reach;
@@ -163,7 +173,8 @@ impl Planner {
                     && (lo.1..=hi.1).contains(&y)
                     && let Some(f) = self.field.get_mut(slot((x, y)))
                 {
-                    *f = f.max(if solid { f32::INFINITY } else { weak_own });
+                    let own = factor_of(*f).max(if solid { f32::INFINITY } else { weak_own });
+                    *f = if own == 1.0 { FREE } else { own };
                 }
                 for &(dx, dy, solid_factor, weak_factor) in &self.kernel {
                     let (nx, ny) = (x + dx, y + dy);
@@ -172,7 +183,7 @@ impl Planner {
                     }
                     let factor = if solid { solid_factor } else { weak_factor };
                     if let Some(f) = self.field.get_mut(slot((nx, ny)))
-                        && *f < factor
+                        && factor_of(*f) < factor
                     {
                         *f = factor;
                     }

@@ -37,11 +37,11 @@ impl Flood {
             return false;
         };
         // Sized on first use (searches that never ask cost nothing); a wrapped generation
-        // starts the stamps afresh.
+        // starts the stamps afresh. Zeroed memory comes untouched from the system: only the
+        // pages the floods stamp take up room.
         let n = (map.side() * map.side()) as usize;
         if self.stamp.len() != n || self.generation == 0 || self.generation > u32::MAX / 2 {
-            self.stamp.clear();
-            self.stamp.resize(n, 0);
+            self.stamp = vec![0; n];
             self.generation = 1;
         }
         let mark = self.generation << 1;

@@ -171,11 +171,14 @@ impl Session<'_> {
     /// Handles events until done; an error of the link ends the run and is recorded. The last
     /// answers of a delayed run are dropped, not waited for.
     async fn serve(&mut self, stop: &CancellationToken) {
+        // Waited on across events: a wait made afresh every time takes the token's lock twice.
+        let stopped = stop.cancelled();
+        tokio::pin!(stopped);
         while !self.done {
             let next_due = self.pending.front().map(|p| p.due);
             let event = tokio::select! {
                 biased;
-                _ = stop.cancelled() => Event::Stop,
+                () = &mut stopped => Event::Stop,
                 r = self.link.recv(self.config.silence), if !self.done => {
                     let at = Instant::now();
                     Event::Received(r, at)
