@@ -3,16 +3,16 @@
 //! lower-bound path search of that lab's three starts, and `Agent::decide` over the Measures one
 //! agent-driven robot received in 300 cycles there (a real sequence, unlike `benches/decision.rs`).
 
-use std::path::PathBuf;
+#[path = "support/recorded.rs"]
+mod recorded;
 
 use std::hint::black_box;
 
 use ciberrato::agent::{Agent, AgentConfig};
+use ciberrato::protocol::Parameters;
 use ciberrato::protocol::files::{load_grid, load_lab};
-use ciberrato::protocol::{Measures, Parameters};
 use ciberrato::sensors::SensorCache;
 use ciberrato::sim::SimConfig;
-use ciberrato::sim::Simulator;
 use ciberrato::sim::geometry::Point;
 use ciberrato::tools::episode::{Episode, run_episode};
 use ciberrato::tools::lower_bound::LowerBound;
@@ -21,13 +21,8 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 const CYCLES: u32 = 300;
 const DECIDE_CYCLES: usize = 300;
 
-/// The project's test fixtures (`tests/fixtures/README.md`): real datagrams and labs.
-fn fixtures_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
-}
-
 fn episode(c: &mut Criterion) {
-    let labs = fixtures_dir().join("labs/CiberRato2005");
+    let labs = recorded::fixtures_dir().join("labs/CiberRato2005");
     let lab = load_lab(&labs.join("Ciber2005_FinalLab.xml")).expect("lab");
     let grid = load_grid(&labs.join("Ciber2005_FinalGrid.xml")).expect("grid");
     let episode = Episode {
@@ -69,42 +64,8 @@ fn episode(c: &mut Criterion) {
     group.finish();
 }
 
-/// The Measures one agent-driven robot receives over `DECIDE_CYCLES` cycles.
-fn recorded_measures() -> (Parameters, Vec<Measures>) {
-    let labs = fixtures_dir().join("labs/CiberRato2005");
-    let params = Parameters {
-        beacon_sensor: true,
-        ..Parameters::default()
-    };
-    let mut sim = Simulator::new(SimConfig {
-        lab: load_lab(&labs.join("Ciber2005_FinalLab.xml")).expect("lab"),
-        grid: load_grid(&labs.join("Ciber2005_FinalGrid.xml")).expect("grid"),
-        params: params.clone(),
-        seed: 1,
-        scoring: 0,
-    })
-    .expect("simulator");
-    let config = AgentConfig::default();
-    sim.queue_registration(1, config.registration("bench", 1));
-    let mut agent = Agent::new(config, sim.params());
-    sim.step();
-    sim.start();
-    let mut cache = SensorCache::new();
-    let mut recorded = Vec::with_capacity(DECIDE_CYCLES);
-    while recorded.len() < DECIDE_CYCLES {
-        let measures: Vec<Measures> = sim.step().measures.iter().map(|(_, m)| m.clone()).collect();
-        for m in measures {
-            let freshness = cache.update(&m);
-            let actions = agent.decide(&cache, freshness);
-            sim.queue_actions(1, actions);
-            recorded.push(m);
-        }
-    }
-    (params, recorded)
-}
-
 fn decide_recorded(c: &mut Criterion) {
-    let (params, measures) = recorded_measures();
+    let (params, measures) = recorded::measures(DECIDE_CYCLES);
     let mut group = c.benchmark_group("decide");
     group.throughput(Throughput::Elements(measures.len() as u64));
     group.bench_function("300 recorded cycles, Ciber2005 final", |b| {

@@ -18,7 +18,7 @@ if [[ -n "${QUICK:-}" ]]; then
 fi
 
 echo "== criterion benches"
-for bench in codec sim_step decision episode; do
+for bench in codec sim_step decision episode hot_path; do
     cargo bench --bench "$bench" -- "${criterion_args[@]}"
 done
 
