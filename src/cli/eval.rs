@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use ciberrato::agent::{Challenge, parse_behaviours};
 use ciberrato::tools::eval::{
-    EvalConfig, LabCase, eval_parameters, load_cases, run_count, run_eval,
+    EvalConfig, LabCase, eval_parameters, load_cases, run_count, run_eval, versus_lone,
 };
 use ciberrato::tools::shard::{Shard, read_json};
 
@@ -69,6 +69,10 @@ pub struct EvalArgs {
     /// parts' JSON reports back together.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
+    /// With --robots N > 1: also run lone robots from starts 1..N on the same labs and seeds,
+    /// and report the team's figures beside theirs (twice the runs).
+    #[arg(long, conflicts_with_all = ["shard", "challenge"])]
+    versus_lone: bool,
     /// Merge the JSON reports of every shard of one sweep into the report of the whole sweep
     /// (written with --json, its table printed unless --quiet); nothing is run.
     #[arg(long, num_args = 1.., value_name = "SHARD.json", conflicts_with_all = ["labs", "shard"])]
@@ -108,14 +112,27 @@ pub fn eval(args: EvalArgs) -> Result<ExitCode> {
     };
     let bar = progress_bar(args.quiet, run_count(&config) as u64);
     let started = std::time::Instant::now();
-    let report = run_eval(&config, &|done, _| bar.set_position(done as u64))?;
+    let mut report = run_eval(&config, &|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
+    if args.versus_lone {
+        if config.robots < 2 {
+            bail!("--versus-lone needs --robots 2 or more");
+        }
+        let bar = progress_bar(args.quiet, lone_run_count(&config) as u64);
+        report.versus_lone = Some(versus_lone(&config, &report, &|done, _| {
+            bar.set_position(done as u64)
+        })?);
+        bar.finish_and_clear();
+    }
     let elapsed = started.elapsed();
     if let Some(path) = &args.json {
         write_json(path, report.to_json())?;
     }
     if !args.quiet {
         print!("{}", report.table());
+        if let Some(versus) = &report.versus_lone {
+            print!("{}", versus.table());
+        }
         let part = report.shard.as_ref().map_or(String::new(), |s| {
             format!(
                 " (shard {}/{} of a sweep of {})",
@@ -241,4 +258,13 @@ fn merge(args: &EvalArgs) -> Result<ExitCode> {
         print!("{table}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The runs `--versus-lone` adds: one robot per start of every lab, every seed.
+fn lone_run_count(config: &EvalConfig) -> usize {
+    run_count(&EvalConfig {
+        robots: 1,
+        shard: None,
+        ..config.clone()
+    })
 }

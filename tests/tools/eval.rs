@@ -11,8 +11,9 @@ use ciberrato::protocol::{Grid, GridPosition, Lab, Target, Wall};
 use ciberrato::sim::TrajectoryPoint;
 use ciberrato::sim::geometry::Point;
 use ciberrato::tools::eval::{
-    EvalConfig, EvalError, LabCase, Notes, Outcome, RobotRun, barely_moved, eval_parameters,
-    lab_groups, load_cases, median, parse_notes, percentile, run_eval, run_seed, summarise,
+    EvalConfig, EvalError, Figures, LabCase, Notes, Outcome, RobotRun, barely_moved,
+    eval_parameters, lab_groups, load_cases, median, parse_notes, percentile, run_eval, run_seed,
+    summarise, versus_lone,
 };
 use ciberrato::tools::lower_bound::{LowerBound, TOP_SPEED};
 
@@ -692,4 +693,43 @@ fn cli_group_by_takes_a_comma_separated_list_and_changes_nothing_else() {
         "{out:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn versus_lone_compares_the_team_with_lone_robots_from_the_same_starts_and_seeds() {
+    let team_config = EvalConfig {
+        robots: 2,
+        ..tiny_config(2, 5)
+    };
+    let team = run_eval(&team_config, &|_, _| {}).expect("team eval");
+    let versus = versus_lone(&team_config, &team, &|_, _| {}).expect("lone eval");
+    // Two seeds of a team of two; two starts × two seeds of lone robots.
+    assert_eq!(versus.team.robot_runs, 4);
+    assert_eq!(versus.lone.robot_runs, 4);
+    // The lone figures are those of the plain one-robot eval of the same labs and seeds.
+    let lone = run_eval(&tiny_config(1, 5), &|_, _| {}).expect("lone");
+    assert_eq!(
+        versus.lone,
+        Figures::of(lone.runs.iter().flat_map(|r| r.robots.iter()))
+    );
+    let team_reached = team
+        .runs
+        .iter()
+        .flat_map(|r| r.robots.iter())
+        .filter(|r| r.reached_cycle.is_some())
+        .count();
+    assert_eq!(versus.team.reached_pct, 25.0 * team_reached as f64);
+    let table = versus.table();
+    assert!(
+        table.lines().nth(2).is_some_and(|l| l.starts_with("team")),
+        "{table}"
+    );
+    assert!(
+        table.lines().nth(3).is_some_and(|l| l.starts_with("lone")),
+        "{table}"
+    );
+    let mut report = team;
+    report.versus_lone = Some(versus);
+    let json: serde_json::Value = serde_json::from_str(&report.to_json()).expect("json");
+    assert_eq!(json["versus_lone"]["lone"]["robot_runs"], 4);
 }

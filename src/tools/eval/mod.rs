@@ -31,6 +31,9 @@
 //!   "labs":  [Summary],          // one per lab, in input order
 //!   "groups": [Summary],         // one per combination of the group_by keys' values (see below)
 //!   "total": Summary,            // every robot-run together ("lab": "total")
+//!   "versus_lone": { "team": Figures, "lone": Figures },   // only with --versus-lone
+//!       // Figures: robot_runs, reached_pct, median_arrival, collisions_per_run,
+//!       //          mission_complete_pct, mean_score (refused robots left out)
 //!   "runs":  [{ "lab": String, "lab_index": usize, "seed_index": u32,
 //!               "agent_seed": u64, "sim_seed": u64, "cycles": u32,
 //!               "error": String|null,
@@ -74,6 +77,7 @@ mod merge;
 pub(crate) mod runs;
 mod summary;
 mod table;
+mod versus;
 
 use std::path::{Path, PathBuf};
 
@@ -90,6 +94,7 @@ pub use cases::{LabCase, Notes, load_cases, parse_notes};
 pub use merge::merge;
 pub use runs::{barely_moved, svg_name};
 pub use summary::{Failures, Summary, lab_groups, summarise};
+pub use versus::{Figures, Versus, versus_lone};
 
 /// Cycles at the end of a run over which "barely moved" is judged.
 pub const STUCK_WINDOW: u32 = 200;
@@ -237,6 +242,9 @@ pub struct EvalReport {
     /// One per combination of the `group_by` keys' values, in order (empty without keys).
     pub groups: Vec<Summary>,
     pub total: Summary,
+    /// The team beside lone robots on the same labs, starts and seeds (`--versus-lone`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub versus_lone: Option<Versus>,
     pub runs: Vec<RunRecord>,
 }
 
@@ -315,6 +323,7 @@ fn report(
         labs,
         groups,
         total,
+        versus_lone: None,
         runs,
     }
 }
