@@ -289,6 +289,8 @@ pub struct Memory {
     /// Last cycle a team-mate that outranks this robot (`make_way::outranks`) said it was
     /// jammed.
     pub jam_heard_at: Option<u32>,
+    /// A team-mate's word has been heard: the robot is not alone.
+    pub team_mate_heard: bool,
     /// A behaviour holds the robot still on purpose until this cycle (MakeWay): Unstick does
     /// not take that for being stuck.
     pub holding_until: u32,
@@ -342,6 +344,7 @@ impl Memory {
             id: None,
             close_call_at: None,
             jam_heard_at: None,
+            team_mate_heard: false,
             holding_until: 0,
             last_behaviour: None,
             contact_bearing: None,
@@ -494,7 +497,9 @@ impl Memory {
         if !(over_budget || exhausted) {
             return true;
         }
-        if unknown && !exhausted {
+        // Only a robot alone: in a team the second search cost more time than it won (robot 1
+        // tells the robots near it, and congestion leaves less time after the beacons).
+        if unknown && !exhausted && !self.team_mate_heard {
             self.home_search.unsettled_at.get_or_insert(self.cycle);
             return false;
         }

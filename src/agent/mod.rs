@@ -507,6 +507,7 @@ fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept, hear
     if p.colliding() || p.front() < m.tuning.avoid.front_distance {
         m.close_call_at = Some(p.cycle);
     }
+    m.team_mate_heard |= heard.words.iter().any(|&(from, _)| Some(from) != m.id);
     let homing = m.homing();
     if let Some(id) = m.id
         && heard

@@ -425,7 +425,8 @@ pub struct HomeSearchTuning {
     /// A candidate headed for this many cycles without reaching it is ruled out (it lies
     /// beyond a wall the map has not shown, or outside the lab).
     pub give_up_cycles: u32,
-    /// A lone robot's first search that ran out of `cycles` with candidates left settles
+    /// A lone robot's (one that has heard no team-mate) first search that ran out of `cycles`
+    /// with candidates left settles
     /// nothing: after the beacons it searches again for at most `again_cycles`, if the cycles
     /// left exceed that plus `again_time_factor` times the cycles from the first search to the
     /// beacons (the way back to the start, then to a target to light ReturningLed if none).
