@@ -49,13 +49,17 @@ pub enum StepMode {
     Lockstep,
 }
 
+/// The shortest cycle the server keeps.
+pub const MIN_CYCLE: Duration = Duration::from_millis(1);
+
 /// Server settings; the world and its parameters are in the [`Simulator`].
 #[derive(Debug, Clone)]
 pub struct ServerConfig {
     /// Reception address (default 127.0.0.1:6000). Client sockets bind to the same IP, port 0.
     pub bind: SocketAddr,
     pub mode: StepMode,
-    /// The real-time period, and the longest a lockstep step waits for answers.
+    /// The real-time period, and the longest a lockstep step waits for answers; at least
+    /// [`MIN_CYCLE`] (a shorter one, zero included, runs at that).
     pub cycle: Duration,
     /// Start by itself once this many robots are registered.
     pub autostart: Option<usize>,
@@ -333,7 +337,7 @@ async fn run(
     counters: Arc<ServerCounters>,
 ) -> Result<(), ServerError> {
     let lockstep = config.mode == StepMode::Lockstep;
-    let cycle = config.cycle;
+    let cycle = config.cycle.max(MIN_CYCLE);
     let mut server = Server {
         sim,
         config,

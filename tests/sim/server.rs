@@ -479,6 +479,25 @@ async fn real_time_mode_keeps_stepping_without_answers() {
 }
 
 #[tokio::test]
+async fn a_zero_cycle_runs_at_the_shortest_cycle_instead_of_failing() {
+    let (lab, grid) = one_robot_world();
+    let config = ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        mode: StepMode::RealTime,
+        cycle: std::time::Duration::ZERO,
+        autostart: Some(1),
+        ..ServerConfig::default()
+    };
+    let handle = serve(lab, grid, quiet_params(), config).await;
+    let mut robot = Peer::robot(&handle, "R1", 1).await;
+    let mut last = 0;
+    while last < 5 {
+        last = robot.measures().await.time;
+    }
+    handle.shutdown().await.unwrap();
+}
+
+#[tokio::test]
 async fn lockstep_steps_as_soon_as_every_robot_answered() {
     let lab = open_lab(20.0, 10.0);
     let grid = grid(&[(2.0, 5.0, 0.0), (2.0, 7.0, 0.0)]);
