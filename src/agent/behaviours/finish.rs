@@ -58,6 +58,18 @@ fn go_to(m: &Memory, x: f64, y: f64) -> Command {
     }
 }
 
+/// EndLed is sent this many cycles before SimTime at the latest: the Actions answering the
+/// Measures of cycle t act in step t + 1, and a datagram may be a step late.
+const END_BEFORE_SIMTIME: u32 = 3;
+
+/// On the way home with time running out: EndLed where it stands. A robot still returning at
+/// SimTime without EndLed scores 15 more (spec §7.1); ending away from the start costs only the
+/// share of the way left.
+fn out_of_time(m: &Memory) -> bool {
+    let end = m.params.sim_time;
+    end > 0 && m.cycle.saturating_add(END_BEFORE_SIMTIME) >= end
+}
+
 /// Whether the target under the robot is Finish's business: one it has not visited, or any once
 /// every target is visited (to switch ReturningLed on there).
 pub fn calls_for_finish(p: &Percept, m: &Memory) -> bool {
@@ -106,7 +118,7 @@ impl Behaviour for Finish {
             FinishPhase::Idle => calls_for_finish(p, m),
             // The way home is Plan's; Finish only ends the run there.
             FinishPhase::Homing { .. } => {
-                m.pose.distance_to(0.0, 0.0) < m.tuning.finish.home_tolerance
+                m.pose.distance_to(0.0, 0.0) < m.tuning.finish.home_tolerance || out_of_time(m)
             }
             _ => true,
         }
@@ -120,6 +132,7 @@ impl Behaviour for Finish {
             FinishPhase::Visiting { since, target } => visiting(p, m, now, since, target),
             FinishPhase::Announcing { since } => announcing(p, m, now, since),
             FinishPhase::Vacating { since, off_at } => vacating(p, m, now, since, off_at),
+            FinishPhase::Homing { .. } | FinishPhase::Arriving { .. } if out_of_time(m) => done(m),
             FinishPhase::Homing { .. } => {
                 m.finish = FinishPhase::Arriving {
                     since: now,
@@ -260,6 +273,41 @@ mod tests {
     use crate::agent::behaviours::testkit::{Scene, wheels};
     use crate::agent::motion::Drive;
     use crate::protocol::Leds;
+
+    #[test]
+    fn on_the_way_home_it_ends_where_it_stands_just_before_simtime() {
+        let mut finish = Finish::new();
+        let scene = Scene::new(1790).distances([2.0, 2.0, 2.0, 2.0]).build();
+        let mut m = scene.memory();
+        m.params.sim_time = 1800;
+        m.cycle = 1790;
+        m.pose.x = 6.0;
+        m.finish = FinishPhase::Homing { since: 900 };
+        assert!(
+            !finish.wants_control(&scene.percept(), &m),
+            "Plan drives on"
+        );
+        m.cycle = 1800 - END_BEFORE_SIMTIME;
+        assert!(finish.wants_control(&scene.percept(), &m));
+        let c = finish.command(&scene.percept(), &mut m);
+        assert_eq!(
+            c.end_led,
+            Some(true),
+            "15 saved, the share of the way left paid"
+        );
+        assert_eq!(m.finish, FinishPhase::Done);
+        // Creeping onto the start when time runs out: the same.
+        m.finish = FinishPhase::Arriving {
+            since: 1790,
+            braking: false,
+        };
+        let c = finish.command(&scene.percept(), &mut m);
+        assert_eq!(c.end_led, Some(true));
+        // An untimed run never runs out.
+        m.params.sim_time = 0;
+        m.finish = FinishPhase::Homing { since: 900 };
+        assert!(!finish.wants_control(&scene.percept(), &m));
+    }
 
     #[test]
     fn without_vacating_or_parking_it_ends_after_the_echo() {
