@@ -246,6 +246,9 @@ impl Supervisor {
                 }
             }
         }
+        // The robots stop on a child of `shutdown`: they may all have ended before the branch
+        // above was chosen, and the run was cut short all the same.
+        let interrupted = interrupted || shutdown.is_cancelled();
         (robots, views, interrupted)
     }
 }
