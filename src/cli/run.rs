@@ -103,10 +103,13 @@ pub async fn run(args: RunArgs) -> Result<ExitCode> {
         write_json(path, report.to_json())?;
     }
     if !args.quiet {
-        print!("{}", report.table());
-        if let Some(challenge) = args.challenge {
-            let world = args.world.or_course_map(challenge);
-            print!("{}", challenge::summary(challenge, &report, &world));
+        match args.challenge {
+            Some(challenge) => {
+                print!("{}", report.challenge_table());
+                let world = args.world.or_course_map(challenge);
+                print!("{}", challenge::summary(challenge, &report, &world));
+            }
+            None => print!("{}", report.table()),
         }
     }
     Ok(if report.end_reason == team::EndReason::Interrupted {

@@ -268,8 +268,53 @@ impl TeamReport {
         serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
     }
 
-    /// The table shown at the end of a run.
+    /// The table shown at the end of a competition run: a line per robot, then the end and
+    /// what the robots scored of the mission.
     pub fn table(&self) -> String {
+        let mut out = self.rows();
+        let _ = write!(out, "{}", self.end_line());
+        let reached = self.robots.iter().filter(|r| r.reached_beacon).count();
+        let complete = self
+            .robots
+            .iter()
+            .filter(|r| r.mission_complete == Some(true))
+            .count();
+        let unknown = self
+            .robots
+            .iter()
+            .filter(|r| r.status != RobotStatus::Refused && r.mission_complete.is_none())
+            .count();
+        let _ = write!(
+            out,
+            "; {} of {} robots reached the beacon, {} completed the mission",
+            reached,
+            self.robots.len(),
+            complete,
+        );
+        if unknown > 0 {
+            let _ = write!(out, " ({unknown} not observed)");
+        }
+        let _ = writeln!(out);
+        out
+    }
+
+    /// The table of a course challenge: the robots and the end; the challenge's own figures
+    /// follow it (`tools::challenge::summary`), a beacon and a mission mean nothing there.
+    pub fn challenge_table(&self) -> String {
+        let mut out = self.rows();
+        let _ = writeln!(out, "{}", self.end_line());
+        out
+    }
+
+    fn end_line(&self) -> String {
+        format!(
+            "end: {:?} at cycle {} of {}",
+            self.end_reason, self.cycles, self.sim_time
+        )
+    }
+
+    /// The header and a line per robot.
+    fn rows(&self) -> String {
         let mut out = String::new();
         let _ = writeln!(
             out,
@@ -319,31 +364,6 @@ impl TeamReport {
                 let _ = writeln!(out, "     {e}");
             }
         }
-        let reached = self.robots.iter().filter(|r| r.reached_beacon).count();
-        let complete = self
-            .robots
-            .iter()
-            .filter(|r| r.mission_complete == Some(true))
-            .count();
-        let unknown = self
-            .robots
-            .iter()
-            .filter(|r| r.status != RobotStatus::Refused && r.mission_complete.is_none())
-            .count();
-        let _ = write!(
-            out,
-            "end: {:?} at cycle {} of {}; {} of {} robots reached the beacon, {} completed the mission",
-            self.end_reason,
-            self.cycles,
-            self.sim_time,
-            reached,
-            self.robots.len(),
-            complete,
-        );
-        if unknown > 0 {
-            let _ = write!(out, " ({unknown} not observed)");
-        }
-        let _ = writeln!(out);
         out
     }
 }
@@ -380,5 +400,40 @@ pub fn assemble(
         cycles,
         robots,
         view_error,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn finished(pos: u32, cycles: u32) -> RobotReport {
+        let mut r = RobotReport::new(pos, &format!("r{pos}"));
+        r.status = RobotStatus::Finished;
+        r.cycles = cycles;
+        r.sim_time = 5000;
+        r
+    }
+
+    #[test]
+    fn a_challenge_table_ends_without_the_competitions_figures() {
+        let report = assemble(vec![finished(1, 2216)], false, None);
+        let table = report.challenge_table();
+        assert!(
+            table.ends_with("end: AllFinished at cycle 2216 of 5000\n"),
+            "{table}"
+        );
+        assert!(!table.contains("beacon"), "{table}");
+        let table = report.table();
+        assert!(
+            table.ends_with(
+                "0 of 1 robots reached the beacon, 0 completed the mission (1 not observed)\n"
+            ),
+            "{table}"
+        );
+        assert!(
+            table.contains("end: AllFinished at cycle 2216 of 5000; "),
+            "{table}"
+        );
     }
 }
