@@ -4,7 +4,8 @@
 //! or a collision) says so for `make_way.jam_memory` cycles (`Word::Jam`, marked `homing` while it
 //! drives home after its visit); one that is jammed itself and hears it from a
 //! team-mate that outranks it (within the simulator's 8 units, see `outranks`) gives way: it
-//! backs away while its back is clear and holds still, `make_way.cycles` in all. Ids are
+//! backs away while its back is clear (until it backs into something the back cone missed) and
+//! holds still, `make_way.cycles` in all. Ids are
 //! distinct, so of two jammed robots exactly one gives way.
 //!
 //! A robot driving home outranks every explorer: near a small target the robots that want in
@@ -33,6 +34,8 @@ pub fn outranks(word: Word, from: u32, id: u32, homing: bool) -> bool {
 pub struct MakeWay {
     /// Giving way since this cycle.
     since: Option<u32>,
+    /// It backed into something while giving way: it holds still for the rest.
+    backed_into: bool,
 }
 
 impl MakeWay {
@@ -59,6 +62,7 @@ impl Behaviour for MakeWay {
         }
         if m.must_make_way() {
             self.since = Some(m.cycle);
+            self.backed_into = false;
             return true;
         }
         false
@@ -69,7 +73,11 @@ impl Behaviour for MakeWay {
         let since = self.since.unwrap_or(m.cycle);
         m.holding_until = since.saturating_add(t.make_way.cycles);
         m.wall_error = None;
+        // The back cone misses a wall at the back's side: a collision ends the backing, or the
+        // robot would back into it every cycle and stay jammed by its own contact.
+        self.backed_into |= p.colliding() && m.cycle > since;
         if m.cycle.saturating_sub(since) < t.make_way.back_cycles
+            && !self.backed_into
             && p.back() > t.beacon.clear_distance
         {
             Command::forward(-t.speed.careful)
@@ -133,6 +141,26 @@ mod tests {
         );
         m.cycle = 100 + m.tuning.make_way.cycles;
         assert!(!w.wants_control(&p, &m), "released");
+    }
+
+    #[test]
+    fn backing_into_something_it_holds_still_for_the_rest() {
+        let mut w = MakeWay::new();
+        let free = Scene::new(100).distances([0.2, 2.0, 2.0, 3.0]).build();
+        let mut m = free.memory();
+        jammed_against_a_lower_id(&mut m, 100);
+        assert!(w.wants_control(&free.percept(), &m));
+        assert!(wheels(&w.command(&free.percept(), &mut m)).0 < 0.0, "backs");
+        let hit = Scene::new(101)
+            .distances([0.6, 0.1, 2.0, 3.0])
+            .collision()
+            .build();
+        m.cycle = 101;
+        assert!(w.wants_control(&hit.percept(), &m));
+        assert_eq!(w.command(&hit.percept(), &mut m).drive, Drive::Brake);
+        m.cycle = 102;
+        assert!(w.wants_control(&free.percept(), &m));
+        assert_eq!(w.command(&free.percept(), &mut m).drive, Drive::Brake);
     }
 
     #[test]
