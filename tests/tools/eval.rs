@@ -183,9 +183,11 @@ fn summary_counts_failures_by_cause() {
         robot_run(Outcome::Reached, Some(500), 0, 100.0),
         robot_run(Outcome::Stuck, None, 5, 200.0),
         robot_run(Outcome::Timeout, None, 1, 100.0),
+        robot_run(Outcome::Refused, None, 0, 100.0),
     ];
     let s = summarise("x", runs.iter());
-    assert_eq!(s.runs, 4);
+    assert_eq!(s.runs, 4, "a refused robot is no robot-run");
+    assert_eq!(s.failures.refused, 1);
     assert_eq!(s.reached, 2);
     assert_eq!(s.reached_pct, 50.0);
     assert_eq!((s.mission_complete, s.mission_complete_pct), (1, 25.0));
@@ -194,7 +196,7 @@ fn summary_counts_failures_by_cause() {
     assert_eq!(s.p90_cycles, Some(500.0));
     assert_eq!(s.collisions_per_run, 2.0);
     assert_eq!((s.failures.timeout, s.failures.stuck), (1, 1));
-    assert_eq!((s.failures.refused, s.failures.error), (0, 0));
+    assert_eq!((s.failures.refused, s.failures.error), (1, 0));
     assert_eq!(s.lower_bound_cycles, Some(100.0));
     assert_eq!(s.ratio, Some(4.0));
 }

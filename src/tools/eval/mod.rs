@@ -44,7 +44,7 @@
 //!                            "collisions": u32, "score": i64,   // the official score
 //!                            "lower_bound_cycles": f64|null, "ratio": f64|null }] }]
 //! }
-//! Summary = { "lab": String, "runs": usize,        // robot-runs
+//! Summary = { "lab": String, "runs": usize,        // robot-runs (refused robots left out)
 //!             "reached": usize, "reached_pct": f64,              // target 0 visited
 //!             "mission_complete": usize, "mission_complete_pct": f64,
 //!             "mean_score": f64,                   // official score, lower is better
@@ -54,7 +54,8 @@
 //!             "lower_bound_cycles": f64|null,      // median over the robot-runs' starts
 //!             "ratio": f64|null }                  // median_cycles / lower_bound_cycles
 //! ```
-//! Refused and error robot-runs count in `runs` but not in `mean_score`.
+//! A refused robot (a lab with fewer start positions than robots) counts only in
+//! `failures.refused`; an error robot-run counts in `runs` and the percentages, not in `mean_score`.
 //! Medians are the mean of the two middle values; p90 is the nearest rank (⌈0.9 n⌉-th value).
 //! The JSON holds no timing, so the same seeds give byte-identical JSON.
 //!

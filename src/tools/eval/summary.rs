@@ -36,9 +36,15 @@ pub struct Summary {
     pub ratio: Option<f64>,
 }
 
-/// Summarise robot-runs under a name.
+/// Summarise robot-runs under a name. A robot the simulator refused (a lab with fewer start
+/// positions than the team has robots) is no robot-run: it counts in `failures.refused` only.
 pub fn summarise<'a>(name: &str, robots: impl Iterator<Item = &'a RobotRun>) -> Summary {
-    let robots: Vec<&RobotRun> = robots.collect();
+    let all: Vec<&RobotRun> = robots.collect();
+    let robots: Vec<&RobotRun> = all
+        .iter()
+        .copied()
+        .filter(|r| r.outcome != Outcome::Refused)
+        .collect();
     let runs = robots.len();
     let cycles = sorted(
         robots
@@ -48,7 +54,7 @@ pub fn summarise<'a>(name: &str, robots: impl Iterator<Item = &'a RobotRun>) -> 
     );
     let bounds = sorted(robots.iter().filter_map(|r| r.lower_bound_cycles).collect());
     let mut failures = Failures::default();
-    for r in &robots {
+    for r in &all {
         match r.outcome {
             Outcome::Reached => {}
             Outcome::Timeout => failures.timeout += 1,
@@ -69,7 +75,7 @@ pub fn summarise<'a>(name: &str, robots: impl Iterator<Item = &'a RobotRun>) -> 
     let complete = robots.iter().filter(|r| r.mission_complete).count();
     let scored: Vec<f64> = robots
         .iter()
-        .filter(|r| !matches!(r.outcome, Outcome::Refused | Outcome::Error))
+        .filter(|r| r.outcome != Outcome::Error)
         .map(|r| r.score as f64)
         .collect();
     Summary {
