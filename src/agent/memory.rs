@@ -283,8 +283,8 @@ pub struct Memory {
     pub finished_heard_at: Option<u32>,
     /// This robot's id (its grid position) when known: team-mates' messages carry theirs.
     pub id: Option<u32>,
-    /// Last cycle of a close call: an obstacle within `avoid.front_distance` ahead, or a
-    /// collision.
+    /// Last cycle of a close call: an obstacle within `avoid.front_distance` ahead where the
+    /// map holds no solid wall, or a collision.
     pub close_call_at: Option<u32>,
     /// Last cycle a team-mate that outranks this robot (`make_way::outranks`) said it was
     /// jammed.

@@ -504,7 +504,7 @@ fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept, hear
     if heard.any(Word::Finished) {
         m.finished_heard_at = Some(p.cycle);
     }
-    if p.colliding() || p.front() < m.tuning.avoid.front_distance {
+    if p.colliding() || (p.front() < m.tuning.avoid.front_distance && !known_wall_ahead(m, p)) {
         m.close_call_at = Some(p.cycle);
     }
     m.team_mate_heard |= heard.words.iter().any(|&(from, _)| Some(from) != m.id);
@@ -517,6 +517,18 @@ fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept, hear
     {
         m.jam_heard_at = Some(p.cycle);
     }
+}
+
+/// Whether what the front sensor sees is a wall the map already holds solid (before this
+/// cycle's readings go in): a close call with it is no jam with a team-mate.
+fn known_wall_ahead(m: &Memory, p: &Percept) -> bool {
+    let reach = 0.5 + p.front() + 0.5 * m.map.cell_size();
+    let heading = m.pose.heading + p.ir_angles[percept::IR_FRONT];
+    let cell = m.map.cell_of(
+        m.pose.x + reach * heading.cos(),
+        m.pose.y + reach * heading.sin(),
+    );
+    m.map.evidence(cell) >= m.map.tuning().solid_at
 }
 
 /// The fresh IR readings (when `mapping`), the robot's footprint and a collision's contact into

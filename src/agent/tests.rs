@@ -109,6 +109,22 @@ fn a_close_call_is_said_and_only_jams_that_outrank_it_make_it_give_way() {
 }
 
 #[test]
+fn a_close_call_with_a_wall_the_map_holds_is_no_jam() {
+    let scene = behaviours::testkit::Scene::new(7)
+        .distances([0.2, 2.0, 2.0, 2.0])
+        .build();
+    let p = scene.percept();
+    let mut m = scene.memory();
+    assert!(
+        !known_wall_ahead(&m, &p),
+        "nothing mapped there: maybe a team-mate"
+    );
+    let cell = m.map.cell_of(0.5 + 0.2 + 0.5 * m.map.cell_size(), 0.0);
+    m.map.add(cell, 12);
+    assert!(known_wall_ahead(&m, &p));
+}
+
+#[test]
 fn what_the_ir_sees_before_start_stays_out_of_the_map() {
     let obstacle_cells = |agent: &Agent| {
         let slots = agent.memory().map.evidence_slots();

@@ -473,7 +473,8 @@ impl Default for GiveWayTuning {
 /// MakeWay.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MakeWayTuning {
-    /// A close call (an obstacle nearer than `avoid.front_distance` ahead, or a collision)
+    /// A close call (an obstacle nearer than `avoid.front_distance` ahead that the map does not
+    /// hold as a wall, or a collision)
     /// within this many cycles makes the robot jammed: it says so (`make_way::jam_message`),
     /// and a jam heard within this many cycles from a team-mate that outranks it
     /// (`make_way::outranks`) makes it give way.

@@ -1,7 +1,7 @@
 //! MakeWay: two team-mates jammed against each other (in a doorway, head on in a corridor)
 //! each see an obstacle where their map is free, back off, replan the same way and meet again,
-//! over and over. Every robot with a close call (an obstacle within `avoid.front_distance` ahead,
-//! or a collision) says so for `make_way.jam_memory` cycles (`Word::Jam`, marked `homing` while it
+//! over and over. Every robot with a close call (an obstacle within `avoid.front_distance` ahead
+//! where its map holds no solid wall, or a collision) says so for `make_way.jam_memory` cycles (`Word::Jam`, marked `homing` while it
 //! drives home after its visit); one that is jammed itself and hears it from a
 //! team-mate that outranks it (within the simulator's 8 units, see `outranks`) gives way: it
 //! backs away while its back is clear (until it backs into something the back cone missed) and
