@@ -1,5 +1,6 @@
 //! The binary's subcommands, one module each, and what they share: the world files, the signal
-//! token, the live progress line and the one-line error message.
+//! token, the live progress line, the team thread's scheduling slice and the one-line error
+//! message.
 
 pub mod challenge;
 pub mod error_line;
@@ -10,6 +11,7 @@ pub mod run;
 pub mod score;
 pub mod shutdown;
 pub mod sim;
+pub mod slice;
 pub mod stress;
 pub mod variants;
 pub mod world;

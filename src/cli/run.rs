@@ -19,6 +19,7 @@ use ciberrato::tools::episode::first_arrival;
 use ciberrato::tools::svg;
 
 use super::challenge;
+use super::slice::SliceArgs;
 use super::world::WorldArgs;
 use super::{progress, shutdown, write_json};
 
@@ -41,6 +42,8 @@ pub struct RunArgs {
     name_prefix: String,
     #[command(flatten)]
     world: WorldArgs,
+    #[command(flatten)]
+    slice: SliceArgs,
     /// Seed of the agents (and of the embedded simulator's noise).
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -86,6 +89,7 @@ pub fn parse_challenge(text: &str) -> Result<Challenge, String> {
 /// Runs the team; exit code 1 when it did not complete and 3 when SIGINT or SIGTERM cut it
 /// short, with the reason on stderr.
 pub async fn run(args: RunArgs) -> Result<ExitCode> {
+    args.slice.apply();
     let config = team_config(&args)?;
     let shutdown = shutdown::signal_token()?;
     let (progress_tx, display) = progress::start(args.quiet);

@@ -12,6 +12,7 @@ use ciberrato::link::resolve;
 use ciberrato::sim::server::StepMode;
 use ciberrato::tools::stress::{self as st, AgentKind, StressConfig, StressReport};
 
+use super::slice::SliceArgs;
 use super::world::WorldArgs;
 use super::{shutdown, write_json};
 
@@ -46,6 +47,8 @@ pub struct StressArgs {
     lockstep: bool,
     #[command(flatten)]
     world: WorldArgs,
+    #[command(flatten)]
+    slice: SliceArgs,
     /// Seed of the full agents and of the embedded simulator.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -60,6 +63,7 @@ pub struct StressArgs {
 /// Runs the stress test and prints its table; exit code 3 when SIGINT or SIGTERM cut it short,
 /// else 1 when a robot stopped with an error.
 pub async fn stress(args: StressArgs) -> Result<ExitCode> {
+    args.slice.apply();
     let config = StressConfig {
         positions: (1..=args.robots).collect(),
         cycles: args.cycles,
