@@ -540,6 +540,12 @@ pub struct PlanBehaviourTuning {
     pub slow_distance: f64,
     /// Farther than this from the path, it replans.
     pub off_path: f64,
+    /// On the way home an unobserved cell costs this much more than a seen one
+    /// (`PlanTuning::unknown_weight`): the robot keeps to the way it knows rather than probe
+    /// shortcuts through the unknown one after another while its time runs out (1 = off)...
+    pub home_unknown_weight: f64,
+    /// ...except within this many cycles of a close call (`Memory::close_call_at`).
+    pub home_unknown_memory: u32,
 }
 
 impl Default for PlanBehaviourTuning {
@@ -560,6 +566,8 @@ impl Default for PlanBehaviourTuning {
             checked_legs: 3,
             slow_distance: 0.6,
             off_path: 1.0,
+            home_unknown_weight: 3.0,
+            home_unknown_memory: 100,
         }
     }
 }

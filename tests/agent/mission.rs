@@ -2,7 +2,7 @@
 //! target visited with VisitingLed, one intent per step, ReturningLed only once every target is
 //! visited, home, EndLed; and what the simulator scored for it.
 
-use ciberrato::agent::AgentConfig;
+use ciberrato::agent::{AgentConfig, Tuning};
 use ciberrato::protocol::{Grid, Lab, Parameters};
 use ciberrato::sim::SimConfig;
 use ciberrato::tools::episode::{Episode, EpisodeResult, run_episode_observed};
@@ -28,6 +28,11 @@ fn one_target_lab() -> (Lab, Grid) {
 /// answer as it goes: never VisitingLed and ReturningLed switched on in one step, ReturningLed
 /// switched on only while the simulator has every target visited.
 fn run(lab: &(Lab, Grid), positions: Vec<u32>, seed: u64) -> EpisodeResult {
+    run_tuned(lab, positions, seed, Tuning::default())
+}
+
+/// [`run`] with the agents' tuning.
+fn run_tuned(lab: &(Lab, Grid), positions: Vec<u32>, seed: u64, tuning: Tuning) -> EpisodeResult {
     let episode = Episode {
         sim: SimConfig {
             lab: lab.0.clone(),
@@ -42,6 +47,7 @@ fn run(lab: &(Lab, Grid), positions: Vec<u32>, seed: u64) -> EpisodeResult {
         positions,
         agent: AgentConfig {
             seed,
+            tuning,
             ..AgentConfig::default()
         },
         record_trajectories: false,
@@ -132,4 +138,34 @@ fn a_one_target_lab_still_ends_with_the_return_home() {
         let result = run(&one_target_lab(), vec![pos], 9);
         assert_mission(&result, "1");
     }
+}
+
+/// `labgen --home-area --seed 1001`'s lab 75: the way from the beacon's target back to start 3
+/// is long and known, and the short ways through what the robot has not seen are walled off.
+fn long_way_home_lab() -> (Lab, Grid) {
+    let config = LabGenConfig {
+        home_area_probability: 1.0,
+        ..LabGenConfig::default()
+    };
+    generate(13_247_537_272_819_813_622, &config).expect("lab")
+}
+
+#[test]
+fn the_way_home_keeps_to_ground_the_robot_has_seen() {
+    for seed in [1, 4, 5] {
+        let result = run(&long_way_home_lab(), vec![3], seed);
+        assert_mission(&result, "11");
+    }
+    // Planning through the unknown as if it were free, the robot tries one short way after
+    // another until its time runs out.
+    let mut optimistic = Tuning::default();
+    optimistic.plan.home_unknown_weight = 1.0;
+    let away = [1, 4, 5]
+        .into_iter()
+        .filter(|&seed| {
+            let result = run_tuned(&long_way_home_lab(), vec![3], seed, optimistic.clone());
+            result.robots[0].returned && result.robots[0].home_distance > 0.5
+        })
+        .count();
+    assert!(away >= 2, "{away} of 3 ended away from home");
 }

@@ -18,7 +18,7 @@ use crate::agent::memory::{Errand, FinishPhase, Memory};
 use crate::agent::mission::Home;
 use crate::agent::motion::Command;
 use crate::agent::percept::{Percept, wrap_angle};
-use crate::agent::planner::{PlanGoal, Planner};
+use crate::agent::planner::{PlanGoal, PlanTuning, Planner};
 
 #[derive(Debug, Default)]
 pub struct Plan {
@@ -52,6 +52,8 @@ pub struct Plan {
     sweep_goal: Option<((f64, f64), u32)>,
     /// Searches run (the tests count replans by it).
     plans: u64,
+    /// The planner's tuning with `plan.home_unknown_weight` for the way home, made on first use.
+    home_tuning: Option<PlanTuning>,
 }
 
 /// Distance from a point to a segment.
@@ -302,7 +304,17 @@ impl Plan {
                 self.planner
                     .plan_sweep(&m.map, start, goal, &m.tuning.planner, &m.sweep)
             }
-            _ => self.planner.plan(&m.map, start, goal, &m.tuning.planner),
+            _ => {
+                let t = if Plan::keeps_to_seen_ground(m) {
+                    &*self.home_tuning.get_or_insert_with(|| PlanTuning {
+                        unknown_weight: m.tuning.plan.home_unknown_weight,
+                        ..m.tuning.planner.clone()
+                    })
+                } else {
+                    &m.tuning.planner
+                };
+                self.planner.plan(&m.map, start, goal, t)
+            }
         };
         self.sweep_exhausted = matches!(goal, PlanGoal::Sweep { .. }) && planned.is_none();
         match planned {
@@ -326,6 +338,20 @@ impl Plan {
                 self.retry_at = m.cycle.saturating_add(m.tuning.plan.period);
             }
         }
+    }
+
+    /// On the way home the path keeps to ground the map has seen (`plan.home_unknown_weight`),
+    /// unless something the map does not hold came close within `plan.home_unknown_memory`
+    /// cycles, which only a way round through the unknown avoids. A robot that has heard a
+    /// team-mate plans as before: the way it knows is where team-mates drive and park, and
+    /// keeping to it cost teams visits of target 0 (docs/mission.md).
+    fn keeps_to_seen_ground(m: &Memory) -> bool {
+        let t = &m.tuning.plan;
+        m.errand == Errand::Home
+            && t.home_unknown_weight != 1.0
+            && !m.team_mate_heard
+            && m.close_call_at
+                .is_none_or(|c| m.cycle.saturating_sub(c) > t.home_unknown_memory)
     }
 
     /// A sweep candidate headed for `home_search.give_up_cycles` without being reached lies beyond a
@@ -671,5 +697,53 @@ mod tests {
         let goal = m.map.cell_of(x, y);
         assert!(!m.map.observed(goal));
         assert!(m.pose.distance_to(x, y) >= m.tuning.plan.frontier_distance);
+    }
+
+    /// Seen floor in the band of half-width 0.5 along the segment from `a` to `b`.
+    fn seen_floor(m: &mut Memory, a: (f64, f64), b: (f64, f64)) {
+        let steps = ((b.0 - a.0).hypot(b.1 - a.1) / 0.1).ceil() as i32;
+        for i in 0..=steps {
+            let f = f64::from(i) / f64::from(steps);
+            let (x, y) = (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1));
+            for d in [-0.5, -0.25, 0.0, 0.25, 0.5] {
+                for c in [m.map.cell_of(x + d, y), m.map.cell_of(x, y + d)] {
+                    if !m.map.observed(c) {
+                        m.map.add(c, -1);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_way_home_keeps_to_seen_ground_until_something_unmapped_comes_close() {
+        // The robot 6 east of its start; the floor it drove on is a detour 3 north of the
+        // straight way home (12 against 6), and nothing of the straight way has been seen.
+        let scene = Scene::new(5).build();
+        let mut m = scene.memory();
+        m.errand = Errand::Home;
+        m.pose = Pose {
+            x: 6.0,
+            ..Pose::default()
+        };
+        seen_floor(&mut m, (6.0, 0.0), (6.0, 3.0));
+        seen_floor(&mut m, (6.0, 3.0), (0.0, 3.0));
+        seen_floor(&mut m, (0.0, 3.0), (0.0, 0.0));
+        let highest = |b: &Plan| b.path().iter().map(|&(_, y)| y).fold(f64::MIN, f64::max);
+        let mut b = Plan::new();
+        assert!(b.wants_control(&scene.percept(), &m));
+        assert!(highest(&b) > 2.5, "by the detour: {:?}", b.path());
+        // A close call: something the map does not hold is in the way (a team-mate, say), and
+        // the straight way through the unknown is tried.
+        m.cycle = 200;
+        m.close_call_at = Some(200);
+        let mut b = Plan::new();
+        assert!(b.wants_control(&scene.percept(), &m));
+        assert!(highest(&b) < 0.5, "straight: {:?}", b.path());
+        // Long after it, the known way again.
+        m.cycle = 200 + m.tuning.plan.home_unknown_memory + 1;
+        let mut b = Plan::new();
+        assert!(b.wants_control(&scene.percept(), &m));
+        assert!(highest(&b) > 2.5, "by the detour again: {:?}", b.path());
     }
 }

@@ -53,6 +53,23 @@ impl Planner {
                     .resize(self.factor.len() + window.width as usize, 1.0),
             }
         }
+        if t.unknown_weight != 1.0 {
+            self.weigh_unknown(map, window, t.unknown_weight as f32);
+        }
+    }
+
+    /// Multiply the factor of every unobserved cell of the window by `weight`.
+    fn weigh_unknown(&mut self, map: &OccupancyMap, window: &Window, weight: f32) {
+        let width = window.width as usize;
+        for (i, factor) in self.factor.iter_mut().enumerate() {
+            let cell = (
+                window.lo.0 + (i % width) as i32,
+                window.lo.1 + (i / width) as i32,
+            );
+            if !map.observed(cell) {
+                *factor *= weight;
+            }
+        }
     }
 
     /// Bring the cost field up to date with the map: from scratch for a new map or tuning,

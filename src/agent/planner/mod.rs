@@ -130,6 +130,10 @@ pub struct PlanTuning {
     /// An unreachable point goal gives the path to the reachable cell nearest it (not within
     /// `hard_clearance` of an obstacle) instead of no path.
     pub nearest_fallback: bool,
+    /// Cost factor of an unobserved cell (1 = optimistic: unknown space is free). Above 1 a
+    /// path keeps to ground the map has seen unless the way through the unknown is that much
+    /// shorter.
+    pub unknown_weight: f64,
 }
 
 impl Default for PlanTuning {
@@ -154,6 +158,7 @@ impl Default for PlanTuning {
             window_margin: 6,
 
             nearest_fallback: true,
+            unknown_weight: 1.0,
         }
     }
 }

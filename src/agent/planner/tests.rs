@@ -493,3 +493,37 @@ fn a_flood_that_meets_cells_already_found_open_leads_somewhere_too() {
     flood.reset();
     assert!(!flood.leads_somewhere(&m, (2, 2), 16));
 }
+
+#[test]
+fn an_unknown_weight_keeps_the_path_to_seen_ground_unless_the_unknown_is_much_shorter() {
+    // Known floor round the left, top and right; the short way, straight up from the start
+    // to the goal, crosses unknown cells.
+    let m = grid(&[
+        "#########",
+        "#.......#", // row 6: the goal at (4, 6)
+        "#.#   #.#",
+        "#.#   #.#",
+        "#.#   #.#",
+        "#.#   #.#",
+        "#.......#", // row 1: the start at (4, 1)
+        "#########",
+    ]);
+    let mut p = Planner::new();
+    let goal = PlanGoal::Point { x: 4.5, y: 6.5 };
+    let through = |t: &PlanTuning, p: &mut Planner| {
+        let path = p.plan(&m, (4.5, 1.5), goal, t).expect("a path");
+        cells(&m, &path).iter().filter(|&&c| !m.observed(c)).count()
+    };
+    assert!(through(&bare(), &mut p) > 0, "optimistic: straight up");
+    let careful = PlanTuning {
+        unknown_weight: 3.0,
+        ..bare()
+    };
+    assert_eq!(through(&careful, &mut p), 0, "round by the seen floor");
+    // Straight up costs 13 at weight 3 and 7 at weight 1.5; the way round costs 11.
+    let mild = PlanTuning {
+        unknown_weight: 1.5,
+        ..bare()
+    };
+    assert!(through(&mild, &mut p) > 0, "still straight up");
+}
