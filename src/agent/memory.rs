@@ -208,8 +208,11 @@ pub struct HomeSearch {
     /// No one told of a home area and the first search ran out of time with candidates left
     /// (at this cycle): the question stays open until a second search after the beacons.
     pub unsettled_at: Option<u32>,
-    /// The cycle the search after the beacons began.
+    /// The cycle the search after the beacons began, when it had to fit in the time left.
     pub again_since: Option<u32>,
+    /// The cycle the search after the beacons began (its candidates are new: see
+    /// `HomeSearchTuning::again_unseen_reach`).
+    pub again_at: Option<u32>,
 }
 
 /// Where the goal (beacon) is, relative to the robot, this cycle.
@@ -497,9 +500,14 @@ impl Memory {
         if !(over_budget || exhausted) {
             return true;
         }
-        // Only a robot alone: in a team the second search cost more time than it won (robot 1
-        // tells the robots near it, and congestion leaves less time after the beacons).
-        if unknown && !exhausted && !self.team_mate_heard {
+        // Out of time with candidates left, or out of candidates with much of the disc never
+        // seen: only a robot alone, as in a team the second search cost more time than it won
+        // (robot 1 tells the robots near it, and congestion leaves less time after the beacons).
+        if unknown && self.home_search.unsettled_at.is_some() {
+            // Settled nothing, for good: what the robot sees later does not undo it.
+            return false;
+        }
+        if unknown && !self.team_mate_heard && (!exhausted || self.much_hidden()) {
             self.home_search.unsettled_at.get_or_insert(self.cycle);
             return false;
         }
@@ -510,6 +518,17 @@ impl Memory {
             self.home_search.deferred = true;
         }
         false
+    }
+
+    /// More of the disc round the start than `home_search.hidden_area` was never seen, nor
+    /// floor next to it, inside any lab the covered ground allows.
+    fn much_hidden(&self) -> bool {
+        let t = &self.tuning.planner;
+        let inside = |x: f64, y: f64| {
+            self.covered
+                .is_none_or(|c| c.admits(x, y, &t.lab_sizes, t.lab_size_slack))
+        };
+        self.sweep.hidden_area(inside) > self.tuning.home_search.hidden_area
     }
 
     /// The search round the start once the beacons are done, for a home area heard of but not
@@ -529,6 +548,7 @@ impl Memory {
         if !self.home_search.again {
             // What was covered long ago rests on an older pose estimate.
             self.home_search.again = true;
+            self.home_search.again_at = Some(self.cycle);
             self.home_search.exhausted = 0;
             self.sweep.uncover();
         }
@@ -628,6 +648,7 @@ impl Memory {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agent::map::{MapTuning, OccupancyMap};
 
     #[test]
     fn visited_grid_counts_entries_not_dwell_or_border_jitter() {
@@ -698,6 +719,35 @@ mod tests {
             "nothing found the second time either"
         );
         assert!(matches!(errand, Errand::Announce { .. }), "{errand:?}");
+    }
+
+    #[test]
+    fn a_search_out_of_candidates_settles_nothing_while_much_round_the_start_is_unseen() {
+        let map = OccupancyMap::new(MapTuning::default());
+        // Nothing seen: the whole disc round the start is hidden.
+        let mut m = lone_robot(1800);
+        m.decide_errand();
+        m.sweep.refresh(&map, m.tuning.home_search.clearance, 1.0);
+        m.home_search.exhausted = 1;
+        m.cycle += 1;
+        assert_eq!(m.decide_errand(), Errand::Beacon(0));
+        assert_eq!(m.mission.home(), Home::Unknown);
+        assert_eq!(m.home_search.unsettled_at, Some(m.cycle));
+        // Later sight of the disc does not undo it.
+        m.sweep
+            .refresh(&map, m.tuning.home_search.clearance, f64::INFINITY);
+        m.cycle += 1;
+        assert_eq!(m.decide_errand(), Errand::Beacon(0));
+        assert_eq!(m.mission.home(), Home::Unknown);
+        // With nothing hidden (every cell counted as seen), running out of candidates settles it.
+        let mut m = lone_robot(1800);
+        m.decide_errand();
+        m.sweep
+            .refresh(&map, m.tuning.home_search.clearance, f64::INFINITY);
+        m.home_search.exhausted = 1;
+        m.cycle += 1;
+        assert_eq!(m.decide_errand(), Errand::Beacon(0));
+        assert_eq!(m.mission.home(), Home::Absent);
     }
 
     #[test]

@@ -356,9 +356,16 @@ impl Agent {
             }
             memory::Errand::SearchHome
                 if p.cycle.is_multiple_of(m.tuning.plan.period.max(1))
-                    || m.home_search.started == Some(p.cycle) =>
+                    || m.home_search.started == Some(p.cycle)
+                    || m.home_search.again_at == Some(p.cycle) =>
             {
-                m.sweep.refresh(&m.map, m.tuning.home_search.clearance);
+                let t = &m.tuning.home_search;
+                let reach = if m.home_search.again {
+                    t.again_unseen_reach
+                } else {
+                    t.unseen_reach
+                };
+                m.sweep.refresh(&m.map, t.clearance, reach);
             }
             _ => {}
         }

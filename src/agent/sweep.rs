@@ -14,9 +14,6 @@ use super::map::OccupancyMap;
 /// Side of a sweep cell (units).
 const CELL: f64 = 0.5;
 
-/// An unobserved cell is a candidate only this close to observed free floor (units).
-const UNSEEN_REACH: f64 = 1.0;
-
 /// The candidate grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
@@ -27,6 +24,8 @@ pub struct Sweep {
     /// Seen (or next to seen floor) with no obstacle within the clearance, as of the last
     /// `refresh`.
     clear: Vec<bool>,
+    /// Within the radius, neither seen nor next to seen floor, as of the last `refresh`.
+    hidden: Vec<bool>,
 }
 
 impl Sweep {
@@ -44,6 +43,7 @@ impl Sweep {
             half,
             covered: vec![false; side * side],
             clear: vec![true; side * side],
+            hidden: vec![false; side * side],
         }
     }
 
@@ -94,19 +94,24 @@ impl Sweep {
         }
     }
 
-    /// Recompute which cells the map has shown (or nearly) and are far enough from its
-    /// obstacles (a few hundred thousand cell reads: the caller spaces the calls out).
-    pub fn refresh(&mut self, map: &OccupancyMap, clearance: f64) {
+    /// Recompute which cells the map has shown, or lie within `unseen_reach` of floor it has
+    /// shown (infinite: every cell), and are far enough from its obstacles (a few hundred
+    /// thousand cell reads: the caller spaces the calls out).
+    pub fn refresh(&mut self, map: &OccupancyMap, clearance: f64, unseen_reach: f64) {
         let size = map.cell_size();
         let reach = (clearance / size).ceil() as i32;
-        let near = (UNSEEN_REACH / size).ceil() as i32;
+        let anywhere = !unseen_reach.is_finite();
+        let near = if anywhere {
+            0
+        } else {
+            (unseen_reach.max(0.0) / size).ceil() as i32
+        };
         for index in 0..self.clear.len() {
             let (x, y) = self.centre(index);
             let (cx, cy) = map.cell_of(x, y);
-            // Floor the IR has not shown yet counts only next to floor it has shown: what lies
-            // farther is behind a wall or outside the lab as often as not.
             let seen = || {
-                map.observed((cx, cy))
+                anywhere
+                    || map.observed((cx, cy))
                     || (-near..=near).any(|dy| {
                         (-near..=near).any(|dx| {
                             let c = (cx + dx, cy + dy);
@@ -122,11 +127,29 @@ impl Sweep {
                     })
                 })
             };
-            let open = x.hypot(y) <= self.radius && seen() && clear();
+            let within = x.hypot(y) <= self.radius;
+            let seen = within && seen();
+            let open = seen && clear();
             if let Some(c) = self.clear.get_mut(index) {
                 *c = open;
             }
+            if let Some(h) = self.hidden.get_mut(index) {
+                *h = within && !seen;
+            }
         }
+    }
+
+    /// The area (units²) of the cells within the radius, not passed, that the last `refresh`
+    /// found neither shown nor near floor shown, among those where `inside` holds.
+    pub fn hidden_area(&self, inside: impl Fn(f64, f64) -> bool) -> f64 {
+        let cells = (0..self.hidden.len())
+            .filter(|&i| self.hidden[i] && !self.covered.get(i).copied().unwrap_or(true))
+            .filter(|&i| {
+                let (x, y) = self.centre(i);
+                inside(x, y)
+            })
+            .count();
+        cells as f64 * CELL * CELL
     }
 
     /// A home area could be centred at (x, y): within the radius, not covered, clear (as of the
@@ -179,14 +202,14 @@ mod tests {
     fn cells_near_obstacles_or_far_from_seen_floor_are_no_candidates() {
         let mut map = OccupancyMap::new(MapTuning::default());
         let mut s = Sweep::new(5.0);
-        s.refresh(&map, 1.5);
+        s.refresh(&map, 1.5, 1.0);
         assert!(!s.is_candidate(2.0, 0.0), "nothing seen yet");
         // Floor seen free from x = −1 to x = 5 along y = 0.
         for i in -4..20 {
             let c = map.cell_of(f64::from(i) * 0.25, 0.0);
             map.add(c, -3);
         }
-        s.refresh(&map, 1.5);
+        s.refresh(&map, 1.5, 1.0);
         assert!(s.is_candidate(2.0, 0.0));
         assert!(s.is_candidate(2.0, 0.9), "next to seen floor");
         assert!(!s.is_candidate(2.0, 2.0), "far from seen floor");
@@ -194,9 +217,37 @@ mod tests {
         for j in -20..20 {
             map.add(map.cell_of(3.0, f64::from(j) * 0.25), 12);
         }
-        s.refresh(&map, 1.5);
+        s.refresh(&map, 1.5, 1.0);
         assert!(!s.is_candidate(2.0, 0.0), "1 from the wall");
         assert!(!s.is_candidate(4.0, 0.0), "1 from the wall, the other side");
         assert!(s.is_candidate(1.0, 0.0), "2 from the wall");
+    }
+
+    #[test]
+    fn floor_never_seen_is_hidden_and_a_candidate_only_when_the_reach_is_unbounded() {
+        let mut map = OccupancyMap::new(MapTuning::default());
+        for i in -4..20 {
+            let c = map.cell_of(f64::from(i) * 0.25, 0.0);
+            map.add(c, -3);
+        }
+        let mut s = Sweep::new(5.0);
+        s.refresh(&map, 1.5, 1.0);
+        assert!(!s.is_candidate(2.0, 3.0), "far from seen floor");
+        // The disc (78.5) less the band within 1 of the seen floor.
+        let all = s.hidden_area(|_, _| true);
+        assert!((50.0..72.0).contains(&all), "{all}");
+        let west = s.hidden_area(|x, _| x < 0.0);
+        assert!(
+            west > 0.0 && west < all,
+            "only where `inside` holds: {west} of {all}"
+        );
+        s.cover(0.0, 3.0, 1.2);
+        assert!(
+            s.hidden_area(|_, _| true) < all,
+            "passed cells are not hidden"
+        );
+        s.refresh(&map, 1.5, f64::INFINITY);
+        assert!(s.is_candidate(2.0, 3.0), "anywhere within the radius");
+        assert_eq!(s.hidden_area(|_, _| true), 0.0);
     }
 }

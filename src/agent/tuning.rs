@@ -432,6 +432,16 @@ pub struct HomeSearchTuning {
     /// beacons (the way back to the start, then to a target to light ReturningLed if none).
     pub again_cycles: u32,
     pub again_time_factor: f64,
+    /// An unseen cell is a candidate only this close to floor the map has shown (what lies
+    /// farther is behind a wall or outside the lab as often as not)...
+    pub unseen_reach: f64,
+    /// ...but anywhere in the second search (infinite), when the way round a wall is worth its
+    /// time.
+    pub again_unseen_reach: f64,
+    /// A lone robot's first search that ran out of candidates while more than this much of the
+    /// disc round the start (units², inside any lab of the classic sizes) was never seen, nor
+    /// floor next to it, settles nothing either: the home area may lie behind a wall.
+    pub hidden_area: f64,
 }
 
 impl Default for HomeSearchTuning {
@@ -444,6 +454,9 @@ impl Default for HomeSearchTuning {
             give_up_cycles: 25,
             again_cycles: 300,
             again_time_factor: 2.0,
+            unseen_reach: 1.0,
+            again_unseen_reach: f64::INFINITY,
+            hidden_area: 5.0,
         }
     }
 }

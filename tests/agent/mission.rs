@@ -169,3 +169,25 @@ fn the_way_home_keeps_to_ground_the_robot_has_seen() {
         .count();
     assert!(away >= 2, "{away} of 3 ended away from home");
 }
+
+/// `labgen --home-area --seed 1002`'s lab 10: start 2 lies in a pocket whose wall hides the
+/// home area, 5.3 away, from everything the robot sees round its start.
+fn home_behind_a_wall_lab() -> (Lab, Grid) {
+    let config = LabGenConfig {
+        home_area_probability: 1.0,
+        ..LabGenConfig::default()
+    };
+    generate(223_760_112_886_319_752, &config).expect("lab")
+}
+
+#[test]
+fn a_lone_robot_whose_search_saw_little_searches_again_after_the_beacon() {
+    // Its first search runs out of candidates with most of the disc round its start unseen: that
+    // settles nothing, and the search after the beacon goes round the wall. Without the rule
+    // (`home_search.hidden_area` infinite) the robot took it there was no home area and lit
+    // ReturningLed at the beacon in 8 of the 10 seeds 1..=10; with it, 9 of 10 complete.
+    for seed in [2, 3, 5] {
+        let result = run(&home_behind_a_wall_lab(), vec![2], seed);
+        assert_mission(&result, "11");
+    }
+}
