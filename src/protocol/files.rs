@@ -4,12 +4,10 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-use quick_xml::events::BytesStart;
-
 use super::error::DecodeError;
 use super::number::{write_g, write_shortest, write_u64};
 use super::types::{Beacon, Grid, GridPosition, Lab, Parameters, Target, Wall};
-use super::xml::{self, FILE_LIMITS, Node};
+use super::xml::{self, Element, FILE_LIMITS, Node};
 
 /// Lab defaults of spec §8.1.
 const DEFAULT_LAB_NAME: &str = "NO NAMED LAB";
@@ -317,7 +315,7 @@ fn lab_node(
 }
 
 /// The `<Lab Name Width Height>` attributes.
-fn lab_attributes(lab: &mut Lab, start: &BytesStart<'_>, offset: usize) -> Result<(), DecodeError> {
+fn lab_attributes(lab: &mut Lab, start: &Element<'_>, offset: usize) -> Result<(), DecodeError> {
     xml::for_each_attr(start, offset, |key, value| {
         match key {
             "Name" => lab.name = value.to_string(),
@@ -330,7 +328,7 @@ fn lab_attributes(lab: &mut Lab, start: &BytesStart<'_>, offset: usize) -> Resul
 }
 
 /// A `<Beacon X Y Height>` (each 0 when absent).
-fn beacon(start: &BytesStart<'_>, offset: usize) -> Result<Beacon, DecodeError> {
+fn beacon(start: &Element<'_>, offset: usize) -> Result<Beacon, DecodeError> {
     let name = xml::name(start);
     let mut beacon = Beacon {
         x: 0.0,
@@ -350,7 +348,7 @@ fn beacon(start: &BytesStart<'_>, offset: usize) -> Result<Beacon, DecodeError> 
 }
 
 /// A `<Target X Y Radius>` (the radius defaults to spec §8.1's).
-fn target(start: &BytesStart<'_>, offset: usize) -> Result<Target, DecodeError> {
+fn target(start: &Element<'_>, offset: usize) -> Result<Target, DecodeError> {
     let name = xml::name(start);
     let mut target = Target {
         x: 0.0,
@@ -370,7 +368,7 @@ fn target(start: &BytesStart<'_>, offset: usize) -> Result<Target, DecodeError> 
 }
 
 /// A `<Corner X Y>` of the wall being read.
-fn corner(start: &BytesStart<'_>, offset: usize) -> Result<(f64, f64), DecodeError> {
+fn corner(start: &Element<'_>, offset: usize) -> Result<(f64, f64), DecodeError> {
     let name = xml::name(start);
     let (mut x, mut y) = (0.0, 0.0);
     xml::for_each_attr(start, offset, |key, value| {
@@ -385,7 +383,7 @@ fn corner(start: &BytesStart<'_>, offset: usize) -> Result<(f64, f64), DecodeErr
 }
 
 /// The walls of a `<Row Pos Height Pattern>` ([`expand_row`]).
-fn row(start: &BytesStart<'_>, offset: usize) -> Result<Vec<Wall>, DecodeError> {
+fn row(start: &Element<'_>, offset: usize) -> Result<Vec<Wall>, DecodeError> {
     let name = xml::name(start);
     let (mut pos, mut height, mut pattern) = (0i64, DEFAULT_WALL_HEIGHT, String::new());
     xml::for_each_attr(start, offset, |key, value| {

@@ -2,11 +2,12 @@
 //! them (unparsable numbers are 0, any unknown element fails the datagram).
 
 use super::{bad, client_text, root_name, unknown};
-use quick_xml::events::BytesStart;
 
 use crate::protocol::error::DecodeError;
 use crate::protocol::types::*;
-use crate::protocol::xml::{self, DATAGRAM_LIMITS, Node, lenient_f64, lenient_u32, parse_i64};
+use crate::protocol::xml::{
+    self, DATAGRAM_LIMITS, Element, Node, Walker, lenient_f64, lenient_u32, parse_i64,
+};
 
 /// At most this many sensor requests are kept from one Actions.
 const MAX_REQUESTS: usize = 256;
@@ -87,7 +88,7 @@ fn registration_from_text(text: &str) -> Result<Registration, DecodeError> {
 }
 
 /// What the root element registers: a robot, a robot beacon, a viewer or a panel.
-fn registration_root(start: &BytesStart<'_>, offset: usize) -> Result<Registration, DecodeError> {
+fn registration_root(start: &Element<'_>, offset: usize) -> Result<Registration, DecodeError> {
     let name = xml::name(start);
     Ok(match name {
         "Robot" => {
@@ -133,7 +134,7 @@ fn registration_root(start: &BytesStart<'_>, offset: usize) -> Result<Registrati
 /// than [`MAX_REQUESTS`] are); an Id that is no IR sensor is a bad value.
 fn ir_placement(
     robot: &mut RobotRegistration,
-    start: &BytesStart<'_>,
+    start: &Element<'_>,
     offset: usize,
 ) -> Result<(), DecodeError> {
     let (mut id, mut angle) = (None, None);
@@ -189,11 +190,15 @@ fn sensor_id(name: &str) -> SensorId {
 }
 
 fn actions_from_text(text: &str) -> Result<Actions, DecodeError> {
+    xml::read(|walker| actions_through(walker, text))
+}
+
+fn actions_through(walker: Walker, text: &str) -> Option<Result<Actions, DecodeError>> {
     let mut actions = Actions::default();
     // Depth of the innermost open `<Say>`, whose character data forms the text.
     let mut say_depth: Option<usize> = None;
     let mut root = String::new();
-    xml::walk(text, DATAGRAM_LIMITS, |node, depth, offset| {
+    let walked = walker.walk(text, DATAGRAM_LIMITS, |node, depth, offset| {
         let start = match node {
             Node::Open(start) => start,
             Node::Text(text) => {
@@ -243,7 +248,7 @@ fn actions_from_text(text: &str) -> Result<Actions, DecodeError> {
             _ => Err(unknown(&root, name)),
         }
     })?;
-    Ok(actions)
+    Some(walked.map(|()| actions))
 }
 
 pub fn decode_view_command(bytes: &[u8]) -> Result<ViewCommand, DecodeError> {

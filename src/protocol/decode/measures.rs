@@ -2,11 +2,10 @@
 
 use super::sim::score_attr;
 use super::{bad, flag, int, num, on_off, required, uint};
-use quick_xml::events::BytesStart;
 
 use crate::protocol::error::DecodeError;
 use crate::protocol::types::*;
-use crate::protocol::xml::{self, DATAGRAM_LIMITS, Node, datagram_text};
+use crate::protocol::xml::{self, DATAGRAM_LIMITS, Element, Node, Walker, datagram_text};
 
 /// At most this many BeaconSensor and Message elements are kept from one Measures.
 const MAX_REPEATED: usize = 256;
@@ -42,11 +41,15 @@ fn line_bits(value: &str) -> Option<[bool; 7]> {
 
 /// A Measures from its text: `Time` is required, unknown elements are skipped with their content.
 pub(super) fn measures_from_text(text: &str) -> Result<Measures, DecodeError> {
+    xml::read(|walker| measures_through(walker, text))
+}
+
+fn measures_through(walker: Walker, text: &str) -> Option<Result<Measures, DecodeError>> {
     let mut m = Measures::default();
     let mut time: Option<u32> = None;
     // What each open element is, by depth, so a child knows its parent.
     let mut stack: [MeasuresElement; 8] = [MeasuresElement::Other; 8];
-    xml::walk(text, DATAGRAM_LIMITS, |node, depth, offset| {
+    let walked = walker.walk(text, DATAGRAM_LIMITS, |node, depth, offset| {
         let start = match node {
             Node::Open(start) => start,
             Node::Text(text) => {
@@ -70,8 +73,10 @@ pub(super) fn measures_from_text(text: &str) -> Result<Measures, DecodeError> {
         }
         Ok(())
     })?;
-    m.time = required(time, "Measures", "Time")?;
-    Ok(m)
+    Some(walked.and_then(|()| {
+        m.time = required(time, "Measures", "Time")?;
+        Ok(m)
+    }))
 }
 
 /// Reads one element under `parent` (`None` for the root) into `m`, or `time` for the root;
@@ -80,7 +85,7 @@ fn element(
     m: &mut Measures,
     time: &mut Option<u32>,
     parent: Option<MeasuresElement>,
-    start: &BytesStart<'_>,
+    start: &Element<'_>,
     offset: usize,
 ) -> Result<MeasuresElement, DecodeError> {
     let name = xml::name(start);
@@ -120,7 +125,7 @@ fn element(
     }
 }
 
-fn leds(start: &BytesStart<'_>, offset: usize) -> Result<Leds, DecodeError> {
+fn leds(start: &Element<'_>, offset: usize) -> Result<Leds, DecodeError> {
     let name = xml::name(start);
     let mut leds = Leds::default();
     xml::for_each_attr(start, offset, |key, value| {
@@ -135,7 +140,7 @@ fn leds(start: &BytesStart<'_>, offset: usize) -> Result<Leds, DecodeError> {
     Ok(leds)
 }
 
-fn buttons(start: &BytesStart<'_>, offset: usize) -> Result<Buttons, DecodeError> {
+fn buttons(start: &Element<'_>, offset: usize) -> Result<Buttons, DecodeError> {
     let name = xml::name(start);
     let mut buttons = Buttons::default();
     xml::for_each_attr(start, offset, |key, value| {
@@ -152,7 +157,7 @@ fn buttons(start: &BytesStart<'_>, offset: usize) -> Result<Buttons, DecodeError
 /// Reads one child of `<Sensors>` into `m`; a kept `<Message>` collects the text inside it.
 fn sensor(
     m: &mut Measures,
-    start: &BytesStart<'_>,
+    start: &Element<'_>,
     offset: usize,
 ) -> Result<MeasuresElement, DecodeError> {
     match xml::name(start) {
@@ -186,7 +191,7 @@ fn sensor(
 }
 
 /// An `<IRSensor Id Value>` into its slot of `m.ir`; an Id beyond the slots is a bad value.
-fn ir_sensor(m: &mut Measures, start: &BytesStart<'_>, offset: usize) -> Result<(), DecodeError> {
+fn ir_sensor(m: &mut Measures, start: &Element<'_>, offset: usize) -> Result<(), DecodeError> {
     let name = xml::name(start);
     let (mut id, mut reading) = (None, None);
     xml::for_each_attr(start, offset, |key, value| {
@@ -208,7 +213,7 @@ fn ir_sensor(m: &mut Measures, start: &BytesStart<'_>, offset: usize) -> Result<
 }
 
 /// A `<BeaconSensor Id Value>`: a direction, or `NotVisible`.
-fn beacon_sensor(start: &BytesStart<'_>, offset: usize) -> Result<BeaconMeasure, DecodeError> {
+fn beacon_sensor(start: &Element<'_>, offset: usize) -> Result<BeaconMeasure, DecodeError> {
     let name = xml::name(start);
     let (mut id, mut reading) = (None, None);
     xml::for_each_attr(start, offset, |key, value| {
@@ -231,7 +236,7 @@ fn beacon_sensor(start: &BytesStart<'_>, offset: usize) -> Result<BeaconMeasure,
 }
 
 /// A `<GPS X Y [Dir]>`.
-fn gps(start: &BytesStart<'_>, offset: usize) -> Result<Gps, DecodeError> {
+fn gps(start: &Element<'_>, offset: usize) -> Result<Gps, DecodeError> {
     let name = xml::name(start);
     let (mut x, mut y, mut dir) = (None, None, None);
     xml::for_each_attr(start, offset, |key, value| {
@@ -253,7 +258,7 @@ fn gps(start: &BytesStart<'_>, offset: usize) -> Result<Gps, DecodeError> {
 /// A `<Message From>`: kept (and its text collected) while fewer than [`MAX_REPEATED`] are.
 fn message(
     m: &mut Measures,
-    start: &BytesStart<'_>,
+    start: &Element<'_>,
     offset: usize,
 ) -> Result<MeasuresElement, DecodeError> {
     let name = xml::name(start);
@@ -277,7 +282,7 @@ fn message(
 
 /// The attributes of a `<Score>`.
 fn read_score_attrs(
-    start: &BytesStart<'_>,
+    start: &Element<'_>,
     offset: usize,
     report: &mut ScoreReport,
 ) -> Result<(), DecodeError> {

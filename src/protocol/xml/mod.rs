@@ -1,6 +1,9 @@
 //! A small, bounded event walker over quick-xml shared by the datagram decoders and the file
 //! readers: it resolves entities, rejects malformed documents with a byte offset, caps nesting
-//! depth and element counts, and reports every element as an open/close pair.
+//! depth and element counts, and reports every element as an open/close pair. Datagrams in the
+//! plain subset real peers send take a faster scanner ([`simple`]) with the same events.
+
+mod simple;
 
 use std::borrow::Cow;
 
@@ -13,11 +16,23 @@ use super::error::DecodeError;
 /// What the walker reports to its visitor.
 pub(crate) enum Node<'e> {
     /// An opening tag (also emitted for `<x/>`, immediately followed by `Close`).
-    Open(&'e BytesStart<'e>),
+    Open(&'e Element<'e>),
     /// The end of the element opened last.
     Close,
     /// Character data, CDATA or a resolved entity inside the root element.
     Text(&'e str),
+}
+
+/// An opening tag: its name and attributes, read through [`name`] and [`for_each_attr`].
+pub(crate) enum Element<'e> {
+    /// From quick-xml.
+    Quick(&'e BytesStart<'e>),
+    /// From the plain-subset scanner: attributes as `(key, value)`, values as written (they
+    /// need no normalisation).
+    Plain {
+        name: &'e str,
+        attrs: &'e [(&'e str, &'e str)],
+    },
 }
 
 /// Limits and policies of one walk.
@@ -48,8 +63,50 @@ fn xml_error(offset: u64, message: impl std::fmt::Display) -> DecodeError {
     }
 }
 
-/// Walk `text`, calling `visit(node, depth, byte_offset)` for each node. `depth` is 0 for the
-/// root element. Stops at the end of the root in files (when `single_root` is false).
+/// The walker a [`read`] goes through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Walker {
+    /// The plain-subset scanner: fast, but it hands on, part way through, what it does not take.
+    Plain,
+    /// quick-xml: every document, every error with its offset.
+    General,
+}
+
+impl Walker {
+    /// Walks `text` as [`walk`] does; `None` when the plain scanner hands the text on, possibly
+    /// after `visit` has seen part of it.
+    pub(crate) fn walk<F>(
+        self,
+        text: &str,
+        limits: Limits,
+        mut visit: F,
+    ) -> Option<Result<(), DecodeError>>
+    where
+        F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
+    {
+        match self {
+            Walker::Plain => simple::walk(text, limits, &mut visit),
+            Walker::General => Some(walk(text, limits, visit)),
+        }
+    }
+}
+
+/// Reads a datagram with `read` through the plain scanner, and again from scratch through
+/// quick-xml where the scanner hands it on. Each call of `read` must start from a fresh state
+/// and give `None` only where its walk did.
+pub(crate) fn read<T>(
+    mut read: impl FnMut(Walker) -> Option<Result<T, DecodeError>>,
+) -> Result<T, DecodeError> {
+    match read(Walker::Plain) {
+        Some(result) => result,
+        None => read(Walker::General)
+            .unwrap_or_else(|| Err(xml_error(0, "the general walker handed a document on"))),
+    }
+}
+
+/// Walk `text` through quick-xml, calling `visit(node, depth, byte_offset)` for each node.
+/// `depth` is 0 for the root element. Stops at the end of the root in files (when
+/// `single_root` is false).
 pub(crate) fn walk<F>(text: &str, limits: Limits, mut visit: F) -> Result<(), DecodeError>
 where
     F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
@@ -77,7 +134,7 @@ where
                 }
                 elements += 1;
                 check_open(limits, elements, depth, start_offset)?;
-                visit(Node::Open(start), depth, offset)?;
+                visit(Node::Open(&Element::Quick(start)), depth, offset)?;
                 if matches!(event, Event::Empty(_)) {
                     visit(Node::Close, depth, offset)?;
                 } else {
@@ -170,13 +227,22 @@ pub(crate) fn is_xml_space(c: char) -> bool {
 /// Call `f(name, value)` for every attribute of `start`, in document order, with entities
 /// resolved.
 pub(crate) fn for_each_attr<F>(
-    start: &BytesStart<'_>,
+    start: &Element<'_>,
     offset: usize,
     mut f: F,
 ) -> Result<(), DecodeError>
 where
     F: FnMut(&str, &str) -> Result<(), DecodeError>,
 {
+    let start = match start {
+        Element::Quick(start) => start,
+        Element::Plain { attrs, .. } => {
+            for &(key, value) in *attrs {
+                f(key, value)?;
+            }
+            return Ok(());
+        }
+    };
     for attr in start.attributes() {
         let attr = attr.map_err(|e| xml_error(offset as u64, e))?;
         // Short values without entities or line breaks need no normalisation; checking that
@@ -198,8 +264,11 @@ where
 }
 
 /// The element's name as written.
-pub(crate) fn name<'b>(start: &'b BytesStart<'_>) -> &'b str {
-    start.name().0
+pub(crate) fn name<'b>(start: &'b Element<'_>) -> &'b str {
+    match start {
+        Element::Quick(start) => start.name().0,
+        Element::Plain { name, .. } => name,
+    }
 }
 
 /// Strict number parsing of simulator output and files: white space trimmed, a decimal comma
