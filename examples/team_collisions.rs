@@ -9,6 +9,8 @@
 //! left, `return`); the nearest robot within 1.6 (`parked` once finished); the behaviour that
 //! chose the command which ran into it; the cycle band; the distance from its own start.
 //! `VERBOSE=1` also prints one line per collision: speeds, the nearest robot's bearing and IR.
+//! It also splits the cycles before target 0 by behaviour, and by whether another robot is
+//! within 1.6, for the robots that got there after cycle 900 or never and for the others.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -29,6 +31,10 @@ struct Tally {
     failures: BTreeMap<String, u32>,
     /// Robot-cycles by the behaviour in control, before the robot ended.
     control: BTreeMap<String, u32>,
+    /// Robot-cycles before target 0 by the behaviour in control, of robots that reached it
+    /// after cycle 900 or never (`slow`) and of the others.
+    slow: BTreeMap<String, u32>,
+    fast: BTreeMap<String, u32>,
     collisions: u32,
     robot_runs: u32,
 }
@@ -66,6 +72,17 @@ fn main() -> anyhow::Result<()> {
     for (k, v) in &tally.control {
         let share = 100.0 * f64::from(*v) / f64::from(cycles.max(1));
         println!("{v:8} {share:5.1}% of robot-cycles: {k}");
+    }
+    for (title, table) in [
+        ("slow to target 0", &tally.slow),
+        ("the others", &tally.fast),
+    ] {
+        let cycles: u32 = table.values().sum();
+        println!("before target 0, {title}: {cycles} robot-cycles");
+        for (k, v) in table {
+            let share = 100.0 * f64::from(*v) / f64::from(cycles.max(1));
+            println!("{v:8} {share:5.1}%: {k}");
+        }
     }
     for (k, v) in &tally.failures {
         println!("{v:6} failures: {k}");
@@ -111,6 +128,9 @@ fn run(
     sim.step();
     sim.start();
     let mut counts: BTreeMap<u32, u32> = BTreeMap::new();
+    // Per robot: the behaviours in control before target 0, and the cycle it got there.
+    let mut seeking: BTreeMap<u32, BTreeMap<String, u32>> = BTreeMap::new();
+    let mut reached: BTreeMap<u32, u32> = BTreeMap::new();
     // Per robot: cycles of the last 600 spent within 1.6 of a parked (finished) robot.
     let mut by_parked: BTreeMap<u32, u32> = BTreeMap::new();
     let last_from = sim.params().sim_time.saturating_sub(600);
@@ -138,6 +158,17 @@ fn run(
             }
         }
         let robots: Vec<RobotSnapshot> = sim.robots().collect();
+        for (p, agent, _) in &agents {
+            let Some(r) = robots.iter().find(|r| r.id == *p) else {
+                continue;
+            };
+            if r.score.visited_mask.starts_with('1') {
+                reached.entry(*p).or_insert(sim.time());
+            } else {
+                let name = near_name(agent.active_behaviour().unwrap_or("none"), r, &robots);
+                *seeking.entry(*p).or_default().entry(name).or_default() += 1;
+            }
+        }
         if sim.time() >= last_from {
             for r in &robots {
                 if robots.iter().any(|o| {
@@ -166,6 +197,17 @@ fn run(
         }
     }
     let end: Vec<RobotSnapshot> = sim.robots().collect();
+    for (p, table) in seeking {
+        let slow = reached.get(&p).is_none_or(|&t| t > 900);
+        let into = if slow {
+            &mut tally.slow
+        } else {
+            &mut tally.fast
+        };
+        for (k, v) in table {
+            *into.entry(k).or_default() += v;
+        }
+    }
     for r in &end {
         let failure = if !r.score.visited_mask.starts_with('1') {
             "target 0 missed"
@@ -226,6 +268,12 @@ fn cut_off(lab: &Lab, end: &[RobotSnapshot], r: &RobotSnapshot, goal: (f64, f64)
         });
     }
     open(lab) && !open(&blocked)
+}
+
+/// The behaviour's name, with whether another robot is within 1.6.
+fn near_name(behaviour: &str, r: &RobotSnapshot, robots: &[RobotSnapshot]) -> String {
+    let near = nearest(r, robots).is_some_and(|(d, _)| d < 1.6);
+    format!("{behaviour}{}", if near { " near a robot" } else { "" })
 }
 
 fn nearest<'a>(r: &RobotSnapshot, robots: &'a [RobotSnapshot]) -> Option<(f64, &'a RobotSnapshot)> {
