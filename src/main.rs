@@ -69,8 +69,7 @@ fn main() -> ExitCode {
             Command::Run(args) => cli::run::run(args).await,
             Command::Sim(args) => cli::sim::sim(args).await,
             Command::Stress(args) => cli::stress::stress(args).await,
-            // CPU-bound on its own threads; blocking the main future is harmless here.
-            Command::Eval(args) => cli::eval::eval(args),
+            Command::Eval(args) => cli::eval::eval(args).await,
             Command::Labgen(args) => cli::labgen::labgen(args),
             Command::Score(args) => cli::score::score(args),
             Command::Variants(args) => cli::variants::variants(args),

@@ -4,18 +4,21 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use ciberrato::agent::{Challenge, parse_behaviours};
 use ciberrato::tools::eval::{
-    EvalConfig, LabCase, eval_parameters, load_cases, run_count, run_eval, versus_lone,
+    EvalConfig, Interrupted, LabCase, eval_parameters, load_cases, run_count, run_eval_until,
+    versus_lone_until,
 };
 use ciberrato::tools::shard::{Shard, read_json};
 
-use super::write_json;
+use super::{shutdown, write_json};
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
@@ -79,16 +82,33 @@ pub struct EvalArgs {
     merge: Vec<PathBuf>,
 }
 
-/// Runs the evaluation, writes its JSON, prints its table and timing unless quiet.
-pub fn eval(args: EvalArgs) -> Result<ExitCode> {
+/// Runs the evaluation, writes its JSON, prints its table and timing unless quiet. SIGINT and
+/// SIGTERM start no further run: the report of the runs made is written, and the exit code is
+/// [`shutdown::INTERRUPTED`].
+pub async fn eval(args: EvalArgs) -> Result<ExitCode> {
     if !args.merge.is_empty() {
         return merge(&args);
     }
+    let stop = Arc::new(AtomicBool::new(false));
+    let shutdown = shutdown::signal_token()?;
+    let on_signal = Arc::clone(&stop);
+    let watcher = tokio::spawn(async move {
+        shutdown.cancelled().await;
+        on_signal.store(true, Ordering::Relaxed);
+    });
+    // The sweep runs on threads of its own; this thread serves the signals meanwhile.
+    let result = tokio::task::spawn_blocking(move || sweep(&args, &stop)).await;
+    watcher.abort();
+    result.context("the evaluation's thread panicked")?
+}
+
+/// The sweep of `eval`, stopping early once `stop` is set.
+fn sweep(args: &EvalArgs, stop: &AtomicBool) -> Result<ExitCode> {
     let Some(labs_path) = &args.labs else {
         bail!("--labs is required");
     };
     if let Some(challenge) = args.challenge {
-        return eval_challenge(&args, labs_path, challenge);
+        return eval_challenge(args, labs_path, challenge, stop);
     }
     let behaviours = match &args.behaviours {
         Some(list) => parse_behaviours(list)?,
@@ -110,19 +130,28 @@ pub fn eval(args: EvalArgs) -> Result<ExitCode> {
         group_by: args.group_by.clone(),
         shard: args.shard,
     };
-    let bar = progress_bar(args.quiet, run_count(&config) as u64);
+    if args.versus_lone && config.robots < 2 {
+        bail!("--versus-lone needs --robots 2 or more");
+    }
+    let runs = run_count(&config);
+    tracing::info!("eval: {runs} runs on {} thread(s)", config.jobs);
+    let bar = progress_bar(args.quiet, runs as u64);
     let started = std::time::Instant::now();
-    let mut report = run_eval(&config, &|done, _| bar.set_position(done as u64))?;
+    let mut report = run_eval_until(&config, &|done, _| bar.set_position(done as u64), stop)?;
     bar.finish_and_clear();
-    if args.versus_lone {
-        if config.robots < 2 {
-            bail!("--versus-lone needs --robots 2 or more");
-        }
-        let bar = progress_bar(args.quiet, lone_run_count(&config) as u64);
-        report.versus_lone = Some(versus_lone(&config, &report, &|done, _| {
-            bar.set_position(done as u64)
-        })?);
+    if args.versus_lone && report.interrupted.is_none() {
+        let lone_runs = lone_run_count(&config);
+        let bar = progress_bar(args.quiet, lone_runs as u64);
+        let progress = |done, _| bar.set_position(done as u64);
+        report.versus_lone = versus_lone_until(&config, &report, &progress, stop)?;
         bar.finish_and_clear();
+        if report.versus_lone.is_none() {
+            // The team's runs are whole; the lone ones are what the stop cut short.
+            report.interrupted = Some(Interrupted {
+                runs: report.runs.len(),
+                of: report.runs.len() + lone_runs,
+            });
+        }
     }
     let elapsed = started.elapsed();
     if let Some(path) = &args.json {
@@ -146,7 +175,18 @@ pub fn eval(args: EvalArgs) -> Result<ExitCode> {
             config.jobs
         );
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(ended(report.interrupted))
+}
+
+/// The exit code of a sweep, and the line that says a stop cut it short.
+fn ended(interrupted: Option<Interrupted>) -> ExitCode {
+    match interrupted {
+        Some(Interrupted { runs, of }) => {
+            eprintln!("ciberrato: interrupted after {runs} of {of} runs; the report holds those");
+            shutdown::interrupted()
+        }
+        None => ExitCode::SUCCESS,
+    }
 }
 
 /// Warns of each `--group-by` key no lab's notes have: every lab would group as `key=-`.
@@ -180,9 +220,10 @@ fn eval_challenge(
     args: &EvalArgs,
     labs_path: &std::path::Path,
     challenge: Challenge,
+    stop: &AtomicBool,
 ) -> Result<ExitCode> {
     use ciberrato::tools::challenge::eval::{
-        ChallengeEvalConfig, challenge_run_count, eval_challenge,
+        ChallengeEvalConfig, challenge_run_count, eval_challenge_until,
     };
     let labs = load_cases(labs_path, args.grid.as_deref())?;
     let param = args.param.clone().or_else(|| {
@@ -219,8 +260,10 @@ fn eval_challenge(
         }),
         shard: args.shard,
     };
-    let bar = progress_bar(args.quiet, challenge_run_count(&config) as u64);
-    let report = eval_challenge(&config, |n| bar.set_position(n as u64));
+    let runs = challenge_run_count(&config);
+    tracing::info!("eval: {runs} runs on {} thread(s)", config.jobs);
+    let bar = progress_bar(args.quiet, runs as u64);
+    let report = eval_challenge_until(&config, |n| bar.set_position(n as u64), stop);
     bar.finish_and_clear();
     if let Some(path) = &args.json {
         write_json(path, serde_json::to_string_pretty(&report)?)?;
@@ -228,7 +271,7 @@ fn eval_challenge(
     if !args.quiet {
         print!("{}", report.table());
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(ended(report.interrupted))
 }
 
 /// `eval --merge`: the shards' reports of one sweep (of `eval` or of `eval --challenge`) as the

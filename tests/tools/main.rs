@@ -5,6 +5,7 @@
 mod support;
 
 mod eval;
+mod interrupt;
 mod judge;
 mod labgen;
 mod score_cli;

@@ -1,13 +1,14 @@
 //! A course challenge over labs × seeds: per lab and in total, what the judge scored.
 
 use std::fmt::Write;
+use std::sync::atomic::AtomicBool;
 
 use serde::{Deserialize, Serialize};
 
 use crate::agent::Challenge;
 use crate::protocol::Parameters;
-use crate::tools::eval::LabCase;
 use crate::tools::eval::runs::parallel_map;
+use crate::tools::eval::{Interrupted, LabCase};
 use crate::tools::seed::splitmix;
 use crate::tools::shard::{Shard, ShardInfo, fingerprint};
 
@@ -76,6 +77,9 @@ pub struct ChallengeEval {
     /// Which part of the sweep this is (`--shard`; absent from a whole sweep's report).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shard: Option<ShardInfo>,
+    /// Present when a stop (SIGINT, SIGTERM) ended the sweep early.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interrupted: Option<Interrupted>,
     pub runs: Vec<ChallengeRow>,
     pub labs: Vec<ChallengeSummary>,
     pub total: ChallengeSummary,
@@ -97,6 +101,16 @@ fn sweep_runs(config: &ChallengeEvalConfig) -> Vec<usize> {
 
 /// Every lab × seed (of the shard), in parallel; `done` hears the count of finished runs.
 pub fn eval_challenge(config: &ChallengeEvalConfig, done: impl Fn(usize) + Sync) -> ChallengeEval {
+    eval_challenge_until(config, done, &AtomicBool::new(false))
+}
+
+/// [`eval_challenge`] that starts no run once `stop` is set: the report is that of the runs
+/// made, the sweep's first ones, with [`ChallengeEval::interrupted`] saying how many.
+pub fn eval_challenge_until(
+    config: &ChallengeEvalConfig,
+    done: impl Fn(usize) + Sync,
+    stop: &AtomicBool,
+) -> ChallengeEval {
     let seeds = config.seeds.max(1) as usize;
     let runs_of_shard = sweep_runs(config);
     let runs = parallel_map(
@@ -107,9 +121,15 @@ pub fn eval_challenge(config: &ChallengeEvalConfig, done: impl Fn(usize) + Sync)
             run_one(config, i / seeds, i % seeds)
         },
         done,
+        stop,
     );
+    let interrupted = (runs.len() < runs_of_shard.len()).then_some(Interrupted {
+        runs: runs.len(),
+        of: runs_of_shard.len(),
+    });
     let names: Vec<String> = config.labs.iter().map(|c| c.name.clone()).collect();
     let mut report = assemble(config.challenge, &names, runs);
+    report.interrupted = interrupted;
     report.shard = config.shard.map(|shard| ShardInfo {
         index: shard.index,
         count: shard.count,
@@ -137,6 +157,7 @@ pub(super) fn assemble(
     ChallengeEval {
         challenge: challenge.name(),
         shard: None,
+        interrupted: None,
         runs,
         labs,
         total,

@@ -28,6 +28,8 @@
 //!   "shard": { "index": u32, "count": u32,      // only in a part's report (--shard K/N)
 //!              "sweep_runs": usize, "sweep": String,   // the sweep's runs and fingerprint
 //!              "group_labs": [[usize]] },       // each group's labs (absent without groups)
+//!   "interrupted": { "runs": usize, "of": usize },   // only when a signal stopped the sweep:
+//!       // the first `runs` of its `of` runs were made, and everything below is of them
 //!   "labs":  [Summary],          // one per lab, in input order
 //!   "groups": [Summary],         // one per combination of the group_by keys' values (see below)
 //!   "total": Summary,            // every robot-run together ("lab": "total")
@@ -81,6 +83,7 @@ mod table;
 mod versus;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 use serde::{Deserialize, Serialize};
 
@@ -95,7 +98,7 @@ pub use cases::{LabCase, Notes, load_cases, parse_notes};
 pub use merge::merge;
 pub use runs::{barely_moved, svg_name};
 pub use summary::{Failures, Summary, lab_groups, summarise};
-pub use versus::{Figures, Versus, versus_lone};
+pub use versus::{Figures, Versus, versus_lone, versus_lone_until};
 
 /// Cycles at the end of a run over which "barely moved" is judged.
 pub const STUCK_WINDOW: u32 = 200;
@@ -232,6 +235,13 @@ struct ConfigEcho {
     group_by: Vec<String>,
 }
 
+/// How far a sweep that was stopped got: its first `runs` of `of` runs were made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Interrupted {
+    pub runs: usize,
+    pub of: usize,
+}
+
 /// Everything an evaluation found.
 #[derive(Debug, Clone, Serialize)]
 pub struct EvalReport {
@@ -239,6 +249,9 @@ pub struct EvalReport {
     /// Which part of the sweep this is (`--shard`; absent from a whole sweep's report).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shard: Option<ShardInfo>,
+    /// Present when a stop (SIGINT, SIGTERM) ended the sweep early.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interrupted: Option<Interrupted>,
     pub labs: Vec<Summary>,
     /// One per combination of the `group_by` keys' values, in order (empty without keys).
     pub groups: Vec<Summary>,
@@ -273,6 +286,17 @@ pub fn run_eval(
     config: &EvalConfig,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<EvalReport, EvalError> {
+    run_eval_until(config, progress, &AtomicBool::new(false))
+}
+
+/// [`run_eval`] that starts no run once `stop` is set: the runs in progress are finished, and
+/// the report is that of the runs made, which are the sweep's first ones, with
+/// [`EvalReport::interrupted`] saying how many.
+pub fn run_eval_until(
+    config: &EvalConfig,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    stop: &AtomicBool,
+) -> Result<EvalReport, EvalError> {
     if config.robots == 0 {
         return Err(EvalError::NoRobots);
     }
@@ -285,7 +309,11 @@ pub fn run_eval(
     let jobs = runs::jobs_of(config);
     let threads = config.jobs.max(1).min(jobs.len().max(1));
     let bounds = runs::lower_bounds(config, &jobs, threads);
-    let runs = runs::run_jobs(config, &bounds, &jobs, threads, progress)?;
+    let runs = runs::run_jobs(config, &bounds, &jobs, threads, progress, stop)?;
+    let interrupted = (runs.len() < jobs.len()).then_some(Interrupted {
+        runs: runs.len(),
+        of: jobs.len(),
+    });
     let groups = lab_groups(&config.labs, &config.group_by);
     let shard = config.shard.map(|shard| ShardInfo {
         index: shard.index,
@@ -297,6 +325,7 @@ pub fn run_eval(
     let names: Vec<String> = config.labs.iter().map(|c| c.name.clone()).collect();
     let mut report = report(config_echo(config), &names, groups, runs);
     report.shard = shard;
+    report.interrupted = interrupted;
     Ok(report)
 }
 
@@ -321,6 +350,7 @@ fn report(
     EvalReport {
         config,
         shard: None,
+        interrupted: None,
         labs,
         groups,
         total,

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use super::cases::LabCase;
 use super::{
@@ -79,12 +79,14 @@ fn sweep_of(config: &EvalConfig) -> Vec<Job> {
 
 /// `work(i)` for every `i` in `0..count` on `threads` scoped threads, each claiming the next
 /// index; `done(n)` after each, with the number finished so far. The results in index order, so
-/// they do not depend on the number of threads.
+/// they do not depend on the number of threads. Once `stop` is set no index is claimed and the
+/// ones claimed are finished: the results are those of `0..k` for some `k <= count`.
 pub(crate) fn parallel_map<R: Send>(
     count: usize,
     threads: usize,
     work: impl Fn(usize) -> R + Sync,
     done: impl Fn(usize) + Sync,
+    stop: &AtomicBool,
 ) -> Vec<R> {
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
@@ -93,6 +95,10 @@ pub(crate) fn parallel_map<R: Send>(
         for _ in 0..threads {
             scope.spawn(|| {
                 loop {
+                    // Every index claimed is worked, so the results are a prefix.
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     if i >= count {
                         break;
@@ -134,23 +140,28 @@ pub(super) fn lower_bounds(
                 .collect()
         },
         |_| {},
+        // Every lab's bounds, or the runs' indices would not match.
+        &AtomicBool::new(false),
     )
 }
 
-/// Every job's record, in job order; `progress(done, total)` after every run. The first job
-/// that failed (in job order) is the error.
+/// The records of the jobs, in job order; `progress(done, total)` after every run. Once `stop`
+/// is set no job starts: the records are those of the first jobs. The first job that failed
+/// (in job order) is the error.
 pub(super) fn run_jobs(
     config: &EvalConfig,
     bounds: &[Vec<Option<f64>>],
     jobs: &[Job],
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
+    stop: &AtomicBool,
 ) -> Result<Vec<RunRecord>, EvalError> {
     parallel_map(
         jobs.len(),
         threads,
         |i| run_job(config, bounds, &jobs[i]),
         |done| progress(done, jobs.len()),
+        stop,
     )
     .into_iter()
     .collect()

@@ -3,10 +3,11 @@
 //! Refused robots (a lab with fewer starts than the team) are left out of both.
 
 use std::fmt::Write as _;
+use std::sync::atomic::AtomicBool;
 
 use serde::Serialize;
 
-use super::{EvalConfig, EvalError, EvalReport, Outcome, RobotRun, run_eval};
+use super::{EvalConfig, EvalError, EvalReport, Outcome, RobotRun, run_eval_until};
 use crate::tools::stats::{median, sorted};
 
 /// The figures compared, over robot-runs.
@@ -61,15 +62,43 @@ pub fn versus_lone(
     team: &EvalReport,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Versus, EvalError> {
+    let lone = lone_runs(team_config, progress, &AtomicBool::new(false))?;
+    Ok(compare(team_config, team, &lone))
+}
+
+/// [`versus_lone`] that starts no lone run once `stop` is set; `None` if it was set before
+/// every lone run was made (a comparison with part of them would mislead).
+pub fn versus_lone_until(
+    team_config: &EvalConfig,
+    team: &EvalReport,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    stop: &AtomicBool,
+) -> Result<Option<Versus>, EvalError> {
+    let lone = lone_runs(team_config, progress, stop)?;
+    Ok(lone
+        .interrupted
+        .is_none()
+        .then(|| compare(team_config, team, &lone)))
+}
+
+/// One robot per run from each of the team's starts, on the same labs and seeds.
+fn lone_runs(
+    team_config: &EvalConfig,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    stop: &AtomicBool,
+) -> Result<EvalReport, EvalError> {
     let lone_config = EvalConfig {
         robots: 1,
         svg_dir: None,
         shard: None,
         ..team_config.clone()
     };
-    let lone = run_eval(&lone_config, progress)?;
+    run_eval_until(&lone_config, progress, stop)
+}
+
+fn compare(team_config: &EvalConfig, team: &EvalReport, lone: &EvalReport) -> Versus {
     let in_team = |r: &&RobotRun| r.pos <= team_config.robots;
-    Ok(Versus {
+    Versus {
         team: Figures::of(team.runs.iter().flat_map(|r| r.robots.iter())),
         lone: Figures::of(
             lone.runs
@@ -77,7 +106,7 @@ pub fn versus_lone(
                 .flat_map(|r| r.robots.iter())
                 .filter(in_team),
         ),
-    })
+    }
 }
 
 impl Versus {
