@@ -10,7 +10,8 @@
 //! chose the command which ran into it; the cycle band; the distance from its own start.
 //! `VERBOSE=1` also prints one line per collision: speeds, the nearest robot's bearing and IR.
 //! It also splits the cycles before target 0 by behaviour, and by whether another robot is
-//! within 1.6, for the robots that got there after cycle 900 or never and for the others.
+//! within 1.6 (`NEAR=d`: d), for the robots that got there after cycle 900 or never and for
+//! the others.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -270,9 +271,13 @@ fn cut_off(lab: &Lab, end: &[RobotSnapshot], r: &RobotSnapshot, goal: (f64, f64)
     open(lab) && !open(&blocked)
 }
 
-/// The behaviour's name, with whether another robot is within 1.6.
+/// The behaviour's name, with whether another robot is within 1.6 (`NEAR=d`: within d).
 fn near_name(behaviour: &str, r: &RobotSnapshot, robots: &[RobotSnapshot]) -> String {
-    let near = nearest(r, robots).is_some_and(|(d, _)| d < 1.6);
+    let within = std::env::var("NEAR")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1.6);
+    let near = nearest(r, robots).is_some_and(|(d, _)| d < within);
     format!("{behaviour}{}", if near { " near a robot" } else { "" })
 }
 
