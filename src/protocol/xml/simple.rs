@@ -40,72 +40,138 @@ fn scan<F>(text: &str, limits: Limits, visit: &mut F) -> Result<(), Stop>
 where
     F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
 {
-    let bytes = text.as_bytes();
-    let mut open: [&str; MAX_DEPTH] = [""; MAX_DEPTH];
-    let mut depth = 0;
-    let mut elements = 0;
-    let mut root_done = false;
-    let mut at = 0;
-    while at < bytes.len() {
-        if bytes[at] != b'<' {
-            let end = text_end(bytes, at).ok_or(Stop::Unsupported)?;
-            let run = text.get(at..end).ok_or(Stop::Unsupported)?;
-            if depth == 0 {
-                if !run.bytes().all(is_space) {
-                    return Err(Stop::Unsupported);
-                }
-            } else {
-                visit(Node::Text(run), depth, at).map_err(Stop::Visit)?;
-            }
-            at = end;
-            continue;
-        }
-        if let Some(data) = text.get(at..).and_then(|t| t.strip_prefix("<![CDATA[")) {
-            let end = data.find("]]>").ok_or(Stop::Unsupported)?;
-            let data = &data[..end];
-            if depth == 0 || data.contains('\r') {
-                return Err(Stop::Unsupported);
-            }
-            visit(Node::Text(data), depth, at).map_err(Stop::Visit)?;
-            at += "<![CDATA[".len() + end + "]]>".len();
-            continue;
-        }
-        if bytes.get(at + 1) == Some(&b'/') {
-            let name_end = name_end(bytes, at + 2).ok_or(Stop::Unsupported)?;
-            let name = text.get(at + 2..name_end).ok_or(Stop::Unsupported)?;
-            if depth == 0 || open[depth - 1] != name || bytes.get(name_end) != Some(&b'>') {
-                return Err(Stop::Unsupported);
-            }
-            depth -= 1;
-            visit(Node::Close, depth, at).map_err(Stop::Visit)?;
-            root_done |= depth == 0;
-            at = name_end + 1;
-            continue;
-        }
-        elements += 1;
-        // Beyond the limits the general walker reports the error.
-        if root_done || depth >= MAX_DEPTH.min(limits.max_depth) || elements > limits.max_elements {
-            return Err(Stop::Unsupported);
-        }
-        let name_end = name_end(bytes, at + 1).ok_or(Stop::Unsupported)?;
-        let name = text.get(at + 1..name_end).ok_or(Stop::Unsupported)?;
-        let mut pairs = [("", ""); MAX_ATTRS];
-        let tag = start_tag(text, name_end, &mut pairs).ok_or(Stop::Unsupported)?;
-        let attrs = &pairs[..tag.attrs];
-        visit(Node::Open(&Element::Plain { name, attrs }), depth, at).map_err(Stop::Visit)?;
-        if tag.empty {
-            visit(Node::Close, depth, at).map_err(Stop::Visit)?;
-            root_done |= depth == 0;
-        } else {
-            open[depth] = name;
-            depth += 1;
-        }
-        at = tag.end;
+    let mut scanner = Scanner {
+        text,
+        limits,
+        open: [""; MAX_DEPTH],
+        depth: 0,
+        elements: 0,
+        root_done: false,
+        at: 0,
+    };
+    while scanner.at < text.len() {
+        scanner.node(visit)?;
     }
-    if depth > 0 || !root_done {
+    if scanner.depth > 0 || !scanner.root_done {
         return Err(Stop::Unsupported);
     }
     Ok(())
+}
+
+/// Where a scan is: the elements open, how many were opened, the byte it reads next.
+struct Scanner<'t> {
+    text: &'t str,
+    limits: Limits,
+    open: [&'t str; MAX_DEPTH],
+    depth: usize,
+    elements: usize,
+    root_done: bool,
+    at: usize,
+}
+
+impl<'t> Scanner<'t> {
+    /// Reads the node at `at` (text, CDATA, an end tag or a start tag) and moves past it.
+    fn node<F>(&mut self, visit: &mut F) -> Result<(), Stop>
+    where
+        F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
+    {
+        let rest = self.text.get(self.at..).ok_or(Stop::Unsupported)?;
+        if !rest.starts_with('<') {
+            self.text_run(visit)
+        } else if let Some(data) = rest.strip_prefix("<![CDATA[") {
+            self.cdata(data, visit)
+        } else if rest.starts_with("</") {
+            self.end_tag(visit)
+        } else {
+            self.start_tag(visit)
+        }
+    }
+
+    fn text_run<F>(&mut self, visit: &mut F) -> Result<(), Stop>
+    where
+        F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
+    {
+        let end = text_end(self.text.as_bytes(), self.at).ok_or(Stop::Unsupported)?;
+        let run = self.text.get(self.at..end).ok_or(Stop::Unsupported)?;
+        if self.depth == 0 {
+            if !run.bytes().all(is_space) {
+                return Err(Stop::Unsupported);
+            }
+        } else {
+            visit(Node::Text(run), self.depth, self.at).map_err(Stop::Visit)?;
+        }
+        self.at = end;
+        Ok(())
+    }
+
+    /// `data`: the text after `<![CDATA[`.
+    fn cdata<F>(&mut self, data: &'t str, visit: &mut F) -> Result<(), Stop>
+    where
+        F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
+    {
+        let end = data.find("]]>").ok_or(Stop::Unsupported)?;
+        let data = &data[..end];
+        if self.depth == 0 || data.contains('\r') {
+            return Err(Stop::Unsupported);
+        }
+        visit(Node::Text(data), self.depth, self.at).map_err(Stop::Visit)?;
+        self.at += "<![CDATA[".len() + end + "]]>".len();
+        Ok(())
+    }
+
+    fn end_tag<F>(&mut self, visit: &mut F) -> Result<(), Stop>
+    where
+        F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
+    {
+        let bytes = self.text.as_bytes();
+        let name_end = name_end(bytes, self.at + 2).ok_or(Stop::Unsupported)?;
+        let name = self
+            .text
+            .get(self.at + 2..name_end)
+            .ok_or(Stop::Unsupported)?;
+        let depth = self.depth;
+        if depth == 0 || self.open[depth - 1] != name || bytes.get(name_end) != Some(&b'>') {
+            return Err(Stop::Unsupported);
+        }
+        self.depth -= 1;
+        visit(Node::Close, self.depth, self.at).map_err(Stop::Visit)?;
+        self.root_done |= self.depth == 0;
+        self.at = name_end + 1;
+        Ok(())
+    }
+
+    fn start_tag<F>(&mut self, visit: &mut F) -> Result<(), Stop>
+    where
+        F: FnMut(Node<'_>, usize, usize) -> Result<(), DecodeError>,
+    {
+        self.elements += 1;
+        let (depth, limits) = (self.depth, self.limits);
+        // Beyond the limits the general walker reports the error.
+        if self.root_done
+            || depth >= MAX_DEPTH.min(limits.max_depth)
+            || self.elements > limits.max_elements
+        {
+            return Err(Stop::Unsupported);
+        }
+        let name_end = name_end(self.text.as_bytes(), self.at + 1).ok_or(Stop::Unsupported)?;
+        let name = self
+            .text
+            .get(self.at + 1..name_end)
+            .ok_or(Stop::Unsupported)?;
+        let mut pairs = [("", ""); MAX_ATTRS];
+        let tag = attributes(self.text, name_end, &mut pairs).ok_or(Stop::Unsupported)?;
+        let attrs = &pairs[..tag.attrs];
+        visit(Node::Open(&Element::Plain { name, attrs }), depth, self.at).map_err(Stop::Visit)?;
+        if tag.empty {
+            visit(Node::Close, depth, self.at).map_err(Stop::Visit)?;
+            self.root_done |= depth == 0;
+        } else {
+            self.open[depth] = name;
+            self.depth += 1;
+        }
+        self.at = tag.end;
+        Ok(())
+    }
 }
 
 /// Where the character data starting at `from` ends (the next `<`, or the end); `None` if it
@@ -198,7 +264,7 @@ struct StartTag {
 /// Reads the attributes of the start tag whose name ends at `from` into `pairs` (values as
 /// written), up to its `>` or `/>`; `None` where it leaves the plain subset: a value with `<`,
 /// `&`, a tab or a line break, attributes not set apart by white space, a repeated key.
-fn start_tag<'a>(
+fn attributes<'a>(
     text: &'a str,
     from: usize,
     pairs: &mut [(&'a str, &'a str); MAX_ATTRS],
