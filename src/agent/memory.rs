@@ -172,8 +172,19 @@ pub enum FinishPhase {
         since: u32,
         braking: bool,
     },
+    /// Home, standing still without EndLed while team-mates may still need the way
+    /// (`FinishTuning::hold_at_home`); EndLed just before SimTime.
+    Holding,
     /// EndLed sent.
     Done,
+}
+
+/// Where a robot holding at home waits for a jammed team-mate to pass, and until when.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepAside {
+    pub x: f64,
+    pub y: f64,
+    pub until: u32,
 }
 
 /// What the robot is about this cycle (outside the visit-and-finish sequence, see
@@ -305,6 +316,10 @@ pub struct Memory {
     pub plan_end: Option<(f64, f64)>,
     /// Where this cycle's collision touched (radians, robot frame), when the sensors tell.
     pub contact_bearing: Option<f64>,
+    /// The last cycle any team-mate said it was jammed (`Word::Jam`, whatever its rank).
+    pub any_jam_heard_at: Option<u32>,
+    /// Holding at home, stepped aside for a jammed team-mate (`FinishPhase::Holding`).
+    pub stepping_aside: Option<StepAside>,
 }
 
 impl Memory {
@@ -353,6 +368,8 @@ impl Memory {
             contact_bearing: None,
             waypoint: None,
             plan_end: None,
+            any_jam_heard_at: None,
+            stepping_aside: None,
         }
     }
 
@@ -608,7 +625,10 @@ impl Memory {
     pub fn errand_point(&self) -> Option<(f64, f64)> {
         match self.errand {
             Errand::Visit { x, y } | Errand::Announce { x, y } => Some((x, y)),
-            Errand::Home => Some((0.0, 0.0)),
+            Errand::Home => Some(
+                self.stepping_aside
+                    .map_or((0.0, 0.0), |aside| (aside.x, aside.y)),
+            ),
             Errand::Beacon(_) | Errand::SearchHome => None,
         }
     }

@@ -240,9 +240,13 @@ impl Agent {
             say: command
                 .say
                 .or_else(|| {
-                    (percept.started && self.memory.jammed()).then_some(Word::Jam {
-                        homing: self.memory.homing(),
-                    })
+                    // A robot holding at home stands still: what comes close is no jam of its.
+                    (percept.started
+                        && self.memory.jammed()
+                        && self.memory.finish != memory::FinishPhase::Holding)
+                        .then_some(Word::Jam {
+                            homing: self.memory.homing(),
+                        })
                 })
                 .or_else(|| self.start_news(cycle))
                 .map(|word| words::encode(self.team, word)),
@@ -511,6 +515,14 @@ fn note_ground_and_words(m: &mut Memory, pose: &PoseEstimator, p: &Percept, hear
     if heard.any(Word::Finished) {
         m.finished_heard_at = Some(p.cycle);
     }
+    if heard
+        .words
+        .iter()
+        .any(|&(from, word)| Some(from) != m.id && matches!(word, Word::Jam { .. }))
+    {
+        m.any_jam_heard_at = Some(p.cycle);
+    }
+    m.stepping_aside = m.stepping_aside.filter(|aside| p.cycle < aside.until);
     if p.colliding() || (p.front() < m.tuning.avoid.front_distance && !known_wall_ahead(m, p)) {
         m.close_call_at = Some(p.cycle);
     }

@@ -389,6 +389,17 @@ pub struct FinishTuning {
     pub home_arrive_cycles: u32,
     /// Within this distance of the start pose Finish takes over from Plan and creeps onto it.
     pub home_tolerance: f64,
+    /// A robot that has heard a team-mate holds at home without EndLed until just before
+    /// SimTime: a FINISHED robot never moves again, a holding one can still step aside.
+    pub hold_at_home: bool,
+    /// Holding: a team-mate's jam, heard while something is this close (any IR sensor) and
+    /// while the robot would cut the way where it stands (`OccupancyMap::cuts_the_way`), sends it
+    /// to the nearest place that does not...
+    pub hold_yield_near: f64,
+    /// ...for this many cycles, before it drives home again...
+    pub hold_yield_cycles: u32,
+    /// ...unless fewer than this many cycles are left before SimTime.
+    pub hold_yield_margin: u32,
 }
 
 impl Default for FinishTuning {
@@ -402,6 +413,10 @@ impl Default for FinishTuning {
             home_arrive_distance: 0.05,
             home_arrive_cycles: 60,
             home_tolerance: 0.5,
+            hold_at_home: true,
+            hold_yield_near: 0.7,
+            hold_yield_cycles: 80,
+            hold_yield_margin: 300,
         }
     }
 }

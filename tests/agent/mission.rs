@@ -191,3 +191,57 @@ fn a_lone_robot_whose_search_saw_little_searches_again_after_the_beacon() {
         assert_mission(&result, "11");
     }
 }
+
+/// Lab 30 of `labgen --count 100 --seed 4242`: robot 5's start lies in a corridor 2.3 wide on
+/// robot 2's way home.
+fn corridor_starts_lab() -> (Lab, Grid) {
+    generate(18_229_720_309_576_965_052, &LabGenConfig::default()).expect("generated")
+}
+
+/// Team of five on it with `eval`'s seeds of the run traced in docs/team.md.
+fn corridor_team(hold_at_home: bool) -> EpisodeResult {
+    let (lab, grid) = corridor_starts_lab();
+    let mut tuning = Tuning::default();
+    tuning.finish.hold_at_home = hold_at_home;
+    let episode = Episode {
+        sim: SimConfig {
+            lab,
+            grid,
+            params: Parameters {
+                beacon_sensor: true,
+                ..Parameters::default()
+            },
+            seed: 12_291_831_760_647_516_787,
+            scoring: 0,
+        },
+        positions: (1..=5).collect(),
+        agent: AgentConfig {
+            seed: 15_310_623_665_186_252_369,
+            tuning,
+            ..AgentConfig::default()
+        },
+        record_trajectories: false,
+        stop_when_all_reached: false,
+    };
+    run_episode_observed(&episode, &mut |_| {}).expect("runs")
+}
+
+#[test]
+fn robots_that_hold_at_home_instead_of_finishing_let_the_team_home() {
+    let missions = |r: &EpisodeResult| r.robots.iter().filter(|r| r.mission_complete).count();
+    let ended = corridor_team(false);
+    let held = corridor_team(true);
+    assert_eq!(
+        missions(&ended),
+        3,
+        "finished robots wall in two team-mates"
+    );
+    assert_eq!(missions(&held), 5, "every robot home: {:?}", held.robots);
+    for robot in &held.robots {
+        assert!(robot.finished, "EndLed before SimTime: robot {}", robot.pos);
+        assert!(
+            robot.finished_cycle.is_some_and(|c| c >= 1790),
+            "held until the end"
+        );
+    }
+}

@@ -6,8 +6,10 @@
 //! cone up to d is free and the obstacle lies somewhere on the arc at d. Many overlapping cones
 //! sharpen that: a cell is an obstacle only after several hits outweigh the misses. The clamp
 //! keeps every cell revisable, so another robot that moves away is soon erased again.
+//! `passage.rs` tells from the map whether a robot standing at a point cuts the way.
 
 mod ir;
+mod passage;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 

@@ -12,9 +12,12 @@
 //! `Word::Finished` every cycle, which GiveWay listens for.
 //!
 //! A FINISHED robot never moves again and is an obstacle to the others, and a target of radius
-//! 1 holds one robot: leaving room is why the return drives home.
+//! 1 holds one robot: leaving room is why the return drives home, and why a robot with
+//! team-mates holds there without EndLed until just before SimTime (`hold`).
 
 use crate::agent::arbiter::Behaviour;
+mod hold;
+
 use crate::agent::memory::{FinishPhase, Memory};
 use crate::agent::motion::Command;
 use crate::agent::percept::{Percept, wrap_angle};
@@ -117,6 +120,9 @@ impl Behaviour for Finish {
         match m.finish {
             FinishPhase::Idle => calls_for_finish(p, m),
             // The way home is Plan's; Finish only ends the run there.
+            FinishPhase::Homing { .. } if m.stepping_aside.is_some() => {
+                hold::aside_there(m) || out_of_time(m)
+            }
             FinishPhase::Homing { .. } => {
                 m.pose.distance_to(0.0, 0.0) < m.tuning.finish.home_tolerance || out_of_time(m)
             }
@@ -133,6 +139,8 @@ impl Behaviour for Finish {
             FinishPhase::Announcing { since } => announcing(p, m, now, since),
             FinishPhase::Vacating { since, off_at } => vacating(p, m, now, since, off_at),
             FinishPhase::Homing { .. } | FinishPhase::Arriving { .. } if out_of_time(m) => done(m),
+            FinishPhase::Homing { .. } if m.stepping_aside.is_some() => Command::brake(),
+            FinishPhase::Holding => hold::holding(p, m),
             FinishPhase::Homing { .. } => {
                 m.finish = FinishPhase::Arriving {
                     since: now,
@@ -261,7 +269,7 @@ fn arriving(m: &mut Memory, now: u32, since: u32, braking: bool) -> Command {
     };
     let (left, right) = m.wheel_outputs;
     if left.abs().max(right.abs()) < STILL_POWER || now.saturating_sub(since) >= wait {
-        done(m)
+        hold::hold_or_end(m)
     } else {
         Command::brake()
     }
