@@ -10,8 +10,10 @@ use crate::agent::percept::Percept;
 use crate::protocol::IR_SENSOR_COUNT;
 
 /// Home: hold (`FinishTuning::hold_at_home`) when team-mates may still need the way, else end.
+/// An untimed run never holds: nothing would end it.
 pub(super) fn hold_or_end(m: &mut Memory) -> Command {
-    if m.tuning.finish.hold_at_home && m.team_mate_heard && !out_of_time(m) {
+    let timed = m.params.sim_time > 0;
+    if m.tuning.finish.hold_at_home && m.team_mate_heard && timed && !out_of_time(m) {
         m.finish = FinishPhase::Holding;
         return Command::brake();
     }
@@ -33,8 +35,7 @@ pub(super) fn holding(p: &Percept, m: &mut Memory) -> Command {
         .any_jam_heard_at
         .is_some_and(|heard| m.cycle.saturating_sub(heard) <= ASKED_WITHIN);
     let close = (0..IR_SENSOR_COUNT).any(|i| p.distance(i) < t.hold_yield_near);
-    let time_left =
-        m.params.sim_time == 0 || m.cycle.saturating_add(t.hold_yield_margin) < m.params.sim_time;
+    let time_left = m.cycle.saturating_add(t.hold_yield_margin) < m.params.sim_time;
     if asked
         && close
         && time_left
@@ -120,6 +121,15 @@ mod tests {
         m.cycle = 1800 - END_BEFORE_SIMTIME;
         assert_eq!(finish.command(&scene.percept(), &mut m).end_led, Some(true));
         assert_eq!(m.finish, FinishPhase::Done);
+        // An untimed run has no end to hold until.
+        let mut m = scene.memory();
+        m.params.sim_time = 0;
+        m.team_mate_heard = true;
+        m.finish = FinishPhase::Arriving {
+            since: 990,
+            braking: true,
+        };
+        assert_eq!(finish.command(&scene.percept(), &mut m).end_led, Some(true));
         // With holding off, a team robot ends at once too.
         let mut m = scene.memory();
         m.tuning.finish.hold_at_home = false;
