@@ -8,6 +8,7 @@
 pub mod arbiter;
 pub mod behaviours;
 pub mod course;
+pub mod guard;
 pub mod map;
 pub mod memory;
 pub mod mission;
@@ -109,6 +110,7 @@ pub struct Agent {
     params: Parameters,
     ir_angles: [f64; IR_SENSOR_COUNT],
     arbiter: Arbiter,
+    guard: guard::Guard,
     memory: Memory,
     pose: PoseEstimator,
     /// Sensor ids to request, by priority (empty when nothing is requestable).
@@ -148,6 +150,7 @@ impl Agent {
             params: params.clone(),
             ir_angles,
             arbiter: Arbiter::new(behaviours),
+            guard: guard::Guard::new(),
             request_priority: request_priority(params),
             memory,
             pose: PoseEstimator::new(),
@@ -214,7 +217,12 @@ impl Agent {
         };
 
         let (out_left, out_right) = self.pose.outputs();
-        let (left, right) = command.wheel_inputs(out_left, out_right);
+        let (left, right) = if percept.started && !timed_out {
+            let outputs = (out_left, out_right);
+            self.guard.apply(&command, outputs, &percept, &self.memory)
+        } else {
+            command.wheel_inputs(out_left, out_right)
+        };
         self.last_inputs = (left, right);
         if let Some(on) = command.visiting_led {
             self.leds.visiting = on;

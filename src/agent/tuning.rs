@@ -43,6 +43,35 @@ pub struct Tuning {
     pub planner: PlanTuning,
     /// The Plan behaviour: when to replan, how to follow a path, where a beacon goal lies.
     pub plan: PlanBehaviourTuning,
+    /// The contact guard on the wheels (`agent::guard`).
+    pub guard: GuardTuning,
+}
+
+/// The contact guard (`agent::guard`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct GuardTuning {
+    pub enabled: bool,
+    /// The smallest gap (units from the sensor) next cycle's output may leave in the direction
+    /// of travel.
+    pub margin: f64,
+    /// Output speed at which a robot backs off a gap below the margin.
+    pub back_off: f64,
+    /// Sensors whose axis makes a cosine with the heading smaller than this are not asked.
+    pub min_cosine: f64,
+    /// The most a gap's closing by itself (per cycle) adds to the margin.
+    pub max_coming: f64,
+}
+
+impl Default for GuardTuning {
+    fn default() -> Self {
+        GuardTuning {
+            enabled: true,
+            margin: 0.03,
+            back_off: 0.01,
+            min_cosine: 0.2,
+            max_coming: 0.15,
+        }
+    }
 }
 
 /// The IR sensors.

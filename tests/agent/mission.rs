@@ -6,7 +6,7 @@ use ciberrato::agent::{AgentConfig, Tuning};
 use ciberrato::protocol::{Grid, Lab, Parameters};
 use ciberrato::sim::SimConfig;
 use ciberrato::tools::episode::{Episode, EpisodeResult, run_episode_observed};
-use ciberrato::tools::labgen::{LabGenConfig, generate};
+use ciberrato::tools::labgen::{LabGenConfig, generate, lab_seed};
 
 use crate::support::sim::home_area_lab;
 
@@ -198,11 +198,23 @@ fn corridor_starts_lab() -> (Lab, Grid) {
     generate(18_229_720_309_576_965_052, &LabGenConfig::default()).expect("generated")
 }
 
-/// Team of five on it with `eval`'s seeds of the run traced in docs/team.md.
+/// Team of five on it with `eval`'s seeds of the run traced in docs/team.md (traced without
+/// the contact guard, which changes every trajectory).
 fn corridor_team(hold_at_home: bool) -> EpisodeResult {
-    let (lab, grid) = corridor_starts_lab();
     let mut tuning = Tuning::default();
     tuning.finish.hold_at_home = hold_at_home;
+    tuning.guard.enabled = false;
+    team_run(
+        corridor_starts_lab(),
+        tuning,
+        12_291_831_760_647_516_787,
+        15_310_623_665_186_252_369,
+    )
+}
+
+/// A team of five to SimTime 1800 (default noise, beacon sensor on, competitive scoring).
+fn team_run(lab: (Lab, Grid), tuning: Tuning, sim_seed: u64, agent_seed: u64) -> EpisodeResult {
+    let (lab, grid) = lab;
     let episode = Episode {
         sim: SimConfig {
             lab,
@@ -211,12 +223,12 @@ fn corridor_team(hold_at_home: bool) -> EpisodeResult {
                 beacon_sensor: true,
                 ..Parameters::default()
             },
-            seed: 12_291_831_760_647_516_787,
+            seed: sim_seed,
             scoring: 0,
         },
         positions: (1..=5).collect(),
         agent: AgentConfig {
-            seed: 15_310_623_665_186_252_369,
+            seed: agent_seed,
             tuning,
             ..AgentConfig::default()
         },
@@ -244,4 +256,35 @@ fn robots_that_hold_at_home_instead_of_finishing_let_the_team_home() {
             "held until the end"
         );
     }
+}
+
+/// Lab 98 of `labgen --count 100 --seed 4242` with `eval`'s seeds of its first run, where an
+/// unguarded team collides 75 times.
+fn jostling_team(guard: bool) -> EpisodeResult {
+    let mut tuning = Tuning::default();
+    tuning.guard.enabled = guard;
+    team_run(
+        generate(lab_seed(4242, 98), &LabGenConfig::default()).expect("generated"),
+        tuning,
+        3_179_981_592_459_518_132,
+        7_668_298_056_007_452_314,
+    )
+}
+
+#[test]
+fn the_contact_guard_keeps_team_mates_from_running_into_each_other() {
+    let collisions = |r: &EpisodeResult| r.robots.iter().map(|r| r.collisions).sum::<u32>();
+    let missions = |r: &EpisodeResult| r.robots.iter().filter(|r| r.mission_complete).count();
+    let unguarded = jostling_team(false);
+    let guarded = jostling_team(true);
+    assert!(
+        collisions(&guarded) * 4 <= collisions(&unguarded),
+        "collisions {} with the guard, {} without",
+        collisions(&guarded),
+        collisions(&unguarded)
+    );
+    assert!(missions(&guarded) > missions(&unguarded));
+    // What the simulator scored: 2 per collision, and more for every mission left undone.
+    let score = |r: &EpisodeResult| r.robots.iter().map(|r| r.score).sum::<i64>();
+    assert!(score(&guarded) < score(&unguarded));
 }
